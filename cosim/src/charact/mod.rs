@@ -1,0 +1,1 @@
+//! Sensor characterisation: Allan deviation, noise identification, calibration (work in progress).

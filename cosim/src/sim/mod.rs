@@ -1,0 +1,1 @@
+//! The sensor simulator (work in progress).
