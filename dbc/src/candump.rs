@@ -1,0 +1,1 @@
+//! candump -L log reading and writing (being written on main by the lead).
