@@ -129,6 +129,7 @@ pub fn dlc_to_len(dlc: u8, fd: bool) -> usize {
 }
 
 #[cfg(test)]
+#[allow(clippy::expect_used)]
 mod tests {
     use super::*;
 

@@ -1,1 +1,0 @@
-//! candump -L log reading and writing (being written on main by the lead).
