@@ -1,0 +1,10 @@
+//! `navd`, the navigation ECU service, as a library its binary and tests share.
+//!
+//! The navigation core (`ecu`) is sans-IO; this crate holds what touches the outside: transports behind one
+//! small trait per side, and the wire formats they speak. Each wire format is itself sans-IO (bytes in,
+//! frames out) so it can be tested and fuzzed without a socket.
+
+pub mod cannelloni;
+pub mod error;
+
+pub use error::Error;
