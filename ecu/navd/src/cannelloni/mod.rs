@@ -160,7 +160,7 @@ pub fn encode(seq: u8, frames: &[Frame], out: &mut [u8]) -> (usize, usize) {
         match f.kind {
             FrameKind::Fd { brs, esi } => {
                 out[at] = f.len | CANFD_FRAME;
-                out[at + 1] = u8::from(brs) * CANFD_BRS | u8::from(esi) * CANFD_ESI;
+                out[at + 1] = (u8::from(brs) * CANFD_BRS) | (u8::from(esi) * CANFD_ESI);
                 at += 2;
             }
             _ => {
