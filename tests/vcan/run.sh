@@ -1,0 +1,124 @@
+#!/usr/bin/env bash
+# Runs a command against real SocketCAN vcan interfaces (vcan0, vcan1).
+#
+#   tests/vcan/run.sh [--allow-skip] -- COMMAND [ARGS...]
+#
+# Natively when this kernel can create vcan interfaces (a real Linux host with the vcan module, as root);
+# otherwise inside a Debian kernel booted under QEMU software emulation (TCG): a busybox initramfs loads the
+# CAN and 9p modules, creates vcan0 and vcan1, mounts this host's root read-only over 9p, and runs COMMAND
+# chrooted into it, so the guest runs the host's own build and can-utils. COMMAND's exit status is returned.
+#
+# When neither is possible the script says why, loudly, and exits 3 - or 0 with --allow-skip.
+# Needs (Debian): qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio (.ci/run installs them).
+set -euo pipefail
+
+allow_skip=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --allow-skip) allow_skip=1; shift ;;
+    --) shift; break ;;
+    *) break ;;
+  esac
+done
+[ $# -gt 0 ] || { echo "usage: $0 [--allow-skip] -- COMMAND [ARGS...]" >&2; exit 2; }
+
+skip() {
+  echo "######## VCAN SUITE DID NOT RUN: $* ########" >&2
+  if [ "$allow_skip" = 1 ]; then exit 0; fi
+  exit 3
+}
+
+timeout_s=${VCAN_TIMEOUT_S:-900}
+workdir=$(mktemp -d /tmp/vcan-run.XXXXXX)
+trap 'rm -rf "$workdir"' EXIT
+
+# --- native: the host kernel has vcan -------------------------------------------------------------
+if ip link add dev vcanprobe0 type vcan 2>/dev/null; then
+  ip link del dev vcanprobe0
+  echo "== vcan: native on $(uname -r)"
+  for i in vcan0 vcan1; do
+    ip link show "$i" >/dev/null 2>&1 || ip link add dev "$i" type vcan
+    ip link set "$i" up
+  done
+  export VCAN_KERNEL="native $(uname -r)"
+  exec "$@"
+fi
+
+# --- emulated: Debian kernel under QEMU TCG --------------------------------------------------------
+command -v qemu-system-x86_64 >/dev/null || skip "no native vcan and qemu-system-x86_64 is not installed (apt-get install qemu-system-x86)"
+kernel=$(ls -1 /boot/vmlinuz-* 2>/dev/null | sort -V | tail -n 1 || true)
+[ -n "$kernel" ] || skip "no native vcan and no Debian kernel in /boot (apt-get install linux-image-amd64)"
+kver=${kernel#/boot/vmlinuz-}
+moddir=/lib/modules/$kver/kernel
+[ -d "$moddir" ] || skip "kernel $kver has no modules in $moddir"
+busybox=$(command -v busybox || true)
+[ -n "$busybox" ] && file "$busybox" 2>/dev/null | grep -q -i "static" || busybox=/bin/busybox
+[ -x "$busybox" ] || skip "busybox-static is not installed"
+command -v cpio >/dev/null || skip "cpio is not installed"
+
+# Module load order that works (dependencies first).
+mods="virtio/virtio_ring virtio/virtio virtio/virtio_pci_modern_dev virtio/virtio_pci_legacy_dev virtio/virtio_pci
+      netfs fscache 9p/9pnet 9p/9pnet_virtio 9p can can-raw can-dev vcan"
+root=$workdir/initramfs
+mkdir -p "$root"/{bin,mods,proc,sys,dev,host,tmp}
+cp "$busybox" "$root/bin/busybox"
+for m in $mods; do
+  base=${m##*/}
+  f=$(find "$moddir" \( -name "$base.ko" -o -name "$base.ko.xz" -o -name "$base.ko.zst" \) | head -n 1 || true)
+  if [ -z "$f" ]; then
+    # Some are built into the kernel: fine, skip them.
+    continue
+  fi
+  case "$f" in
+    *.xz) xz -dc "$f" > "$root/mods/$base.ko" ;;
+    *.zst) zstd -qdc "$f" > "$root/mods/$base.ko" ;;
+    *) cp "$f" "$root/mods/$base.ko" ;;
+  esac
+  echo "$base" >> "$root/mods/order"
+done
+
+# The command, quoted for the guest's shell, and the environment it needs.
+cmd=""
+for a in "$@"; do cmd="$cmd '${a//\'/\'\\\'\'}'"; done
+cat > "$root/init" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+for m in \$(cat /mods/order); do insmod /mods/\$m.ko 2>/dev/null || echo "insmod \$m failed"; done
+ip link set lo up
+mount -t 9p -o trans=virtio,version=9p2000.L,ro host /host || echo "9p mount failed"
+mount --bind /proc /host/proc; mount --bind /sys /host/sys; mount --bind /dev /host/dev
+mount -t tmpfs tmp /host/tmp
+mkdir -p /host/tmp/out
+mount -t 9p -o trans=virtio,version=9p2000.L out /host/tmp/out || echo "out mount failed"
+# busybox's ip cannot create vcan links: use the host's iproute2 through the chroot.
+for i in vcan0 vcan1; do chroot /host ip link add dev \$i type vcan; chroot /host ip link set \$i up; done
+echo "== vcan guest: kernel \$(uname -r), \$(chroot /host ip -o link show | grep -c vcan) vcan interfaces"
+chroot /host /usr/bin/env -i PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp \
+  VCAN_KERNEL="qemu-tcg \$(uname -r)" VCAN_OUT=/tmp/out RUST_BACKTRACE=1 \
+  /bin/sh -c "cd '$PWD' && $cmd"
+echo "VCAN-EXIT-STATUS \$?"
+sync
+poweroff -f
+INIT
+chmod +x "$root/init"
+(cd "$root" && find . | cpio -o -H newc --quiet | gzip -1 > "$workdir/initrd.gz")
+
+mkdir -p "$workdir/out"
+echo "== vcan: no vcan on this kernel ($(uname -r)); booting $kver under qemu TCG (${timeout_s}s limit)"
+set +e
+timeout "$timeout_s" qemu-system-x86_64 -accel tcg -m 2048 -smp 2 -nographic -no-reboot -nic none \
+  -kernel "$kernel" -initrd "$workdir/initrd.gz" \
+  -virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
+  -virtfs local,path="$workdir/out",mount_tag=out,security_model=none \
+  -append "console=ttyS0 quiet panic=-1" </dev/null | tee "$workdir/console.log"
+qrc=${PIPESTATUS[0]}
+set -e
+if [ -n "${VCAN_OUT_DIR:-}" ]; then mkdir -p "$VCAN_OUT_DIR" && cp -r "$workdir/out/." "$VCAN_OUT_DIR/"; fi
+status=$(grep -a -o 'VCAN-EXIT-STATUS [0-9]*' "$workdir/console.log" | tail -n 1 | awk '{print $2}')
+if [ -z "$status" ]; then
+  echo "######## VCAN SUITE FAILED: the guest did not report an exit status (qemu rc $qrc) ########" >&2
+  exit 4
+fi
+exit "$status"
