@@ -1,8 +1,31 @@
 //! The one error type of the `navd` library.
 
 /// What can go wrong in the service's adapters, with the context needed to act on it.
-#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// An operating-system call failed.
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done, naming the device or file.
+        what: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The peer of a bus has gone away.
+    #[error("bus {bus} is closed")]
+    BusClosed {
+        /// The bus.
+        bus: String,
+    },
+    /// A frame that the transport cannot represent (for example an id out of range).
+    #[error("bus {bus}: frame 0x{id:X} cannot be sent")]
+    Unsendable {
+        /// The bus.
+        bus: String,
+        /// Its id.
+        id: u32,
+    },
     /// A cannelloni datagram that does not decode.
     #[error("cannelloni datagram (seq {seq:?}, frame {frame_index}, byte {offset}): {reason}")]
     Cannelloni {

@@ -6,5 +6,6 @@
 
 pub mod cannelloni;
 pub mod error;
+pub mod transport;
 
 pub use error::Error;

@@ -20,7 +20,7 @@ fn decodes_a_hand_built_datagram() {
         0x00, 0x00, 0x00, 0x10, 0x80 | 12, 0x01, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, // FD with BRS
     ];
     let (r, frames) = decode_all(&buf);
-    assert_eq!(r, Ok(Header { seq: 7, count: 4 }));
+    assert_eq!(r.ok(), Some(Header { seq: 7, count: 4 }));
     assert_eq!(frames[0], Frame::new(0x123, false, &[0xAB, 0xCD], false).unwrap());
     assert_eq!(frames[1], Frame::new(0x18FE_F100, true, &[], false).unwrap());
     assert_eq!(frames[2], Frame::remote(0x7FF, false, 4).unwrap());
@@ -107,7 +107,7 @@ proptest! {
         let (n, k) = encode(seq, &frames, &mut out);
         prop_assert_eq!(k, frames.len());
         let (r, got) = decode_all(&out[..n]);
-        prop_assert_eq!(r, Ok(Header { seq, count: frames.len() as u16 }));
+        prop_assert_eq!(r.ok(), Some(Header { seq, count: frames.len() as u16 }));
         prop_assert_eq!(got, frames);
     }
 

@@ -1,0 +1,107 @@
+//! SocketCAN through the `socketcan` crate (tokio): classic and CAN FD frames, error frames, and the
+//! kernel's receive timestamp (`SO_TIMESTAMPNS`) on every frame.
+//!
+//! The socket is opened as a CAN FD socket so that both classic and FD frames arrive; error frames are
+//! subscribed to (all error classes) so bus-off and controller problems reach the service as frames of
+//! [`FrameKind::Error`]. On a kernel without CAN (`EAFNOSUPPORT`) or a missing interface, [`SocketCan::open`]
+//! fails with an error naming the interface.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use socketcan::tokio::CanFdSocket;
+use socketcan::{
+    CanAnyFrame, CanDataFrame, CanErrorFrame, CanFdFrame, CanRemoteFrame, EmbeddedFrame, ExtendedId, Frame as _,
+    Id, SocketOptions, StandardId,
+};
+
+use super::{Received, Transport};
+use crate::Error;
+use dbc::frame::{Frame, FrameKind};
+
+/// `CAN_ERR_MASK`: every error class.
+const CAN_ERR_MASK: u32 = 0x1FFF_FFFF;
+
+/// One SocketCAN interface.
+#[derive(Debug)]
+pub struct SocketCan {
+    iface: String,
+    sock: CanFdSocket,
+}
+
+impl SocketCan {
+    /// Opens `iface` (e.g. `vcan0`, `can0`) for classic and FD frames with kernel receive timestamps and
+    /// error frames enabled.
+    pub fn open(iface: &str) -> Result<Self, Error> {
+        let io = |source: std::io::Error| Error::Io { what: format!("SocketCAN interface {iface}"), source };
+        let sock = CanFdSocket::open(iface).map_err(io)?;
+        sock.set_recv_timestamp(true).map_err(io)?;
+        sock.set_error_filter_accept_all().map_err(io)?;
+        Ok(Self { iface: iface.to_owned(), sock })
+    }
+
+    /// The interface name.
+    pub fn iface(&self) -> &str {
+        &self.iface
+    }
+}
+
+fn to_ns(t: SystemTime) -> i64 {
+    match t.duration_since(UNIX_EPOCH) {
+        Ok(d) => i64::try_from(d.as_nanos()).unwrap_or(i64::MAX),
+        Err(e) => -i64::try_from(e.duration().as_nanos()).unwrap_or(i64::MAX),
+    }
+}
+
+/// A socketcan frame as the project's [`Frame`].
+pub fn from_socketcan(f: &CanAnyFrame) -> Option<Frame> {
+    match f {
+        CanAnyFrame::Normal(d) => Frame::from_parts(d.raw_id(), d.is_extended(), FrameKind::Classic, d.data(), None),
+        CanAnyFrame::Remote(r) => Frame::remote(r.raw_id(), r.is_extended(), r.dlc().min(8) as u8),
+        CanAnyFrame::Error(e) => Frame::from_parts(e.id_word() & CAN_ERR_MASK, true, FrameKind::Error, e.data(), None),
+        CanAnyFrame::Fd(d) => {
+            let kind = FrameKind::Fd { brs: d.is_brs(), esi: d.is_esi() };
+            Frame::from_parts(d.raw_id(), d.is_extended(), kind, d.data(), None)
+        }
+    }
+}
+
+/// The project's [`Frame`] as a socketcan frame.
+pub fn to_socketcan(f: &Frame) -> Option<CanAnyFrame> {
+    let id: Id = if f.extended { ExtendedId::new(f.id)?.into() } else { StandardId::new(u16::try_from(f.id).ok()?)?.into() };
+    Some(match f.kind {
+        FrameKind::Classic => CanDataFrame::new(id, f.data())?.into(),
+        FrameKind::Remote => CanRemoteFrame::new_remote(id, usize::from(f.len))?.into(),
+        FrameKind::Fd { brs, esi } => {
+            let mut fd = CanFdFrame::new(id, f.data())?;
+            fd.set_brs(brs);
+            fd.set_esi(esi);
+            fd.into()
+        }
+        FrameKind::Error => CanErrorFrame::new_error(f.id, f.data()).ok()?.into(),
+    })
+}
+
+impl Transport for SocketCan {
+    async fn recv(&mut self) -> Result<Option<Received>, Error> {
+        loop {
+            let (frame, t) = self
+                .sock
+                .read_frame_with_timestamp()
+                .await
+                .map_err(|source| Error::Io { what: format!("reading SocketCAN interface {}", self.iface), source })?;
+            // A frame the kernel delivers always converts; a None here would be a socketcan invariant broken,
+            // and dropping that one frame is the safe answer.
+            if let Some(frame) = from_socketcan(&frame) {
+                return Ok(Some(Received { t_ns: to_ns(t), frame }));
+            }
+        }
+    }
+
+    async fn send(&mut self, frame: &Frame) -> Result<(), Error> {
+        let f = to_socketcan(frame).ok_or(Error::Unsendable { bus: self.iface.clone(), id: frame.id })?;
+        self.sock
+            .write_frame(&f)
+            .await
+            .map_err(|source| Error::Io { what: format!("writing SocketCAN interface {}", self.iface), source })
+    }
+}
