@@ -76,7 +76,7 @@ async fn socketcan_sends_what_candump_records() {
         Frame::from_parts(0x42, false, FrameKind::Fd { brs: true, esi: false }, &[9; 24], None).unwrap(),
         Frame::from_parts(0x43, true, FrameKind::Fd { brs: false, esi: false }, &[7; 64], None).unwrap(),
     ];
-    let mut dump = Command::new("candump")
+    let dump = Command::new("candump")
         .args(["-L", "-n", &frames.len().to_string(), "vcan1"])
         .stdout(Stdio::piped())
         .spawn()
