@@ -1,0 +1,286 @@
+//! Decoding frames to physical values and encoding values to frames, in f64.
+//!
+//! Decode of one signal: take its raw bits through the precomputed [`crate::layout::Layout`], interpret
+//! them (unsigned, two's complement at the signal's length, or IEEE float/double per `SIG_VALTYPE_`),
+//! then `physical = raw * factor + offset`, computed exactly as cantools does it (one f64 multiply and one
+//! add, no fused multiply-add), so results are bit-identical in practice. A payload shorter than the
+//! message's DBC size is padded with zero bytes; longer payloads are cut to the DBC size (cantools'
+//! `allow_excess`). The whole decode touches no heap: the caller owns a [`DecodeBuf`].
+//!
+//! Encode is the inverse: `raw = round_half_even((physical - offset) / factor)` (Python's `round`, as
+//! cantools), with values outside `[min, max]` or outside the raw range of the bit width either rejected
+//! or clamped ([`OutOfRange`]); a signal the caller leaves out takes its `GenSigStartValue` (raw).
+
+use crate::error::Error;
+use crate::frame::{Frame, MAX_DATA, len_to_dlc, FD_LENGTHS};
+use crate::layout::sign_extend;
+use crate::model::{Database, Message, Signal, ValueKind};
+
+/// A raw signal value, before factor and offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Raw {
+    /// Unsigned integer (up to 64 bits, kept exact).
+    Unsigned(u64),
+    /// Two's complement integer (up to 64 bits, kept exact).
+    Signed(i64),
+    /// IEEE float or double.
+    Float(f64),
+}
+
+impl Raw {
+    /// As f64 (may round for integers above 2^53).
+    #[inline]
+    pub fn as_f64(self) -> f64 {
+        match self {
+            Raw::Unsigned(u) => u as f64,
+            Raw::Signed(i) => i as f64,
+            Raw::Float(f) => f,
+        }
+    }
+
+    /// As an integer key for value tables (`None` for floats).
+    #[inline]
+    pub fn as_i64(self) -> Option<i64> {
+        match self {
+            Raw::Unsigned(u) => i64::try_from(u).ok(),
+            Raw::Signed(i) => Some(i),
+            Raw::Float(_) => None,
+        }
+    }
+}
+
+/// Caller-owned space for the decoded values of one frame; reuse it across frames (no allocation once
+/// it has grown to the largest message).
+#[derive(Debug, Clone, Default)]
+pub struct DecodeBuf {
+    values: Vec<f64>,
+    raws: Vec<Raw>,
+    active: Vec<bool>,
+    /// Switch value per signal as cantools computes it: `int(physical)`.
+    mux_int: Vec<i64>,
+    n: usize,
+}
+
+impl DecodeBuf {
+    /// A buffer with room for `n` signals.
+    pub fn with_capacity(n: usize) -> Self {
+        Self { values: vec![0.0; n], raws: vec![Raw::Unsigned(0); n], active: vec![false; n], mux_int: vec![0; n], n: 0 }
+    }
+
+    fn reset(&mut self, n: usize) {
+        if self.values.len() < n {
+            self.values.resize(n, 0.0);
+            self.raws.resize(n, Raw::Unsigned(0));
+            self.active.resize(n, false);
+            self.mux_int.resize(n, 0);
+        }
+        self.active[..n].fill(false);
+        self.n = n;
+    }
+
+    /// Physical value of signal `i` if it was present in the last decoded frame.
+    #[inline]
+    pub fn value(&self, i: usize) -> Option<f64> {
+        if i < self.n && self.active[i] { Some(self.values[i]) } else { None }
+    }
+
+    /// Raw value of signal `i` if present.
+    #[inline]
+    pub fn raw(&self, i: usize) -> Option<Raw> {
+        if i < self.n && self.active[i] { Some(self.raws[i]) } else { None }
+    }
+
+    /// `(signal index, physical value)` of every signal present, in signal order.
+    pub fn iter(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.active[..self.n].iter().enumerate().filter(|(_, a)| **a).map(|(i, _)| (i, self.values[i]))
+    }
+}
+
+#[inline]
+fn raw_of(s: &Signal, data: &[u8]) -> Raw {
+    let bits = s.layout.extract(data);
+    match s.kind {
+        ValueKind::Integer if s.signed => Raw::Signed(sign_extend(bits, s.length)),
+        ValueKind::Integer => Raw::Unsigned(bits),
+        ValueKind::Float32 => Raw::Float(f64::from(f32::from_bits(bits as u32))),
+        ValueKind::Float64 => Raw::Float(f64::from_bits(bits)),
+    }
+}
+
+impl Message {
+    /// Decodes a payload into `buf` (see the module docs for padding and multiplexing).
+    pub fn decode_into(&self, data: &[u8], buf: &mut DecodeBuf) -> Result<(), Error> {
+        let mut pad = [0u8; MAX_DATA];
+        let k = data.len().min(self.size).min(MAX_DATA);
+        pad[..k].copy_from_slice(&data[..k]);
+        buf.reset(self.signals.len());
+        for &i in &self.decode_order {
+            let s = &self.signals[i];
+            if let Some(c) = &s.mux {
+                if !(buf.active[c.multiplexer] && c.matches(buf.mux_int[c.multiplexer])) {
+                    continue;
+                }
+            }
+            let raw = raw_of(s, &pad);
+            let phys = raw.as_f64() * s.factor + s.offset;
+            buf.raws[i] = raw;
+            buf.values[i] = phys;
+            buf.active[i] = true;
+            if s.is_multiplexer {
+                let v = phys as i64;
+                buf.mux_int[i] = v;
+                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i) {
+                    if !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
+                        return Err(Error::Decode {
+                            message: self.name.clone(),
+                            id: self.id,
+                            reason: format!("multiplexer {} = {v} selects no signal", s.name),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What to do with a value outside the signal's `[min, max]` or its raw range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OutOfRange {
+    /// Refuse to encode (the default).
+    #[default]
+    Error,
+    /// Clamp to the nearest valid value.
+    Clamp,
+}
+
+/// Encoding options.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EncodeOptions {
+    /// Out-of-range policy.
+    pub out_of_range: OutOfRange,
+}
+
+fn raw_limits(s: &Signal) -> (f64, f64) {
+    let len = i32::from(s.length);
+    if s.signed { (-(2f64.powi(len - 1)), 2f64.powi(len - 1) - 1.0) } else { (0.0, 2f64.powi(len) - 1.0) }
+}
+
+impl Signal {
+    /// The payload bits for physical value `phys` (see the module docs); `message` names errors.
+    pub fn encode_bits(&self, phys: f64, message: &str, opts: EncodeOptions) -> Result<u64, Error> {
+        let err = |reason: String| Error::Encode { message: message.to_string(), signal: self.name.clone(), reason };
+        if phys.is_nan() && self.kind == ValueKind::Integer {
+            return Err(err("value is NaN".into()));
+        }
+        let mut phys = phys;
+        let lo = self.min.unwrap_or(f64::NEG_INFINITY);
+        let hi = self.max.unwrap_or(f64::INFINITY);
+        if phys < lo || phys > hi {
+            match opts.out_of_range {
+                OutOfRange::Error => return Err(err(format!("{phys} is outside [{lo}, {hi}]"))),
+                OutOfRange::Clamp => phys = phys.clamp(lo, hi),
+            }
+        }
+        let scaled = (phys - self.offset) / self.factor;
+        match self.kind {
+            ValueKind::Float32 => Ok(u64::from((scaled as f32).to_bits())),
+            ValueKind::Float64 => Ok(scaled.to_bits()),
+            ValueKind::Integer => {
+                let mut r = scaled.round_ties_even();
+                let (rlo, rhi) = raw_limits(self);
+                if !(r >= rlo && r <= rhi) {
+                    match opts.out_of_range {
+                        OutOfRange::Error => {
+                            return Err(err(format!(
+                                "{phys} gives raw {r}, outside the {}-bit {} range",
+                                self.length,
+                                if self.signed { "signed" } else { "unsigned" }
+                            )));
+                        }
+                        OutOfRange::Clamp => r = r.clamp(rlo, rhi),
+                    }
+                }
+                let bits = if self.signed { (r as i64) as u64 } else { r as u64 };
+                Ok(if self.length >= 64 { bits } else { bits & ((1u64 << self.length) - 1) })
+            }
+        }
+    }
+
+    /// Physical value of a raw value (the decode formula).
+    pub fn physical(&self, raw: Raw) -> f64 {
+        raw.as_f64() * self.factor + self.offset
+    }
+}
+
+impl Message {
+    /// Encodes one value per signal (`values[i]` for `signals[i]`, `None` = use `GenSigStartValue`).
+    ///
+    /// Multiplexed signals are written only when their switch selects them; a missing value for a
+    /// written signal without a start value is an error.
+    pub fn encode(&self, values: &[Option<f64>], opts: EncodeOptions) -> Result<Frame, Error> {
+        let mut data = [0u8; MAX_DATA];
+        let n = self.signals.len();
+        let mut active = [false; 256];
+        let mut mux_int = [0i64; 256];
+        if n > active.len() {
+            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: "more than 256 signals".into() });
+        }
+        for &i in &self.decode_order {
+            let s = &self.signals[i];
+            if let Some(c) = &s.mux {
+                if !(active[c.multiplexer] && c.matches(mux_int[c.multiplexer])) {
+                    continue;
+                }
+            }
+            let phys = match values.get(i).copied().flatten() {
+                Some(v) => v,
+                None => match s.start_value_raw {
+                    Some(r) => r * s.factor + s.offset,
+                    None => {
+                        return Err(Error::Encode {
+                            message: self.name.clone(),
+                            signal: s.name.clone(),
+                            reason: "no value given and no GenSigStartValue".into(),
+                        });
+                    }
+                },
+            };
+            let bits = s.encode_bits(phys, &self.name, opts)?;
+            s.layout.insert(&mut data, bits);
+            active[i] = true;
+            if s.is_multiplexer {
+                mux_int[i] = s.physical(raw_of(s, &data)) as i64;
+            }
+        }
+        let fd = self.is_fd || self.size > 8;
+        let len = if fd { len_to_dlc(self.size).map_or(self.size, |d| FD_LENGTHS[d as usize]) } else { self.size };
+        Frame::new(self.id, self.extended, &data[..len], fd).ok_or_else(|| Error::Encode {
+            message: self.name.clone(),
+            signal: String::new(),
+            reason: format!("cannot build a frame of {len} bytes with id 0x{:X}", self.id),
+        })
+    }
+
+    /// Encodes `name = value` pairs; unnamed signals take their start values.
+    pub fn encode_named(&self, pairs: &[(&str, f64)], opts: EncodeOptions) -> Result<Frame, Error> {
+        let mut values = vec![None; self.signals.len()];
+        for (name, v) in pairs {
+            let i = self
+                .signal_index(name)
+                .ok_or_else(|| Error::UnknownSignal { message: self.name.clone(), signal: (*name).to_string() })?;
+            values[i] = Some(*v);
+        }
+        self.encode(&values, opts)
+    }
+}
+
+impl Database {
+    /// Decodes a frame if the database defines its id: `None` for unknown ids, else the message index
+    /// (values in `buf`) or the decode error.
+    #[inline]
+    pub fn decode(&self, frame: &Frame, buf: &mut DecodeBuf) -> Option<Result<usize, Error>> {
+        let idx = self.lookup(frame.id, frame.extended)?;
+        Some(self.messages[idx].decode_into(frame.data(), buf).map(|()| idx))
+    }
+}

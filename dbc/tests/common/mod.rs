@@ -1,0 +1,25 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// `../shared` next to the workspace root, or `None` (after a loud SKIPPED message) when absent.
+pub fn shared(what: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!("SKIPPED: {what}: ../shared not found (looked at {})", p.display());
+        None
+    }
+}
+
+/// The six opendbc files under shared/dbc/opendbc.
+pub const OPENDBC: [&str; 6] = [
+    "ford_lincoln_base_pt.dbc",
+    "gm_global_a_powertrain.dbc",
+    "honda_common.dbc",
+    "hyundai_can.dbc",
+    "toyota_2017.dbc",
+    "vw_mqb.dbc",
+];
