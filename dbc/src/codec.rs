@@ -12,7 +12,7 @@
 //! or clamped ([`OutOfRange`]); a signal the caller leaves out takes its `GenSigStartValue` (raw).
 
 use crate::error::Error;
-use crate::frame::{Frame, MAX_DATA, len_to_dlc, FD_LENGTHS};
+use crate::frame::{FD_LENGTHS, Frame, FrameKind, MAX_DATA, len_to_dlc};
 use crate::layout::sign_extend;
 use crate::model::{Database, Message, Signal, ValueKind};
 
@@ -276,10 +276,13 @@ impl Message {
 }
 
 impl Database {
-    /// Decodes a frame if the database defines its id: `None` for unknown ids, else the message index
-    /// (values in `buf`) or the decode error.
+    /// Decodes a frame if the database defines its id: `None` for unknown ids and for remote and error
+    /// frames, else the message index (values in `buf`) or the decode error.
     #[inline]
     pub fn decode(&self, frame: &Frame, buf: &mut DecodeBuf) -> Option<Result<usize, Error>> {
+        if matches!(frame.kind, FrameKind::Remote | FrameKind::Error) {
+            return None;
+        }
         let idx = self.lookup(frame.id, frame.extended)?;
         Some(self.messages[idx].decode_into(frame.data(), buf).map(|()| idx))
     }
