@@ -154,11 +154,23 @@ pub enum OutOfRange {
     Clamp,
 }
 
+/// What to do with a signal the caller gives no value for and the DBC gives no `GenSigStartValue`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Missing {
+    /// Refuse to encode (the default, as cantools).
+    #[default]
+    Error,
+    /// Send raw 0.
+    RawZero,
+}
+
 /// Encoding options.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct EncodeOptions {
     /// Out-of-range policy.
     pub out_of_range: OutOfRange,
+    /// Missing-value policy.
+    pub missing: Missing,
 }
 
 fn raw_limits(s: &Signal) -> (f64, f64) {
@@ -233,20 +245,18 @@ impl Message {
                     continue;
                 }
             }
-            let phys = match values.get(i).copied().flatten() {
-                Some(v) => v,
-                None => match s.start_value_raw {
-                    Some(r) => r * s.factor + s.offset,
-                    None => {
-                        return Err(Error::Encode {
-                            message: self.name.clone(),
-                            signal: s.name.clone(),
-                            reason: "no value given and no GenSigStartValue".into(),
-                        });
-                    }
-                },
+            let bits = match (values.get(i).copied().flatten(), s.start_value_raw) {
+                (Some(v), _) => s.encode_bits(v, &self.name, opts)?,
+                (None, Some(r)) => s.encode_bits(r * s.factor + s.offset, &self.name, opts)?,
+                (None, None) if opts.missing == Missing::RawZero => 0,
+                (None, None) => {
+                    return Err(Error::Encode {
+                        message: self.name.clone(),
+                        signal: s.name.clone(),
+                        reason: "no value given and no GenSigStartValue".into(),
+                    });
+                }
             };
-            let bits = s.encode_bits(phys, &self.name, opts)?;
             s.layout.insert(&mut data, bits);
             active[i] = true;
             if s.is_multiplexer {

@@ -18,7 +18,7 @@ pub mod layout;
 pub mod load;
 pub mod model;
 
-pub use codec::{DecodeBuf, EncodeOptions, OutOfRange, Raw};
+pub use codec::{DecodeBuf, EncodeOptions, Missing, OutOfRange, Raw};
 pub use error::Error;
 pub use frame::{Frame, FrameKind};
 pub use load::{load_bytes, load_file, load_str};
