@@ -134,6 +134,12 @@ impl Message {
         self.signals.iter().position(|s| s.name == name)
     }
 
+    /// For a multiplexer switch signal: the values that select something (a decode with any other value
+    /// fails, as in cantools); `None` when it has no children and no value table.
+    pub fn multiplexer_values(&self, switch: usize) -> Option<&[(u64, u64)]> {
+        self.mux_valid.iter().find(|(s, _)| *s == switch).map(|(_, r)| r.as_slice())
+    }
+
     /// Whether any signal is multiplexed.
     pub fn is_multiplexed(&self) -> bool {
         self.signals.iter().any(|s| s.mux.is_some())
