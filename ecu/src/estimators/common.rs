@@ -130,6 +130,14 @@ impl PlanarTrack {
         self.pos_ned_m.y += speed_mps * s * dt;
         self.pos_var += (speed_var + speed_mps * speed_mps * self.heading_var) * dt * dt;
     }
+    /// GNSS velocity projected on the track heading, m/s: the along-track speed measurement of the 1-D
+    /// filters. Unlike the magnitude |v_NE| (Rayleigh-biased: ~1.25 sigma when still) it is zero-mean when
+    /// the vehicle stands, whatever the heading; while moving the heading follows the GNSS course.
+    pub fn along_track_mps(&self, obs: &GnssObs) -> f64 {
+        let (s, c) = self.heading_rad.sin_cos();
+        obs.vel_ned_mps.x * c + obs.vel_ned_mps.y * s
+    }
+
     /// GNSS reset of position (and heading when fast enough).
     pub fn gnss(&mut self, obs: &GnssObs, pos_var: f64) {
         self.pos_ned_m = obs.pos_ned_m;

@@ -11,7 +11,7 @@
 //! Phi = I + F T + F^2 T^2 / 2 (exact: F is nilpotent of order 3)
 //! Q = q_a [[T^3/3, T^2/2], [T^2/2, T]] on (s, v)  +  diag(q_b T, q_k T) on (b, k)
 //! ```
-//! Measurement `z = [S_GPS - s, v_GPS - v]` (Eq. 5.3 distance, GNSS speed), `H = [I_2 0]`, Joseph update
+//! Measurement `z = [S_GPS - s, v_GPS - v]` (Eq. 5.3 distance, GNSS velocity along the track heading), `H = [I_2 0]`, Joseph update
 //! exactly as filterpy's `KalmanFilter.update`, then feedback `nominal += dx`, `dx = 0`.
 
 use super::adaptive::{AdaptiveConfig, InnovationWindow};
@@ -242,11 +242,11 @@ impl Ekf {
     fn gnss_update(&mut self, obs: &GnssObs) -> std::result::Result<(), Rejection> {
         if !self.initialised || obs.dt_since_prev_s > self.common.gnss_outage_s {
             self.s_gnss = self.nominal[DIST];
-        } else {
-            self.s_gnss += obs.dist_increment_m;
+        } else if obs.speed_mps() >= self.common.gnss_still_speed_mps {
+            self.s_gnss += obs.dist_increment_m; // Eq. 5.3; a still fix adds nothing (see lkf module doc)
         }
         let sv = obs.speed_acc_mps.unwrap_or(self.cfg.gnss_speed_std_mps);
-        self.update_measurement(Vector2::new(self.s_gnss, obs.speed_mps()), [self.cfg.gnss_dist_std_m.powi(2), sv * sv], obs.dt_since_prev_s)?;
+        self.update_measurement(Vector2::new(self.s_gnss, self.track.along_track_mps(obs)), [self.cfg.gnss_dist_std_m.powi(2), sv * sv], obs.dt_since_prev_s)?;
         self.initialised = true;
         self.last_update_ns = Some(obs.t_ns);
         Ok(())

@@ -13,7 +13,9 @@
 //! ```
 //! with `q_a` the accelerometer white-noise PSD and `q_b` the bias random-walk PSD. Measurement at each
 //! GNSS fix `z = [S_GPS, v_GPS]`: the GNSS distance of Eq. 5.3 (sum of ECEF distances between fixes) and the
-//! GNSS ground speed. After an outage (no fix for more than `common.gnss_outage_s`), `S_GPS` is re-anchored
+//! GNSS velocity projected on the track heading ([`PlanarTrack::along_track_mps`]). A fix whose GNSS speed is below `common.gnss_still_speed_mps` adds nothing to
+//! `S_GPS` (when still, the ECEF displacement between fixes is position noise only, and summing its
+//! magnitude is a bias that grows ~ sigma_pos per second); the IKF replaces this test by Eq. 5.4. After an outage (no fix for more than `common.gnss_outage_s`), `S_GPS` is re-anchored
 //! to the filter distance (a chord across the outage would cut corners).
 
 use super::common::{GnssFrontEnd, GnssObs, PlanarTrack, joseph_update, mode_for, symmetrise};
@@ -176,7 +178,7 @@ pub struct Lkf {
     a_lp: f64,
     a_ref: f64,
     t_d_ns: Option<i64>,
-    // IKF: mean |a| over the current GNSS interval, and the last three interval means (Eq. 5.4)
+    // IKF: sum of a over the current GNSS interval, and |mean a| of the last three intervals (Eq. 5.4)
     abs_a_sum: f64,
     abs_a_n: u32,
     abs_a_hist: [f64; 3],
@@ -261,7 +263,7 @@ impl Lkf {
             self.t_d_ns = Some(self.now_ns);
             self.a_ref = self.a_lp;
         }
-        self.abs_a_sum += (f_x - self.x[BIAS]).abs();
+        self.abs_a_sum += f_x - self.x[BIAS];
         self.abs_a_n += 1;
     }
 
@@ -273,8 +275,9 @@ impl Lkf {
     }
 
     /// Eq. 5.4: add the GNSS increment only if the estimated acceleration exceeded gamma at the last three
-    /// GNSS epochs. "a_x at epoch t_j" is taken as the mean |f_x - b| over the IMU samples of the interval
-    /// ending at t_j (a single IMU sample would be dominated by its white noise). Mixed cases (some above,
+    /// GNSS epochs. "a_x at epoch t_j", the *estimated* acceleration, is taken as |mean(f_x - b)| over the
+    /// IMU samples of the GNSS interval ending at t_j (a single IMU sample would be dominated by its white
+    /// noise; the interval mean is the acceleration estimate at the GNSS rate). Mixed cases (some above,
     /// some below) are undefined in the thesis; here they count as moving (the increment is added).
     fn ikf_moving(&self, gamma: f64) -> bool {
         if self.abs_a_hist_n < 3 {
@@ -288,18 +291,18 @@ impl Lkf {
         // IKF history: close the current interval
         if self.abs_a_n > 0 {
             self.abs_a_hist.rotate_left(1);
-            self.abs_a_hist[2] = self.abs_a_sum / self.abs_a_n as f64;
+            self.abs_a_hist[2] = (self.abs_a_sum / self.abs_a_n as f64).abs();
             self.abs_a_hist_n = (self.abs_a_hist_n + 1).min(3);
         }
         self.abs_a_sum = 0.0;
         self.abs_a_n = 0;
-        let mut z_v = obs.speed_mps();
+        let mut z_v = self.track.along_track_mps(obs);
         if !self.initialised || obs.dt_since_prev_s > self.common.gnss_outage_s {
             self.s_gnss = self.x[DIST];
         } else {
             let moving = match self.variant {
                 Variant::Ikf(c) => self.ikf_moving(c.gamma_mps2),
-                _ => true,
+                _ => obs.speed_mps() >= self.common.gnss_still_speed_mps,
             };
             if moving {
                 self.s_gnss += obs.dist_increment_m; // Eq. 5.3

@@ -100,13 +100,15 @@ pub struct CommonConfig {
     pub course_min_speed_mps: f64,
     /// Initial heading if known (else from the GNSS course), rad clockwise from north.
     pub initial_heading_rad: Option<f64>,
+    /// GNSS speed below which a fix adds nothing to the Eq. 5.3 distance (LKF, KGCA, EKF, AEKF), m/s.
+    pub gnss_still_speed_mps: f64,
     /// Yaw gyro white noise used by the 1-D filters' heading track, rad/s/sqrt(Hz).
     pub gyro_noise_radps_per_sqrt_hz: f64,
 }
 
 impl Default for CommonConfig {
     fn default() -> Self {
-        Self { max_imu_gap_s: 0.5, gnss_outage_s: 1.5, course_min_speed_mps: 3.0, initial_heading_rad: None, gyro_noise_radps_per_sqrt_hz: 0.002 }
+        Self { max_imu_gap_s: 0.5, gnss_outage_s: 1.5, course_min_speed_mps: 3.0, initial_heading_rad: None, gnss_still_speed_mps: 0.5, gyro_noise_radps_per_sqrt_hz: 0.002 }
     }
 }
 
@@ -115,6 +117,7 @@ impl CommonConfig {
     pub fn validate(&self) -> Result<()> {
         ensure(self.max_imu_gap_s > 0.0 && self.max_imu_gap_s <= 60.0, "common.max_imu_gap_s", "must be in (0, 60]")?;
         ensure(self.gnss_outage_s > 0.0, "common.gnss_outage_s", "must be > 0")?;
+        ensure(self.gnss_still_speed_mps >= 0.0, "common.gnss_still_speed_mps", "must be >= 0")?;
         ensure(self.course_min_speed_mps >= 0.0, "common.course_min_speed_mps", "must be >= 0")?;
         ensure(self.initial_heading_rad.is_none_or(f64::is_finite), "common.initial_heading_rad", "must be finite")?;
         ensure(self.gyro_noise_radps_per_sqrt_hz >= 0.0, "common.gyro_noise_radps_per_sqrt_hz", "must be >= 0")
@@ -181,5 +184,5 @@ pub fn build(kind: EstimatorKind, cfg: &EstimatorConfig) -> Result<Box<dyn Estim
         )),
         EstimatorKind::DrHold => Box::new(dr_hold::DrHold::new(cfg.dr_hold, c)),
     };
-    Ok(if cfg.prestage == PreStageConfig::None { inner } else { Box::new(PreStaged::new(inner, cfg.prestage)) })
+    Ok(if cfg.prestage == PreStageConfig::None { inner } else { Box::new(PreStaged::new(inner, &cfg.prestage)?) })
 }

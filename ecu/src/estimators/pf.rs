@@ -30,11 +30,19 @@ pub struct PfConfig {
     pub seed: u64,
     /// Resample when N_eff < threshold * N.
     pub resample_threshold: f64,
+    /// Roughening constant K (Gordon, Salmond & Smith 1993): after each resampling every state gets
+    /// Gaussian jitter of std `K * (max - min) * N^(-1/9)` over the particles, against sample
+    /// impoverishment. 0 = the pure bootstrap filter (which, like the thesis's, collapses).
+    pub roughening: f64,
+    /// Factor on the GNSS velocity variance in the likelihood (>= 1; 1 = the exact likelihood). With a
+    /// finite particle cloud a likelihood much narrower than the cloud's spacing collapses the weights
+    /// onto a few particles; inflating it is the usual remedy.
+    pub likelihood_inflation: f64,
 }
 
 impl Default for PfConfig {
     fn default() -> Self {
-        Self { particles: 1000, seed: 0x5EED_2014, resample_threshold: 0.5 }
+        Self { particles: 1000, seed: 0x5EED_2014, resample_threshold: 0.5, roughening: 0.05, likelihood_inflation: 16.0 }
     }
 }
 
@@ -42,7 +50,9 @@ impl PfConfig {
     /// Validate.
     pub fn validate(&self) -> Result<()> {
         ensure((10..=100_000).contains(&self.particles), "pf.particles", "must be in 10..=100000")?;
-        ensure(self.resample_threshold > 0.0 && self.resample_threshold <= 1.0, "pf.resample_threshold", "must be in (0, 1]")
+        ensure(self.resample_threshold > 0.0 && self.resample_threshold <= 1.0, "pf.resample_threshold", "must be in (0, 1]")?;
+        ensure((0.0..=1.0).contains(&self.roughening), "pf.roughening", "must be in [0, 1]")?;
+        ensure((1.0..=1e4).contains(&self.likelihood_inflation), "pf.likelihood_inflation", "must be in [1, 1e4]")
     }
 }
 
@@ -114,6 +124,21 @@ impl Pf {
         self.w.fill(step);
         self.logw.fill(0.0);
         self.resamples += 1;
+        if self.cfg.roughening > 0.0 {
+            let scale = self.cfg.roughening * (n as f64).powf(-1.0 / NX as f64);
+            let mut lo = X9::repeat(f64::INFINITY);
+            let mut hi = X9::repeat(f64::NEG_INFINITY);
+            for p in &self.particles {
+                lo = lo.inf(p);
+                hi = hi.sup(p);
+            }
+            let sd = (hi - lo) * scale;
+            for k in 0..n {
+                for i in 0..NX {
+                    self.particles[k][i] += sd[i] * self.rng.normal();
+                }
+            }
+        }
     }
 }
 
@@ -132,7 +157,7 @@ impl PlanarCore for Pf {
     }
 
     fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), ()> {
-        let (r0, r1) = (r[(0, 0)], r[(1, 1)]);
+        let (r0, r1) = (r[(0, 0)] * self.cfg.likelihood_inflation, r[(1, 1)] * self.cfg.likelihood_inflation);
         let mut max = f64::NEG_INFINITY;
         for k in 0..self.particles.len() {
             let h = planar_model::measure(&self.model, &self.particles[k]);
