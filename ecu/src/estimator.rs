@@ -12,7 +12,9 @@
 //!    (Different streams may interleave freely; a GNSS sample is applied at the filter's current time.)
 //! 5. [`Rejection::TimeGap`]: an IMU sample more than `max_imu_gap_s` after the previous IMU sample. The
 //!    sample is *not* integrated (integrating one huge step would be wrong), but it re-anchors the IMU
-//!    clock: the estimator inflates its covariance by the process noise over the gap, forgets the previous
+//!    clock: the estimator inflates its covariance by the process noise over the gap plus an assumed
+//!    unknown acceleration and yaw rate (`common.gap_accel_std_mps2`, `common.gap_yaw_rate_std_radps`)
+//!    times the gap, forgets the previous
 //!    IMU sample (so the trapezoid of Eq. 5.13-5.15 restarts), and the next IMU sample propagates normally.
 //! 6. [`Rejection::NoFix`] (by the estimators): GNSS with fix `None`: treated as outage.
 //! 7. [`Rejection::NumericalFailure`] (by the estimators): a Cholesky/inversion that failed even after

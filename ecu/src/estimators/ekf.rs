@@ -266,7 +266,8 @@ impl Estimator for Ekf {
                 let gap = prev_imu.map_or(0.0, |p| (s.t_ns() - p) as f64 * 1e-9);
                 self.now_ns = s.t_ns();
                 let [qa, qb, qk] = self.q_density;
-                self.p[(VEL, VEL)] += qa * gap;
+                self.p[(VEL, VEL)] += qa * gap + (self.common.gap_accel_std_mps2 * gap).powi(2);
+                self.track.heading_var += (self.common.gap_yaw_rate_std_radps * gap).powi(2);
                 self.p[(DIST, DIST)] += self.p[(VEL, VEL)] * gap * gap;
                 self.p[(BIAS, BIAS)] += qb * gap;
                 self.p[(SCALE, SCALE)] += qk * gap;

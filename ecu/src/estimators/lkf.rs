@@ -353,7 +353,8 @@ impl Lkf {
     fn on_gap(&mut self, gap_s: f64) {
         let qa = self.cfg.accel_noise_mps2_per_sqrt_hz.powi(2);
         let qb = self.cfg.accel_bias_rw_mps3_per_sqrt_hz.powi(2);
-        self.p[(VEL, VEL)] += qa * gap_s;
+        self.p[(VEL, VEL)] += qa * gap_s + (self.common.gap_accel_std_mps2 * gap_s).powi(2);
+        self.track.heading_var += (self.common.gap_yaw_rate_std_radps * gap_s).powi(2);
         self.p[(DIST, DIST)] += qa * gap_s.powi(3) / 3.0 + self.p[(VEL, VEL)] * gap_s * gap_s;
         self.p[(BIAS, BIAS)] += qb * gap_s;
         self.degraded = true;

@@ -100,6 +100,11 @@ pub struct CommonConfig {
     pub course_min_speed_mps: f64,
     /// Initial heading if known (else from the GNSS course), rad clockwise from north.
     pub initial_heading_rad: Option<f64>,
+    /// Assumed 1-sigma of the unknown acceleration over an IMU time gap, m/s^2: a gap adds
+    /// `(gap_accel_std_mps2 * gap)^2` to the speed variance (and its integral to distance/position).
+    pub gap_accel_std_mps2: f64,
+    /// Assumed 1-sigma of the unknown yaw rate over an IMU time gap, rad/s (heading variance grows by its square times gap^2).
+    pub gap_yaw_rate_std_radps: f64,
     /// GNSS speed below which a fix adds nothing to the Eq. 5.3 distance (LKF, KGCA, EKF, AEKF), m/s.
     pub gnss_still_speed_mps: f64,
     /// Yaw gyro white noise used by the 1-D filters' heading track, rad/s/sqrt(Hz).
@@ -108,7 +113,7 @@ pub struct CommonConfig {
 
 impl Default for CommonConfig {
     fn default() -> Self {
-        Self { max_imu_gap_s: 0.5, gnss_outage_s: 1.5, course_min_speed_mps: 3.0, initial_heading_rad: None, gnss_still_speed_mps: 0.5, gyro_noise_radps_per_sqrt_hz: 0.002 }
+        Self { max_imu_gap_s: 0.5, gnss_outage_s: 1.5, course_min_speed_mps: 3.0, initial_heading_rad: None, gnss_still_speed_mps: 0.5, gap_accel_std_mps2: 1.0, gap_yaw_rate_std_radps: 0.1, gyro_noise_radps_per_sqrt_hz: 0.002 }
     }
 }
 
@@ -117,6 +122,7 @@ impl CommonConfig {
     pub fn validate(&self) -> Result<()> {
         ensure(self.max_imu_gap_s > 0.0 && self.max_imu_gap_s <= 60.0, "common.max_imu_gap_s", "must be in (0, 60]")?;
         ensure(self.gnss_outage_s > 0.0, "common.gnss_outage_s", "must be > 0")?;
+        ensure(self.gap_accel_std_mps2 >= 0.0 && self.gap_yaw_rate_std_radps >= 0.0, "common.gap_*_std", "must be >= 0")?;
         ensure(self.gnss_still_speed_mps >= 0.0, "common.gnss_still_speed_mps", "must be >= 0")?;
         ensure(self.course_min_speed_mps >= 0.0, "common.course_min_speed_mps", "must be >= 0")?;
         ensure(self.initial_heading_rad.is_none_or(f64::is_finite), "common.initial_heading_rad", "must be finite")?;

@@ -82,6 +82,12 @@ impl<C: PlanarCore> PlanarEstimator<C> {
         &self.core
     }
 
+    fn heading_var_gap(&mut self, gap: f64) {
+        let (sp, var) = self.speed_and_var();
+        self.distance_var += var * gap * gap;
+        self.pos_var += var * gap * gap + (sp * gap).powi(2) * self.core.cov()[(PSI, PSI)];
+    }
+
     fn speed_and_var(&self) -> (f64, f64) {
         let x = self.core.mean();
         let p = self.core.cov();
@@ -105,8 +111,13 @@ impl<C: PlanarCore> Estimator for PlanarEstimator<C> {
             Ok(dt) => dt,
             Err(Rejection::TimeGap) => {
                 let gap = prev_t.map_or(0.0, |p| (s.t_ns() - p) as f64 * 1e-9);
-                let q = self.core.model().q_diag(gap.max(1e-3));
+                let mut q = self.core.model().q_diag(gap.max(1e-3));
+                let va = (self.common.gap_accel_std_mps2 * gap).powi(2);
+                q[VX] += va; // the unknown acceleration is longitudinal: a car's lateral velocity stays ~0
+
+                q[PSI] += (self.common.gap_yaw_rate_std_radps * gap).powi(2);
                 self.core.inflate(&q);
+                self.heading_var_gap(gap);
                 self.prev_imu = None;
                 self.now_ns = s.t_ns();
                 self.degraded = true;
