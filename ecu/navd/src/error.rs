@@ -3,6 +3,14 @@
 /// What can go wrong in the service's adapters, with the context needed to act on it.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
+    /// The configuration is wrong: `key` names what, `reason` says why.
+    #[error("config key {key}: {reason}")]
+    Config {
+        /// The key (a dotted path, e.g. `inputs.imu.accel.unit`).
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// An operating-system call failed.
     #[error("{what}: {source}")]
     Io {

@@ -5,7 +5,11 @@
 //! frames out) so it can be tested and fuzzed without a socket.
 
 pub mod cannelloni;
+pub mod config;
 pub mod error;
+pub mod inputs;
+pub mod pipeline;
 pub mod transport;
+pub mod units;
 
 pub use error::Error;

@@ -1,0 +1,204 @@
+//! The `[inputs]` table: which DBC message and signals feed each filter input, in which unit, with which
+//! axis and sign mapping. Nothing about a vehicle is in code: a new car is a new TOML file.
+//!
+//! ```toml
+//! [inputs.imu]
+//! bus = "sensor"
+//! accel = { message = "IMU_ACCEL", signals = ["ACCEL_X", "ACCEL_Y", "ACCEL_Z"], unit = "m/s^2" }
+//! gyro = { message = "IMU_GYRO", signals = ["GYRO_X", "GYRO_Y", "GYRO_Z"], unit = "rad/s" }
+//! to_vehicle = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]   # v_vehicle(FRD) = M v_sensor
+//!
+//! [inputs.yaw_rate]   # Toyota KINEMATICS.YAW_RATE is positive to the left: scale = -1 makes it FRD z
+//! bus = "vehicle"
+//! signal = { message = "KINEMATICS", signal = "YAW_RATE", unit = "deg/s", scale = -1.0 }
+//! ```
+
+use serde::Deserialize;
+
+/// One scalar signal: `si = value * unit_factor * scale`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SignalRef {
+    /// DBC message name.
+    pub message: String,
+    /// DBC signal name.
+    pub signal: String,
+    /// Unit of the DBC's physical value (`km/h`, `deg/s`, ...); empty for plain numbers.
+    #[serde(default)]
+    pub unit: String,
+    /// Extra factor after the unit conversion: -1 flips a sign convention.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Timeout in ms after which the input counts as stopped; default from `GenMsgCycleTime` (x 5).
+    #[serde(default)]
+    pub timeout_ms: Option<f64>,
+}
+
+/// Three signals of one message forming a vector in the sensor frame.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct VectorRef {
+    /// DBC message name.
+    pub message: String,
+    /// x, y, z signal names, in the sensor frame.
+    pub signals: [String; 3],
+    /// Unit of the DBC's physical values.
+    pub unit: String,
+    /// Extra factor after the unit conversion.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Timeout in ms; default from `GenMsgCycleTime` (x 5).
+    #[serde(default)]
+    pub timeout_ms: Option<f64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn identity() -> [[f64; 3]; 3] {
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+}
+
+fn default_pair_window_ms() -> f64 {
+    5.0
+}
+
+fn default_epoch_window_ms() -> f64 {
+    100.0
+}
+
+/// The IMU: specific force and angular rate, possibly in two messages.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ImuInput {
+    /// Bus name.
+    pub bus: String,
+    /// Specific force, sensor frame.
+    pub accel: VectorRef,
+    /// Angular rate, sensor frame.
+    pub gyro: VectorRef,
+    /// Rotation from the sensor frame to the vehicle FRD frame, rows of M with `v_vehicle = M v_sensor`.
+    #[serde(default = "identity")]
+    pub to_vehicle: [[f64; 3]; 3],
+    /// When accel and gyro come in two messages: the longest gap between the two halves of one sample.
+    #[serde(default = "default_pair_window_ms")]
+    pub pair_window_ms: f64,
+}
+
+/// Wheel speeds: four signals of one message (FL, FR, RL, RR).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WheelsInput {
+    /// Bus name.
+    pub bus: String,
+    /// Message name.
+    pub message: String,
+    /// Front-left, front-right, rear-left, rear-right signal names.
+    pub signals: [String; 4],
+    /// Unit of the physical values.
+    pub unit: String,
+    /// Extra factor after the unit conversion.
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// Timeout in ms; default from `GenMsgCycleTime` (x 5).
+    #[serde(default)]
+    pub timeout_ms: Option<f64>,
+}
+
+/// A scalar input (yaw rate, vehicle speed).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScalarInput {
+    /// Bus name.
+    pub bus: String,
+    /// The signal.
+    pub signal: SignalRef,
+}
+
+/// The magnetometer: three signals in the sensor frame.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MagInput {
+    /// Bus name.
+    pub bus: String,
+    /// The field vector, sensor frame.
+    pub field: VectorRef,
+    /// Rotation sensor -> vehicle FRD.
+    #[serde(default = "identity")]
+    pub to_vehicle: [[f64; 3]; 3],
+}
+
+/// A GNSS receiver whose epoch is spread over several messages.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GnssInput {
+    /// Bus name.
+    pub bus: String,
+    /// The message whose arrival completes an epoch (the last one the receiver sends).
+    pub trigger: String,
+    /// Parts older than this when the trigger arrives belong to an earlier epoch and are not used.
+    #[serde(default = "default_epoch_window_ms")]
+    pub epoch_window_ms: f64,
+    /// Latitude (`deg` or `rad`).
+    pub lat: SignalRef,
+    /// Longitude.
+    pub lon: SignalRef,
+    /// Ellipsoidal height.
+    pub alt: SignalRef,
+    /// North, east, down velocity, when the receiver sends it.
+    #[serde(default)]
+    pub vel_ned: Option<VectorRef>,
+    /// A flag signal: velocity valid when non-zero.
+    #[serde(default)]
+    pub vel_valid: Option<SignalRef>,
+    /// Fix type signal and the mapping of its raw values to fix types.
+    #[serde(default)]
+    pub fix: Option<FixRef>,
+    /// Horizontal accuracy (1 sigma).
+    #[serde(default)]
+    pub h_acc: Option<SignalRef>,
+    /// Number of satellites.
+    #[serde(default)]
+    pub num_sats: Option<SignalRef>,
+    /// Horizontal dilution of precision.
+    #[serde(default)]
+    pub hdop: Option<SignalRef>,
+}
+
+/// A fix-type signal: raw integer values mapped to fix types (`none`, `fix2d`, `fix3d`, `dgnss`,
+/// `rtk-float`, `rtk-fixed`); values not in the map mean no fix.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FixRef {
+    /// Message name.
+    pub message: String,
+    /// Signal name.
+    pub signal: String,
+    /// Raw value (as a string key, TOML keys are strings) to fix type.
+    pub map: std::collections::BTreeMap<String, ecu::sample::GnssFix>,
+}
+
+/// The `[inputs]` table.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Inputs {
+    /// IMU.
+    #[serde(default)]
+    pub imu: Option<ImuInput>,
+    /// Wheel speeds.
+    #[serde(default)]
+    pub wheels: Option<WheelsInput>,
+    /// Vehicle speed.
+    #[serde(default)]
+    pub vehicle_speed: Option<ScalarInput>,
+    /// Vehicle yaw rate, FRD z (positive clockwise seen from above).
+    #[serde(default)]
+    pub yaw_rate: Option<ScalarInput>,
+    /// GNSS.
+    #[serde(default)]
+    pub gnss: Option<GnssInput>,
+    /// Magnetometer.
+    #[serde(default)]
+    pub mag: Option<MagInput>,
+}

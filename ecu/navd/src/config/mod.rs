@@ -1,0 +1,126 @@
+//! The service's configuration: one TOML file, read and validated once at start-up. Unknown keys and
+//! impossible values are errors that name the key (`inputs.imu.accel.unit`, `bus[1].dbc[0]`, ...).
+
+pub mod inputs;
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::Error;
+
+/// Where a bus's frames come from.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum TransportConfig {
+    /// A SocketCAN interface (`can0`, `vcan0`).
+    Socketcan {
+        /// Interface name.
+        iface: String,
+    },
+    /// The interface of a candump log that carries this bus's frames (for `navd replay`).
+    Replay {
+        /// The log's interface name for this bus (`can0`, `can1`, ...).
+        log_iface: String,
+    },
+}
+
+/// One `[[bus]]`.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BusConfig {
+    /// Name the inputs refer to.
+    pub name: String,
+    /// DBC files, merged in order; relative paths are relative to the configuration file.
+    pub dbc: Vec<PathBuf>,
+    /// Transport.
+    pub transport: TransportConfig,
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Buses.
+    pub bus: Vec<BusConfig>,
+    /// Filter inputs.
+    #[serde(default)]
+    pub inputs: inputs::Inputs,
+    /// Which estimator runs.
+    #[serde(default = "default_kind")]
+    pub estimator: ecu::estimators::EstimatorKind,
+    /// Its settings (every key optional; defaults are the thesis's).
+    #[serde(default)]
+    pub filter: ecu::estimators::EstimatorConfig,
+}
+
+fn default_kind() -> ecu::estimators::EstimatorKind {
+    ecu::estimators::EstimatorKind::Ukf
+}
+
+impl Config {
+    /// Parses and validates `text`; `base` resolves relative DBC paths.
+    pub fn from_toml(text: &str, base: &Path) -> Result<Self, Error> {
+        let mut cfg: Config = toml::from_str(text).map_err(|e| Error::Config {
+            key: e.span().map(|s| format!("at byte {}", s.start)).unwrap_or_default(),
+            reason: e.message().to_owned(),
+        })?;
+        for b in &mut cfg.bus {
+            for p in &mut b.dbc {
+                if p.is_relative() {
+                    *p = base.join(&*p);
+                }
+            }
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a configuration file.
+    pub fn load(path: &Path) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { what: format!("config {}", path.display()), source })?;
+        Self::from_toml(&text, path.parent().unwrap_or(Path::new(".")))
+            .map_err(|e| match e {
+                Error::Config { key, reason } => Error::Config { key: format!("{}: {key}", path.display()), reason },
+                other => other,
+            })
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let err = |key: String, reason: &str| Error::Config { key, reason: reason.to_owned() };
+        if self.bus.is_empty() {
+            return Err(err("bus".into(), "at least one [[bus]] is needed"));
+        }
+        for (i, b) in self.bus.iter().enumerate() {
+            if b.name.is_empty() {
+                return Err(err(format!("bus[{i}].name"), "must not be empty"));
+            }
+            if self.bus[..i].iter().any(|o| o.name == b.name) {
+                return Err(err(format!("bus[{i}].name"), "is used by an earlier bus"));
+            }
+            if b.dbc.is_empty() {
+                return Err(err(format!("bus[{i}].dbc"), "names no DBC file"));
+            }
+        }
+        self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
+    }
+
+    /// Loads each bus's DBC files (merged in order). Errors name the bus and file.
+    pub fn load_databases(&self) -> Result<Vec<dbc::model::Database>, Error> {
+        self.bus
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                let mut db: Option<dbc::model::Database> = None;
+                for (j, p) in b.dbc.iter().enumerate() {
+                    let d = dbc::load::load_file(p).map_err(|e| Error::Config { key: format!("bus[{i}].dbc[{j}]"), reason: e.to_string() })?;
+                    match &mut db {
+                        None => db = Some(d),
+                        Some(acc) => acc.merge(d),
+                    }
+                }
+                db.ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc"), reason: "names no DBC file".into() })
+            })
+            .collect()
+    }
+}

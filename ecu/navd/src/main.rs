@@ -1,0 +1,205 @@
+//! `navd`: the navigation ECU service.
+//!
+//! - `navd replay` replays a candump log through the same pipeline the service runs (codec -> samples ->
+//!   estimator -> estimates) as fast as possible on the log's own clock and prints a summary; with no
+//!   arguments it replays the project's embedded demo drive.
+//! - `navd check-config --config FILE` loads and validates a configuration and its DBC files.
+
+use std::io::BufRead;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use dbc::candump::Reader;
+use ecu::estimate::Estimate;
+use ecu::estimator::Rejection;
+use navd::config::{Config, TransportConfig};
+use navd::pipeline::{Pipeline, SAMPLE_NAMES};
+
+const DEMO_CONFIG: &str = include_str!("../config/demo.toml");
+const DEMO_DBC: &str = include_str!("../../../dbc/data/navecu_sensors.dbc");
+const DEMO_LOG: &str = include_str!("../../../dbc/data/demo_drive.log");
+
+#[derive(Parser, Debug)]
+#[command(name = "navd", version, about = "Navigation ECU service: IMU + wheels + GNSS + magnetometer from CAN")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Replay a candump -L log through the pipeline and print a summary (no arguments: the embedded demo).
+    Replay {
+        /// The candump -L log (default: the embedded demo drive).
+        #[arg(long)]
+        drive: Option<PathBuf>,
+        /// The configuration (default: the embedded demo configuration).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override the configured estimator (lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold).
+        #[arg(long)]
+        estimator: Option<String>,
+        /// Estimate output rate, Hz.
+        #[arg(long, default_value_t = 10.0)]
+        output_hz: f64,
+        /// Write every emitted estimate as CSV here.
+        #[arg(long)]
+        estimates_csv: Option<PathBuf>,
+    },
+    /// Load and validate a configuration and its DBC files.
+    CheckConfig {
+        /// The configuration file.
+        #[arg(long)]
+        config: PathBuf,
+    },
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().cmd {
+        Cmd::CheckConfig { config } => {
+            let cfg = Config::load(&config)?;
+            let dbs = cfg.load_databases()?;
+            Pipeline::with_databases(&cfg, dbs, 10.0)?;
+            println!("{}: ok ({} buses, estimator {:?})", config.display(), cfg.bus.len(), cfg.estimator);
+            Ok(())
+        }
+        Cmd::Replay { drive, config, estimator, output_hz, estimates_csv } => {
+            let (mut cfg, dbs) = match &config {
+                Some(p) => {
+                    let cfg = Config::load(p)?;
+                    let dbs = cfg.load_databases()?;
+                    (cfg, dbs)
+                }
+                None => {
+                    let cfg = Config::from_toml(DEMO_CONFIG, std::path::Path::new("."))?;
+                    let db = dbc::load::load_str(DEMO_DBC, "navecu_sensors.dbc (embedded)")?;
+                    (cfg, vec![db])
+                }
+            };
+            if let Some(name) = estimator {
+                cfg.estimator = toml::Value::String(name.clone())
+                    .try_into()
+                    .with_context(|| format!("unknown estimator {name:?}"))?;
+            }
+            let reader: Box<dyn BufRead> = match &drive {
+                Some(p) => Box::new(std::io::BufReader::new(
+                    std::fs::File::open(p).with_context(|| format!("opening {}", p.display()))?,
+                )),
+                None => Box::new(DEMO_LOG.as_bytes()),
+            };
+            let name = drive.as_ref().map_or("embedded demo drive".to_owned(), |p| p.display().to_string());
+            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv)
+        }
+    }
+}
+
+fn replay(
+    cfg: &Config,
+    dbs: Vec<dbc::model::Database>,
+    input: Box<dyn BufRead>,
+    name: &str,
+    output_hz: f64,
+    csv: Option<PathBuf>,
+) -> Result<()> {
+    let ifaces: Vec<Option<String>> = cfg
+        .bus
+        .iter()
+        .map(|b| match &b.transport {
+            TransportConfig::Replay { log_iface } => Some(log_iface.clone()),
+            TransportConfig::Socketcan { .. } => None,
+        })
+        .collect();
+    if ifaces.iter().all(Option::is_none) {
+        bail!("no bus has a replay transport (transport = {{ kind = \"replay\", log_iface = \"can0\" }})");
+    }
+    let mut pipe = Pipeline::with_databases(cfg, dbs, output_hz)?;
+    let mut reader = Reader::new(input, name).skip_bad_lines(true);
+    let mut csv_out = match &csv {
+        Some(p) => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?);
+            use std::io::Write;
+            writeln!(f, "t_s,mode,lat_deg,lon_deg,vn_mps,ve_mps,speed_mps,heading_deg,distance_m,speed_std_mps")?;
+            Some(f)
+        }
+        None => None,
+    };
+    let (mut other_iface, mut first_t, mut last_t) = (0u64, None, 0i64);
+    let mut last: Option<Estimate> = None;
+    let mut io_err = None;
+    while let Some(rec) = reader.next_record() {
+        let rec = rec?;
+        let Some(bus) = ifaces.iter().position(|i| i.as_deref() == Some(rec.iface)) else {
+            other_iface += 1;
+            continue;
+        };
+        first_t.get_or_insert(rec.t_ns);
+        last_t = rec.t_ns;
+        pipe.on_frame(bus, rec.t_ns, &rec.frame, &mut |e: &Estimate| {
+            if let Some(f) = &mut csv_out {
+                use std::io::Write;
+                let (lat, lon) = e.lat_lon_alt.map_or((f64::NAN, f64::NAN), |p| (p[0].to_degrees(), p[1].to_degrees()));
+                let r = writeln!(
+                    f,
+                    "{:.6},{:?},{lat:.9},{lon:.9},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4}",
+                    e.t_ns as f64 * 1e-9,
+                    e.mode,
+                    e.vel_ned_mps[0],
+                    e.vel_ned_mps[1],
+                    e.speed_mps,
+                    e.heading_rad.to_degrees(),
+                    e.distance_m,
+                    e.std.speed_mps
+                );
+                if let Err(err) = r {
+                    io_err.get_or_insert(err);
+                }
+            }
+            last = Some(*e);
+        });
+    }
+    if let Some(e) = io_err {
+        return Err(e).context("writing the estimates CSV");
+    }
+    if let Some(mut f) = csv_out {
+        use std::io::Write;
+        f.flush()?;
+    }
+    let c = pipe.counters;
+    let dur = first_t.map_or(0.0, |t| (last_t - t) as f64 * 1e-9);
+    println!("navd replay: {name}, estimator {}, {dur:.1} s of log", pipe.estimator().name());
+    println!();
+    println!("| frames | on other interfaces | unknown id | decode errors | bad lines | estimates |");
+    println!("|---|---|---|---|---|---|");
+    println!("| {} | {other_iface} | {} | {} | {} | {} |", c.frames, c.unknown_id, c.decode_errors, reader.bad_lines(), c.estimates);
+    println!();
+    println!("| input | samples | ");
+    println!("|---|---|");
+    for (n, k) in SAMPLE_NAMES.iter().zip(c.samples) {
+        println!("| {n} | {k} |");
+    }
+    let m = pipe.map_counters();
+    println!("| (imu halves unpaired) | {} |", m.imu_unpaired);
+    println!("| (gnss epochs incomplete) | {} |", m.gnss_incomplete);
+    println!();
+    println!("| rejected because | samples |");
+    println!("|---|---|");
+    for (r, k) in Rejection::ALL.iter().zip(c.rejected) {
+        println!("| {r} | {k} |");
+    }
+    if let Some(e) = last {
+        println!();
+        println!("| final estimate | value |");
+        println!("|---|---|");
+        println!("| time | {:.3} s |", e.t_ns as f64 * 1e-9);
+        println!("| mode | {:?} |", e.mode);
+        if let Some(p) = e.lat_lon_alt {
+            println!("| position | {:.7} deg, {:.7} deg, {:.2} m |", p[0].to_degrees(), p[1].to_degrees(), p[2]);
+        }
+        println!("| velocity N, E | {:.3}, {:.3} m/s |", e.vel_ned_mps[0], e.vel_ned_mps[1]);
+        println!("| speed | {:.3} m/s ({:.2} km/h) +- {:.3} m/s |", e.speed_mps, e.speed_mps * 3.6, e.std.speed_mps);
+        println!("| heading | {:.2} deg |", e.heading_rad.to_degrees());
+        println!("| distance | {:.2} m +- {:.2} m |", e.distance_m, e.std.distance_m);
+    }
+    Ok(())
+}
