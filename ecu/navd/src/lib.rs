@@ -7,7 +7,9 @@
 pub mod cannelloni;
 pub mod config;
 pub mod error;
+pub mod health;
 pub mod inputs;
+pub mod output;
 pub mod pipeline;
 pub mod transport;
 pub mod units;

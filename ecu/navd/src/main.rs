@@ -46,6 +46,9 @@ enum Cmd {
         /// Write every emitted estimate as CSV here.
         #[arg(long)]
         estimates_csv: Option<PathBuf>,
+        /// Write the output frames (navecu_output.dbc) as a candump -L log here, on interface can2.
+        #[arg(long)]
+        frames_out: Option<PathBuf>,
     },
     /// Load and validate a configuration and its DBC files.
     CheckConfig {
@@ -64,7 +67,7 @@ fn main() -> Result<()> {
             println!("{}: ok ({} buses, estimator {:?})", config.display(), cfg.bus.len(), cfg.estimator);
             Ok(())
         }
-        Cmd::Replay { drive, config, estimator, output_hz, estimates_csv } => {
+        Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {
             let (mut cfg, dbs) = match &config {
                 Some(p) => {
                     let cfg = Config::load(p)?;
@@ -89,7 +92,7 @@ fn main() -> Result<()> {
                 None => Box::new(DEMO_LOG.as_bytes()),
             };
             let name = drive.as_ref().map_or("embedded demo drive".to_owned(), |p| p.display().to_string());
-            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv)
+            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out)
         }
     }
 }
@@ -101,6 +104,7 @@ fn replay(
     name: &str,
     output_hz: f64,
     csv: Option<PathBuf>,
+    frames: Option<PathBuf>,
 ) -> Result<()> {
     let ifaces: Vec<Option<String>> = cfg
         .bus
@@ -126,6 +130,11 @@ fn replay(
     };
     let (mut other_iface, mut first_t, mut last_t) = (0u64, None, 0i64);
     let mut last: Option<Estimate> = None;
+    let mut last_health = None;
+    let mut frames_out = match &frames {
+        Some(p) => Some(std::io::BufWriter::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)),
+        None => None,
+    };
     let mut io_err = None;
     while let Some(rec) = reader.next_record() {
         let rec = rec?;
@@ -135,7 +144,15 @@ fn replay(
         };
         first_t.get_or_insert(rec.t_ns);
         last_t = rec.t_ns;
-        pipe.on_frame(bus, rec.t_ns, &rec.frame, &mut |e: &Estimate| {
+        pipe.on_frame(bus, rec.t_ns, &rec.frame, &mut |ep: &navd::pipeline::Epoch| {
+            let e = &ep.estimate;
+            if let Some(w) = &mut frames_out {
+                for f in &ep.frames {
+                    if let Err(err) = dbc::candump::write_record(w, ep.t_ns, "can2", f) {
+                        io_err.get_or_insert(err);
+                    }
+                }
+            }
             if let Some(f) = &mut csv_out {
                 use std::io::Write;
                 let (lat, lon) = e.lat_lon_alt.map_or((f64::NAN, f64::NAN), |p| (p[0].to_degrees(), p[1].to_degrees()));
@@ -156,10 +173,15 @@ fn replay(
                 }
             }
             last = Some(*e);
+            last_health = Some(ep.health);
         });
     }
     if let Some(e) = io_err {
         return Err(e).context("writing the estimates CSV");
+    }
+    if let Some(mut f) = frames_out {
+        use std::io::Write;
+        f.flush()?;
     }
     if let Some(mut f) = csv_out {
         use std::io::Write;
@@ -186,6 +208,15 @@ fn replay(
     println!("|---|---|");
     for (r, k) in Rejection::ALL.iter().zip(c.rejected) {
         println!("| {r} | {k} |");
+    }
+    if let Some(h) = last_health {
+        println!();
+        println!("| input health at the end | state | went bad |");
+        println!("|---|---|---|");
+        let tr = pipe.health_transitions();
+        for k in 0..6 {
+            println!("| {} | {:?} | {} times |", navd::health::INPUT_NAMES[k], h[k], tr[k]);
+        }
     }
     if let Some(e) = last {
         println!();

@@ -14,7 +14,50 @@ use ecu::sample::Sample;
 
 use crate::Error;
 use crate::config::Config;
+use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
+use crate::output::{HealthBits, OutputEncoder, Status};
+
+/// One output epoch: the estimate, the input health and the six encoded output frames.
+#[derive(Debug, Clone, Copy)]
+pub struct Epoch {
+    /// Output time (the frame clock).
+    pub t_ns: i64,
+    /// The estimate.
+    pub estimate: Estimate,
+    /// Bias-corrected yaw rate about FRD z, rad/s.
+    pub yaw_rate_radps: f64,
+    /// Lifetime distance, m (persisted base plus this trip).
+    pub total_distance_m: f64,
+    /// Input health.
+    pub health: HealthBits,
+    /// Which inputs' health changed since the previous epoch.
+    pub health_changed: [bool; 6],
+    /// NAV_POS_LAT, NAV_POS_LON, NAV_VELOCITY, NAV_HEADING, NAV_DISTANCE, NAV_STATUS.
+    pub frames: [Frame; 6],
+}
+
+/// Timeouts per input in [`HealthBits`] order: configured override, else 5 x `GenMsgCycleTime`, else a
+/// default (IMU 0.1 s, GNSS 3 s, others 0.5 s). `None` for inputs that are not configured.
+fn timeouts_ns(cfg: &Config, dbs: &[Database]) -> [Option<i64>; 6] {
+    let cycle = |bus: &str, msg: &str| -> Option<f64> {
+        let b = cfg.bus.iter().position(|b| b.name == bus)?;
+        let m = dbs.get(b)?.message_by_name(msg)?;
+        m.cycle_time_ms.map(|c| c as f64 * 5.0)
+    };
+    let pick = |over: Option<f64>, bus: &str, msg: &str, default_ms: f64| -> i64 {
+        (over.or_else(|| cycle(bus, msg)).unwrap_or(default_ms) * 1e6) as i64
+    };
+    let i = &cfg.inputs;
+    [
+        i.imu.as_ref().map(|c| pick(c.accel.timeout_ms, &c.bus, &c.accel.message, 100.0)),
+        i.gnss.as_ref().map(|c| pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+        i.wheels.as_ref().map(|c| pick(c.timeout_ms, &c.bus, &c.message, 500.0)),
+        i.yaw_rate.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
+        i.vehicle_speed.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
+        i.mag.as_ref().map(|c| pick(c.field.timeout_ms, &c.bus, &c.field.message, 500.0)),
+    ]
+}
 
 /// What happened to every frame and sample, by reason.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -59,6 +102,12 @@ pub struct Pipeline {
     buf: DecodeBuf,
     output_period_ns: i64,
     next_output_ns: Option<i64>,
+    health: HealthMonitor,
+    encoder: OutputEncoder,
+    last_gyro_z: Option<f64>,
+    last_yaw_rate: Option<f64>,
+    /// Lifetime distance before this trip (from the persisted state), m.
+    pub total_distance_base_m: f64,
     /// Counters.
     pub counters: Counters,
 }
@@ -82,7 +131,13 @@ impl Pipeline {
         let estimator = ecu::estimators::build(cfg.estimator, &cfg.filter)
             .map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })?;
         let n = dbs.iter().map(Database::max_signals).max().unwrap_or(0);
+        let health = HealthMonitor::new(timeouts_ns(cfg, &dbs));
         Ok(Self {
+            health,
+            encoder: OutputEncoder::new()?,
+            last_gyro_z: None,
+            last_yaw_rate: None,
+            total_distance_base_m: 0.0,
             dbs,
             mapper,
             estimator,
@@ -103,8 +158,18 @@ impl Pipeline {
         self.estimator.as_ref()
     }
 
-    /// One frame of bus `bus` received at `t_ns`. Estimates due by `t_ns` go to `out`.
-    pub fn on_frame(&mut self, bus: usize, t_ns: i64, frame: &Frame, out: &mut impl FnMut(&Estimate)) {
+    /// Health of every input at `now_ns` (the frame clock).
+    pub fn health(&self, now_ns: i64) -> HealthBits {
+        self.health.status(now_ns)
+    }
+
+    /// Times each input went from healthy to not healthy.
+    pub fn health_transitions(&self) -> [u64; 6] {
+        self.health.transitions
+    }
+
+    /// One frame of bus `bus` received at `t_ns`. The output epochs due by `t_ns` go to `out`.
+    pub fn on_frame(&mut self, bus: usize, t_ns: i64, frame: &Frame, out: &mut impl FnMut(&Epoch)) {
         self.counters.frames += 1;
         let Some(db) = self.dbs.get(bus) else {
             self.counters.unknown_id += 1;
@@ -125,9 +190,16 @@ impl Pipeline {
             }
             Some(Ok(m)) => m,
         };
-        let (est, counters) = (&mut self.estimator, &mut self.counters);
+        let (est, counters, health) = (&mut self.estimator, &mut self.counters, &mut self.health);
+        let (gz, yr) = (&mut self.last_gyro_z, &mut self.last_yaw_rate);
         self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| {
             counters.samples[sample_index(&s)] += 1;
+            health.on_sample(&s);
+            match &s {
+                Sample::Imu(i) => *gz = Some(i.gyro_frd_radps[2]),
+                Sample::YawRate(y) => *yr = Some(y.yaw_rate_radps),
+                _ => {}
+            }
             if let Err(r) = est.process(&s) {
                 let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
                 counters.rejected[i] += 1;
@@ -138,11 +210,21 @@ impl Pipeline {
 
     /// Emits the estimate at every output instant up to `t_ns` that has passed (on the frame clock): the
     /// first frame sets the phase, after that one estimate per period, never two for one instant.
-    fn emit_due(&mut self, t_ns: i64, out: &mut impl FnMut(&Estimate)) {
+    fn emit_due(&mut self, t_ns: i64, out: &mut impl FnMut(&Epoch)) {
         let next = *self.next_output_ns.get_or_insert(t_ns);
         if t_ns >= next {
             let e = self.estimator.estimate();
-            out(&e);
+            // The IMU's rate corrected by the estimated bias; the vehicle's own yaw rate when there is no IMU.
+            let yaw_rate_radps = match (self.last_gyro_z, self.last_yaw_rate) {
+                (Some(g), _) => g - e.gyro_bias_frd_radps[2],
+                (None, Some(y)) => y,
+                (None, None) => 0.0,
+            };
+            let (health, health_changed) = self.health.update(t_ns);
+            let status = Status { health, rejected: self.counters.rejected.iter().sum() };
+            let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
+            let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, health, health_changed, frames });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;

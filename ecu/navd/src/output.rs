@@ -1,0 +1,238 @@
+//! Estimates to the project's output frames (`dbc/data/navecu_output.dbc`, documented in
+//! docs/output-frames.md), each protected by a rolling counter and a CRC.
+//!
+//! Profile (the same for every output message, 8 bytes):
+//! - byte 0: CRC-8/SAE-J1850 (polynomial 0x1D, initial 0xFF, final XOR 0xFF; check value 0x4B for the ASCII
+//!   string "123456789") over the message id as two little-endian bytes, then bytes 1 to 7;
+//! - bits 8-11: a counter, one step (mod 16) per output epoch; every message of one epoch carries the same
+//!   value, so a receiver pairs NAV_POS_LAT with NAV_POS_LON by it and sees a lost frame as a jump.
+//!
+//! Values out of a signal's range are clamped, and a quantity the estimator does not know (no position yet,
+//! no heading covariance) is sent as the signal's documented "unknown" value rather than a made-up number.
+//! Nothing is ever sent as NaN.
+
+use dbc::Frame;
+use dbc::codec::{EncodeOptions, Missing, OutOfRange};
+use dbc::model::Database;
+use ecu::estimate::{Estimate, Mode};
+
+use crate::Error;
+
+/// The output DBC, embedded so the service and its receivers agree on one file.
+pub const OUTPUT_DBC: &str = include_str!("../../../dbc/data/navecu_output.dbc");
+
+/// CRC-8/SAE-J1850.
+pub fn crc8_j1850(bytes: impl IntoIterator<Item = u8>) -> u8 {
+    let mut crc: u8 = 0xFF;
+    for b in bytes {
+        crc ^= b;
+        for _ in 0..8 {
+            crc = if crc & 0x80 != 0 { (crc << 1) ^ 0x1D } else { crc << 1 };
+        }
+    }
+    crc ^ 0xFF
+}
+
+/// The CRC byte for a payload of message `id` (bytes 1.. of `data`).
+pub fn frame_crc(id: u32, data: &[u8]) -> u8 {
+    let idb = (id as u16).to_le_bytes();
+    crc8_j1850(idb.into_iter().chain(data.iter().skip(1).copied()))
+}
+
+/// Whether a received output frame's CRC is right.
+pub fn check_crc(frame: &Frame) -> bool {
+    frame.data().first().is_some_and(|&c| c == frame_crc(frame.id, frame.data()))
+}
+
+/// Health of one input, as sent in NAV_STATUS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Health {
+    /// Arriving and plausible.
+    #[default]
+    Ok = 0,
+    /// Not in the configuration.
+    NotConfigured = 1,
+    /// No sample within its timeout.
+    Stopped = 2,
+    /// Out of range or frozen (repeating the same value).
+    Implausible = 3,
+}
+
+/// Health of every input, in NAV_STATUS order: IMU, GNSS, wheels, yaw rate, vehicle speed, magnetometer.
+pub type HealthBits = [Health; 6];
+
+/// What NAV_STATUS says besides the estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Status {
+    /// Per-input health.
+    pub health: HealthBits,
+    /// Samples rejected since start.
+    pub rejected: u64,
+}
+
+const N: usize = 6;
+const NAMES: [&str; N] = ["NAV_POS_LAT", "NAV_POS_LON", "NAV_VELOCITY", "NAV_HEADING", "NAV_DISTANCE", "NAV_STATUS"];
+
+/// Encodes estimates into the six output frames.
+#[derive(Debug)]
+pub struct OutputEncoder {
+    db: Database,
+    msgs: [usize; N],
+    counter: u8,
+}
+
+fn mode_code(m: Mode) -> f64 {
+    match m {
+        Mode::Aligning => 0.0,
+        Mode::GnssAided => 1.0,
+        Mode::DeadReckoning { .. } => 2.0,
+        Mode::Degraded => 3.0,
+    }
+}
+
+/// `v` if finite, else `unknown`.
+fn or(v: Option<f64>, unknown: f64) -> f64 {
+    v.filter(|x| x.is_finite()).unwrap_or(unknown)
+}
+
+impl OutputEncoder {
+    /// Loads the embedded output DBC.
+    pub fn new() -> Result<Self, Error> {
+        let db = dbc::load::load_str(OUTPUT_DBC, "navecu_output.dbc (embedded)")
+            .map_err(|e| Error::Config { key: "output dbc".into(), reason: e.to_string() })?;
+        let mut msgs = [0; N];
+        for (k, name) in NAMES.iter().enumerate() {
+            msgs[k] = db
+                .message_index(name)
+                .ok_or_else(|| Error::Config { key: "output dbc".into(), reason: format!("has no message {name}") })?;
+        }
+        Ok(Self { db, msgs, counter: 0 })
+    }
+
+    /// The output database (for receivers and tests).
+    pub fn database(&self) -> &Database {
+        &self.db
+    }
+
+    /// The six frames of one output epoch. `yaw_rate_radps` is the bias-corrected rate about FRD z;
+    /// `total_distance_m` the persisted lifetime distance including this trip; `t_ns` the output time.
+    pub fn encode(&mut self, t_ns: i64, e: &Estimate, yaw_rate_radps: f64, total_distance_m: f64, status: &Status) -> [Frame; N] {
+        let c = f64::from(self.counter);
+        self.counter = (self.counter + 1) % 16;
+        let (lat, lon) = e.lat_lon_alt.map_or((None, None), |p| (Some(p[0].to_degrees()), Some(p[1].to_degrees())));
+        let pos_std = e.std.pos_ned_m;
+        let since_gnss = match e.mode {
+            Mode::GnssAided => Some(0.0),
+            Mode::DeadReckoning { since_ns } => Some((t_ns - since_ns) as f64 * 1e-9),
+            Mode::Aligning | Mode::Degraded => None,
+        };
+        let h = status.health.map(|h| h as u8 as f64);
+        let values: [&[Option<f64>]; N] = [
+            &[None, Some(c), Some(or(lat, 0.0)), Some(or(pos_std.map(|p| p[0]), 655.35))],
+            &[None, Some(c), Some(or(lon, 0.0)), Some(or(pos_std.map(|p| p[1]), 655.35))],
+            &[None, Some(c), Some(or(Some(e.speed_mps), 0.0)), Some(or(Some(e.vel_ned_mps[0]), 0.0)), Some(or(Some(e.vel_ned_mps[1]), 0.0))],
+            &[
+                None,
+                Some(c),
+                Some(or(Some(e.heading_rad.to_degrees().rem_euclid(360.0)), 0.0).min(359.99)),
+                Some(or(Some(yaw_rate_radps), 0.0)),
+                Some(or(e.std.heading_rad.map(f64::to_degrees), 12.7)),
+                Some(or(Some(e.std.speed_mps), 2.54)),
+            ],
+            &[None, Some(c), Some(or(Some(e.distance_m), 0.0)), Some(or(Some(total_distance_m / 1000.0), 0.0))],
+            &[
+                None,
+                Some(c),
+                Some(mode_code(e.mode)),
+                Some(or(since_gnss, 6553.5)),
+                Some(h[0]),
+                Some(h[1]),
+                Some(h[2]),
+                Some(h[3]),
+                Some(h[4]),
+                Some(h[5]),
+                Some((status.rejected % 256) as f64),
+                Some(or(Some(e.std.distance_m), 25.4)),
+            ],
+        ];
+        let opts = EncodeOptions { out_of_range: OutOfRange::Clamp, missing: Missing::RawZero };
+        let mut frames = [unreachable_frame(); N];
+        for k in 0..N {
+            let m = &self.db.messages[self.msgs[k]];
+            // Every value is finite and clamped, and the CRC (index 0) is a placeholder: encoding cannot fail.
+            let f = m.encode(values[k], opts).unwrap_or_else(|_| unreachable_frame());
+            let mut data = [0u8; 8];
+            data.copy_from_slice(&f.data()[..8]);
+            data[0] = frame_crc(f.id, &data);
+            frames[k] = Frame::new(f.id, f.extended, &data, false).unwrap_or(f);
+        }
+        frames
+    }
+}
+
+/// An empty frame with id 0: the placeholder for an encode that cannot fail (its inputs are finite and
+/// clamped). Id 0 with no data is always a valid frame.
+fn unreachable_frame() -> Frame {
+    match Frame::new(0, false, &[], false) {
+        Some(f) => f,
+        None => unreachable!("id 0 without data is a valid classic frame"),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc8_j1850_check_value() {
+        assert_eq!(crc8_j1850(*b"123456789"), 0x4B);
+        assert_eq!(crc8_j1850([]), 0x00);
+    }
+
+    #[test]
+    fn frames_carry_values_counter_and_crc() {
+        let mut enc = OutputEncoder::new().unwrap();
+        let mut e = Estimate::default();
+        e.lat_lon_alt = Some([56.9496f64.to_radians(), 24.1052f64.to_radians(), 10.0]);
+        e.speed_mps = 12.5;
+        e.vel_ned_mps = [12.5, -0.25, 0.0];
+        e.heading_rad = 359.999f64.to_radians();
+        e.distance_m = 1234.5;
+        e.mode = Mode::DeadReckoning { since_ns: 1_000_000_000 };
+        e.std.speed_mps = f64::NAN;
+        let st = Status { health: [Health::Ok, Health::Stopped, Health::Ok, Health::NotConfigured, Health::Implausible, Health::NotConfigured], rejected: 300 };
+        let f = enc.encode(31_000_000_000, &e, -0.1, 98_765_432.0, &st);
+        let g = enc.encode(31_100_000_000, &e, 0.0, 0.0, &st);
+        let db = enc.database();
+        let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
+        let val = |fr: &Frame, buf: &mut dbc::codec::DecodeBuf, name: &str| {
+            let m = db.decode(fr, buf).unwrap().unwrap();
+            buf.value(db.messages[m].signal_index(name).unwrap()).unwrap()
+        };
+        for fr in &f {
+            assert!(check_crc(fr));
+            assert_eq!(val(fr, &mut buf, "COUNTER"), 0.0);
+        }
+        assert!((val(&f[0], &mut buf, "LATITUDE") - 56.9496).abs() < 1e-7);
+        assert_eq!(val(&f[0], &mut buf, "POS_STD_N"), 655.35, "unknown position sigma");
+        assert!((val(&f[1], &mut buf, "LONGITUDE") - 24.1052).abs() < 1e-7);
+        assert_eq!(val(&f[2], &mut buf, "SPEED"), 12.5);
+        assert_eq!(val(&f[2], &mut buf, "VEL_E"), -0.25);
+        assert_eq!(val(&f[3], &mut buf, "HEADING"), 359.99);
+        assert_eq!(val(&f[3], &mut buf, "YAW_RATE"), -0.1);
+        assert_eq!(val(&f[3], &mut buf, "SPEED_STD"), 2.54, "NaN sigma is sent as unknown");
+        assert!((val(&f[4], &mut buf, "TRIP_DISTANCE") - 1234.5).abs() < 1e-9);
+        assert!((val(&f[4], &mut buf, "TOTAL_DISTANCE") - 98_765.4).abs() < 1e-6);
+        assert_eq!(val(&f[5], &mut buf, "MODE"), 2.0);
+        assert_eq!(val(&f[5], &mut buf, "SINCE_GNSS"), 30.0);
+        assert_eq!(val(&f[5], &mut buf, "HEALTH_GNSS"), 2.0);
+        assert_eq!(val(&f[5], &mut buf, "HEALTH_SPEED"), 3.0);
+        assert_eq!(val(&f[5], &mut buf, "REJECTED"), 44.0);
+        // The next epoch steps the counter; a flipped bit breaks the CRC.
+        assert_eq!(val(&g[0], &mut buf, "COUNTER"), 1.0);
+        let mut bad = g[2].data().to_vec();
+        bad[5] ^= 0x10;
+        assert!(!check_crc(&Frame::new(g[2].id, false, &bad, false).unwrap()));
+    }
+}
