@@ -11,6 +11,7 @@ pub mod health;
 pub mod inputs;
 pub mod output;
 pub mod pipeline;
+pub mod service;
 pub mod transport;
 pub mod units;
 

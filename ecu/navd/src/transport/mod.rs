@@ -6,6 +6,7 @@
 
 pub mod memory;
 pub mod socketcan;
+pub mod udp;
 
 use std::future::Future;
 
@@ -23,7 +24,7 @@ pub struct Received {
 /// A CAN bus as the service sees it.
 pub trait Transport {
     /// The next frame; `Ok(None)` when the source has ended (a replay at its end, a closed in-memory bus).
-    fn recv(&mut self) -> impl Future<Output = Result<Option<Received>, crate::Error>>;
+    fn recv(&mut self) -> impl Future<Output = Result<Option<Received>, crate::Error>> + Send;
     /// Sends one frame.
-    fn send(&mut self, frame: &Frame) -> impl Future<Output = Result<(), crate::Error>>;
+    fn send(&mut self, frame: &Frame) -> impl Future<Output = Result<(), crate::Error>> + Send;
 }
