@@ -16,6 +16,8 @@ use ecu::estimator::Rejection;
 use navd::config::{Config, TransportConfig};
 use navd::pipeline::{Pipeline, SAMPLE_NAMES};
 
+mod live;
+
 const DEMO_CONFIG: &str = include_str!("../config/demo.toml");
 const DEMO_DBC: &str = include_str!("../../../dbc/data/navecu_sensors.dbc");
 const DEMO_LOG: &str = include_str!("../../../dbc/data/demo_drive.log");
@@ -50,6 +52,15 @@ enum Cmd {
         #[arg(long)]
         frames_out: Option<PathBuf>,
     },
+    /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT.
+    Run {
+        /// The configuration file.
+        #[arg(long)]
+        config: PathBuf,
+        /// Log as JSON lines (for journald or a log shipper) instead of text.
+        #[arg(long)]
+        log_json: bool,
+    },
     /// Load and validate a configuration and its DBC files.
     CheckConfig {
         /// The configuration file.
@@ -60,6 +71,13 @@ enum Cmd {
 
 fn main() -> Result<()> {
     match Cli::parse().cmd {
+        Cmd::Run { config, log_json } => {
+            let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
+            let b = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+            if log_json { b.json().init() } else { b.init() }
+            let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+            rt.block_on(live::run(&config))
+        }
         Cmd::CheckConfig { config } => {
             let cfg = Config::load(&config)?;
             let dbs = cfg.load_databases()?;
@@ -111,7 +129,7 @@ fn replay(
         .iter()
         .map(|b| match &b.transport {
             TransportConfig::Replay { log_iface } => Some(log_iface.clone()),
-            TransportConfig::Socketcan { .. } => None,
+            TransportConfig::Socketcan { .. } | TransportConfig::Cannelloni { .. } => None,
         })
         .collect();
     if ifaces.iter().all(Option::is_none) {

@@ -18,11 +18,38 @@ pub enum TransportConfig {
         /// Interface name.
         iface: String,
     },
+    /// CAN over UDP in the cannelloni format.
+    Cannelloni {
+        /// Local address (default 127.0.0.1:20000: loopback unless configured).
+        #[serde(default = "default_bind")]
+        bind: std::net::SocketAddr,
+        /// The peer's address; only its datagrams are accepted.
+        peer: std::net::SocketAddr,
+    },
     /// The interface of a candump log that carries this bus's frames (for `navd replay`).
     Replay {
         /// The log's interface name for this bus (`can0`, `can1`, ...).
         log_iface: String,
     },
+}
+
+fn default_bind() -> std::net::SocketAddr {
+    std::net::SocketAddr::from(([127, 0, 0, 1], 20000))
+}
+
+/// `[output]`: where and how often the navigation frames go.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// The bus the output frames are sent on.
+    pub bus: String,
+    /// Output epochs per second (all six frames each epoch).
+    #[serde(default = "default_rate")]
+    pub rate_hz: f64,
+}
+
+fn default_rate() -> f64 {
+    10.0
 }
 
 /// One `[[bus]]`.
@@ -46,6 +73,9 @@ pub struct Config {
     /// Filter inputs.
     #[serde(default)]
     pub inputs: inputs::Inputs,
+    /// Output frames.
+    #[serde(default)]
+    pub output: Option<OutputConfig>,
     /// Which estimator runs.
     #[serde(default = "default_kind")]
     pub estimator: ecu::estimators::EstimatorKind,
@@ -100,6 +130,14 @@ impl Config {
             }
             if b.dbc.is_empty() {
                 return Err(err(format!("bus[{i}].dbc"), "names no DBC file"));
+            }
+        }
+        if let Some(o) = &self.output {
+            if !self.bus.iter().any(|b| b.name == o.bus) {
+                return Err(err("output.bus".into(), "names no configured bus"));
+            }
+            if !(o.rate_hz > 0.0 && o.rate_hz <= 100.0) {
+                return Err(err("output.rate_hz".into(), "must be in (0, 100]"));
             }
         }
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })

@@ -4,6 +4,7 @@
 //! host's clock (for SocketCAN: the kernel's receive timestamp, `SO_TIMESTAMPNS`), so the navigation core
 //! never reads a clock itself. A transport carries one bus; the service runs one per configured bus.
 
+pub mod any;
 pub mod memory;
 pub mod socketcan;
 pub mod udp;

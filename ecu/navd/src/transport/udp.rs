@@ -7,6 +7,7 @@
 
 use std::collections::VecDeque;
 use std::net::SocketAddr;
+use std::sync::Arc;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use tokio::net::UdpSocket;
@@ -33,7 +34,7 @@ pub struct UdpCounters {
 /// A cannelloni UDP endpoint.
 #[derive(Debug)]
 pub struct Cannelloni {
-    sock: UdpSocket,
+    sock: Arc<UdpSocket>,
     peer: SocketAddr,
     buf: Vec<u8>,
     pending: VecDeque<Received>,
@@ -47,7 +48,21 @@ impl Cannelloni {
     /// Binds `bind` and sends to `peer`; only datagrams from `peer`'s address are accepted.
     pub async fn bind(bind: SocketAddr, peer: SocketAddr) -> Result<Self, Error> {
         let sock = UdpSocket::bind(bind).await.map_err(|source| Error::Io { what: format!("binding UDP {bind}"), source })?;
-        Ok(Self { sock, peer, buf: vec![0; MAX_DATAGRAM], pending: VecDeque::with_capacity(256), tx_seq: 0, rx_seq: None, counters: UdpCounters::default() })
+        Ok(Self { sock: Arc::new(sock), peer, buf: vec![0; MAX_DATAGRAM], pending: VecDeque::with_capacity(256), tx_seq: 0, rx_seq: None, counters: UdpCounters::default() })
+    }
+
+    /// A second handle on the same socket, for sending (the service reads with one and writes with the
+    /// other); its own sequence numbers start at 0.
+    pub fn sender(&self) -> Self {
+        Self {
+            sock: Arc::clone(&self.sock),
+            peer: self.peer,
+            buf: Vec::new(),
+            pending: VecDeque::new(),
+            tx_seq: 0,
+            rx_seq: None,
+            counters: UdpCounters::default(),
+        }
     }
 
     /// The bound address (useful with port 0).

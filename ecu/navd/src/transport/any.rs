@@ -1,0 +1,37 @@
+//! A configured transport of any kind, so the service can run a mix of buses.
+
+use super::memory::MemoryBus;
+use super::socketcan::SocketCan;
+use super::udp::Cannelloni;
+use super::{Received, Transport};
+use crate::Error;
+use dbc::Frame;
+
+/// Any transport.
+#[derive(Debug)]
+pub enum AnyTransport {
+    /// SocketCAN.
+    SocketCan(SocketCan),
+    /// cannelloni over UDP.
+    Cannelloni(Cannelloni),
+    /// In-memory.
+    Memory(MemoryBus),
+}
+
+impl Transport for AnyTransport {
+    async fn recv(&mut self) -> Result<Option<Received>, Error> {
+        match self {
+            Self::SocketCan(t) => t.recv().await,
+            Self::Cannelloni(t) => t.recv().await,
+            Self::Memory(t) => t.recv().await,
+        }
+    }
+
+    async fn send(&mut self, frame: &Frame) -> Result<(), Error> {
+        match self {
+            Self::SocketCan(t) => t.send(frame).await,
+            Self::Cannelloni(t) => t.send(frame).await,
+            Self::Memory(t) => t.send(frame).await,
+        }
+    }
+}
