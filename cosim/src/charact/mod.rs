@@ -1,1 +1,14 @@
-//! Sensor characterisation: Allan deviation, noise identification, calibration (work in progress).
+//! Sensor characterisation (thesis Chapters 2.3, 3 and 4): overlapping Allan deviation, noise term
+//! identification, frame statistics, six-position accelerometer calibration, static alignment and
+//! magnetometer calibration. Sans-IO: slices and samples in, results out; the `navcal` binary does
+//! the IO.
+
+pub mod allan;
+
+/// Errors of the characterisation tools.
+#[derive(Debug, thiserror::Error)]
+pub enum CharactError {
+    /// Input or configuration that the computation cannot use; the message says which and why.
+    #[error("{0}")]
+    Invalid(String),
+}
