@@ -4,6 +4,9 @@
 //! the IO.
 
 pub mod allan;
+pub mod identify;
+pub mod noise_toml;
+pub mod synth;
 
 /// Errors of the characterisation tools.
 #[derive(Debug, thiserror::Error)]
