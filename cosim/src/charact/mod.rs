@@ -3,9 +3,12 @@
 //! magnetometer calibration. Sans-IO: slices and samples in, results out; the `navcal` binary does
 //! the IO.
 
+pub mod align;
 pub mod allan;
+pub mod frames;
 pub mod identify;
 pub mod noise_toml;
+pub mod sixpos;
 pub mod synth;
 
 /// Errors of the characterisation tools.
