@@ -7,6 +7,7 @@ pub mod align;
 pub mod allan;
 pub mod frames;
 pub mod identify;
+pub mod magcal;
 pub mod noise_toml;
 pub mod sixpos;
 pub mod synth;
