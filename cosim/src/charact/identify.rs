@@ -8,9 +8,10 @@
 //! (slope +1/2 for tau << T, -1/2 for tau >> T, peak near tau = 1.89 T).
 //!
 //! All coefficients enter linearly except T, which is found by a grid search (profile chi^2).
-//! Weights: `var(avar_i) = 4 rel_err_i^2 model_i^2` (relative error of the ADEV from
-//! [`crate::charact::allan`]), iterated with the model prediction. Non-negativity by an active set
-//! (a term whose coefficient goes negative is dropped and reported absent). The covariance is
+//! Residuals are taken in the log domain, `(ln avar_i - ln model_i) / (2 rel_err_i)` (relative
+//! error of the ADEV from [`crate::charact::allan`]), minimised by Gauss-Newton from a linear WLS
+//! start. Non-negativity by an active set (a term whose coefficient goes negative is dropped and
+//! reported absent). The covariance is
 //! `(A^T W A)^{-1}` scaled by the reduced chi^2 when that exceeds 1 (the octave points are
 //! correlated and the model is approximate); uncertainties are 1 sigma.
 
@@ -170,59 +171,102 @@ struct Lsq {
     chi2: f64,
 }
 
-/// Iteratively reweighted non-negative WLS for the given columns.
+/// Linear WLS in the variance domain with weights from the observed values (start point), then a
+/// Gauss-Newton refinement of the log-domain residuals `(ln avar_i - ln model_i) / (2 rel_err_i)`
+/// (symmetric in over- and under-shoot, unlike model-weighted variance residuals). A coefficient
+/// that goes negative drops its term and the fit restarts without it.
 fn fit_cols(taus: &[f64], avar: &[f64], relvar: &[f64], cols_in: &[Col]) -> Option<Lsq> {
     let mut cols = cols_in.to_vec();
-    loop {
-        if cols.is_empty() || cols.len() > taus.len() {
+    let n = taus.len();
+    'restart: loop {
+        let p = cols.len();
+        if p == 0 || p > n {
             return None;
         }
-        let mut pred = avar.to_vec();
-        let mut out = None;
-        for _ in 0..8 {
-            let n = taus.len();
-            let p = cols.len();
-            let mut a = DMatrix::zeros(n, p);
-            let mut b = DVector::zeros(n);
+        // 1. linear start
+        let mut a = DMatrix::zeros(n, p);
+        let mut b = DVector::zeros(n);
+        for i in 0..n {
+            let w = 1.0 / (avar[i] * relvar[i].sqrt());
+            for (j, c) in cols.iter().enumerate() {
+                a[(i, j)] = basis(*c, taus[i]) * w;
+            }
+            b[i] = avar[i] * w;
+        }
+        let scales: Vec<f64> = (0..p).map(|j| a.column(j).norm().max(1e-300)).collect();
+        for (j, sc) in scales.iter().enumerate() {
+            a.column_mut(j).scale_mut(1.0 / sc);
+        }
+        let x = (a.transpose() * &a).try_inverse()? * a.transpose() * &b;
+        let mut coef: Vec<f64> = (0..p).map(|j| (x[j] / scales[j]).max(0.0)).collect();
+        if coef.iter().all(|c| *c <= 0.0) {
+            return None;
+        }
+        // 2. Gauss-Newton on log residuals
+        let sig: Vec<f64> = relvar.iter().map(|v| v.sqrt()).collect();
+        let eval = |coef: &[f64]| -> (Vec<f64>, f64) {
+            let m: Vec<f64> = (0..n).map(|i| cols.iter().zip(coef).map(|(c, k)| basis(*c, taus[i]) * k).sum::<f64>().max(1e-300)).collect();
+            let chi2 = (0..n).map(|i| ((avar[i].ln() - m[i].ln()) / sig[i]).powi(2)).sum();
+            (m, chi2)
+        };
+        let (mut model, mut chi2) = eval(&coef);
+        let mut cov = DMatrix::zeros(p, p);
+        for iter in 0..60 {
+            let mut jac = DMatrix::zeros(n, p);
+            let mut r = DVector::zeros(n);
             for i in 0..n {
-                let w = 1.0 / (pred[i].max(1e-300) * relvar[i].sqrt());
+                r[i] = (avar[i].ln() - model[i].ln()) / sig[i];
                 for (j, c) in cols.iter().enumerate() {
-                    a[(i, j)] = basis(*c, taus[i]) * w;
-                }
-                b[i] = avar[i] * w;
-            }
-            // scale columns for conditioning
-            let scales: Vec<f64> = (0..p).map(|j| a.column(j).norm().max(1e-300)).collect();
-            for (j, s) in scales.iter().enumerate() {
-                a.column_mut(j).scale_mut(1.0 / s);
-            }
-            let ata = a.transpose() * &a;
-            let inv = ata.clone().try_inverse()?;
-            let x = &inv * a.transpose() * &b;
-            let coef: Vec<f64> = (0..p).map(|j| x[j] / scales[j]).collect();
-            let mut cov = inv;
-            for i in 0..p {
-                for j in 0..p {
-                    cov[(i, j)] /= scales[i] * scales[j];
+                    jac[(i, j)] = basis(*c, taus[i]) / model[i] / sig[i] * scales[j];
                 }
             }
-            let resid = &a * &x - &b;
-            let chi2 = resid.norm_squared();
-            for i in 0..n {
-                let m: f64 = cols.iter().zip(&coef).map(|(c, k)| basis(*c, taus[i]) * k).sum();
-                pred[i] = if m > 0.0 { m } else { avar[i] };
+            let jtj = jac.transpose() * &jac;
+            let inv = jtj.try_inverse()?;
+            cov = inv.clone();
+            for ii in 0..p {
+                for jj in 0..p {
+                    cov[(ii, jj)] *= scales[ii] * scales[jj];
+                }
             }
-            out = Some((coef, cov, chi2));
-        }
-        let (coef, cov, chi2) = out?;
-        // drop the most negative coefficient and refit
-        let worst = coef.iter().enumerate().filter(|(_, c)| **c < 0.0).min_by(|a, b| a.1.total_cmp(b.1));
-        match worst {
-            Some((j, _)) => {
-                cols.remove(j);
+            if iter == 59 {
+                break;
             }
-            None => return Some(Lsq { cols, coef, cov, chi2 }),
+            let step = inv * jac.transpose() * r;
+            let mut lambda = 1.0;
+            let mut improved = false;
+            while lambda > 1e-6 {
+                let trial: Vec<f64> = (0..p).map(|j| coef[j] + lambda * step[j] * scales[j]).collect();
+                if trial.iter().any(|c| *c < 0.0) {
+                    // the minimum is beyond the boundary of a term: drop the term that went negative
+                    if lambda < 1e-3 {
+                        if let Some(j) = trial.iter().position(|c| *c < 0.0) {
+                            cols.remove(j);
+                            continue 'restart;
+                        }
+                    }
+                    lambda *= 0.5;
+                    continue;
+                }
+                let (m2, c2) = eval(&trial);
+                if c2 < chi2 {
+                    coef = trial;
+                    model = m2;
+                    improved = chi2 - c2 > 1e-10 * chi2.max(1e-300);
+                    chi2 = c2;
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            if !improved {
+                // converged; a term stuck at zero is removed
+                if let Some(j) = coef.iter().position(|c| *c <= 0.0) {
+                    cols.remove(j);
+                    continue 'restart;
+                }
+                break;
+            }
         }
+        return Some(Lsq { cols, coef, cov, chi2 });
     }
 }
 

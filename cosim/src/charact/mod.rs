@@ -9,6 +9,7 @@ pub mod frames;
 pub mod identify;
 pub mod magcal;
 pub mod noise_toml;
+pub mod plot;
 pub mod sixpos;
 pub mod synth;
 
