@@ -75,6 +75,7 @@ pub struct OverlappingAllan {
     y_ref: Option<f64>,
     phase: KahanSum,
     n_phase: u64,
+    head: usize,
 }
 
 /// allantools "octave" averaging factors for `n_samples` rate samples: m = 1, 2, 4, ... with at
@@ -112,6 +113,7 @@ impl OverlappingAllan {
             y_ref: None,
             phase: KahanSum::default(),
             n_phase: 0,
+            head: 0,
         })
     }
 
@@ -127,19 +129,22 @@ impl OverlappingAllan {
     }
 
     fn push_phase(&mut self, x: f64) {
-        let len = self.ring.len() as u64;
+        let len = self.ring.len();
+        let head = self.head;
+        self.ring[head] = x;
         let i = self.n_phase;
-        self.ring[(i % len) as usize] = x;
+        let back = |k: usize| if head >= k { head - k } else { head + len - k };
         for (j, &m) in self.ms.iter().enumerate() {
             if i < 2 * m {
                 break;
             }
-            let x1 = self.ring[((i - m) % len) as usize];
-            let x0 = self.ring[((i - 2 * m) % len) as usize];
-            let v = x - 2.0 * x1 + x0;
+            // m <= m_max, so 2m < len: both indices are inside the ring
+            let m = m as usize;
+            let v = x - 2.0 * self.ring[back(m)] + self.ring[back(2 * m)];
             self.sums[j].add(v * v);
             self.counts[j] += 1;
         }
+        self.head = if head + 1 == len { 0 } else { head + 1 };
         self.n_phase += 1;
     }
 
