@@ -47,14 +47,14 @@ fn six_position_recovers_bias_and_scale() {
     let bias = [-0.1418, 0.2275, -0.1060];
     let sf = [-0.0043, -0.00079, -0.0019];
     let mut means = [[0.0; 3]; 6];
-    for pos in 0..6 {
+    for (pos, row) in means.iter_mut().enumerate() {
         let axis = pos / 2;
         let sign = if pos % 2 == 0 { 1.0 } else { -1.0 };
         for i in 0..3 {
             let f = if i == axis { sign * g } else { 0.0 };
             // small cross-axis coupling 0.002 of x into y
             let cross = if i == 1 && axis == 0 { 0.002 * sign * g } else { 0.0 };
-            means[pos][i] = (1.0 + sf[i]) * f + bias[i] + cross;
+            row[i] = (1.0 + sf[i]) * f + bias[i] + cross;
         }
     }
     let cal = six_position(&SixPositions { means_mps2: means }, g).unwrap();

@@ -25,7 +25,7 @@ fn synthetic_ellipsoid_recovers_distortion_and_heading() {
     let mut meas = Vec::new();
     let mut attitudes = Vec::new();
     for _ in 0..600 {
-        let (r, p, y) = (rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2), rng.random_range(-3.14..3.14));
+        let (r, p, y) = (rng.random_range(-1.2..1.2), rng.random_range(-1.2..1.2), rng.random_range(-std::f64::consts::PI..std::f64::consts::PI));
         let rot = dcm_from_quat(&quat_from_euler(r, p, y));
         let m_true = rot.transpose() * m_ned;
         let e = Vector3::new(noise.sample(&mut rng), noise.sample(&mut rng), noise.sample(&mut rng));

@@ -18,6 +18,7 @@ fn writes_png_and_svg() {
     let png = std::fs::read(prefix.with_extension("png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     let svg = std::fs::read_to_string(prefix.with_extension("svg")).unwrap();
-    assert!(svg.contains("<svg") && svg.contains("stroke-dasharray") || svg.matches("<polyline").count() >= 4, "svg lacks the fitted lines");
+    // the curve, its model and at least one term line
+    assert!(svg.contains("<svg") && svg.matches("<polyline").count() >= 3, "svg lacks the fitted lines");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -204,10 +204,8 @@ struct Loaded {
 }
 
 fn col_index(headers: Option<&csv::StringRecord>, c: &str) -> Result<usize> {
-    if let Some(h) = headers {
-        if let Some(i) = h.iter().position(|n| n.trim() == c) {
-            return Ok(i);
-        }
+    if let Some(i) = headers.and_then(|h| h.iter().position(|n| n.trim() == c)) {
+        return Ok(i);
     }
     c.parse::<usize>().with_context(|| format!("column {c:?} is neither a header name nor an index"))
 }
@@ -419,8 +417,8 @@ fn main() -> Result<()> {
                 if d.columns.len() != 3 {
                     bail!("sixpos needs three columns x,y,z");
                 }
-                for i in 0..3 {
-                    means[k][i] = d.columns[i].iter().sum::<f64>() / d.columns[i].len() as f64;
+                for (m, c) in means[k].iter_mut().zip(&d.columns) {
+                    *m = c.iter().sum::<f64>() / c.len() as f64;
                 }
             }
             let cal = six_position(&SixPositions { means_mps2: means }, g_mps2)?;

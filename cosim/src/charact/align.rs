@@ -63,7 +63,7 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
 
 enum Pre {
     None,
-    Cheby([Chebyshev2; 3]),
+    Cheby(Box<[Chebyshev2; 3]>),
     Wave(Box<[WaveletDenoiser; 3]>),
 }
 
@@ -86,7 +86,7 @@ pub fn static_alignment(
         PreFilter::None => Pre::None,
         PreFilter::Chebyshev2 { design } => {
             let f = Chebyshev2::new(*design).map_err(|e| CharactError::Invalid(format!("align: {e}")))?;
-            Pre::Cheby([f.clone(), f.clone(), f])
+            Pre::Cheby(Box::new([f.clone(), f.clone(), f]))
         }
         PreFilter::Wavelet { config } => {
             let f = WaveletDenoiser::new(*config).map_err(|e| CharactError::Invalid(format!("align: {e}")))?;

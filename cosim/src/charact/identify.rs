@@ -238,11 +238,9 @@ fn fit_cols(taus: &[f64], avar: &[f64], relvar: &[f64], cols_in: &[Col]) -> Opti
                 let trial: Vec<f64> = (0..p).map(|j| coef[j] + lambda * step[j] * scales[j]).collect();
                 if trial.iter().any(|c| *c < 0.0) {
                     // the minimum is beyond the boundary of a term: drop the term that went negative
-                    if lambda < 1e-3 {
-                        if let Some(j) = trial.iter().position(|c| *c < 0.0) {
-                            cols.remove(j);
-                            continue 'restart;
-                        }
+                    if let (true, Some(j)) = (lambda < 1e-3, trial.iter().position(|c| *c < 0.0)) {
+                        cols.remove(j);
+                        continue 'restart;
                     }
                     lambda *= 0.5;
                     continue;

@@ -29,7 +29,7 @@ pub struct SixPosCalibration {
 
 /// Computes bias, scale factor and cross-axis sensitivity; `g_mps2` is local gravity.
 pub fn six_position(p: &SixPositions, g_mps2: f64) -> Result<SixPosCalibration, CharactError> {
-    if !(g_mps2 > 0.0) {
+    if g_mps2.is_nan() || g_mps2 <= 0.0 {
         return Err(CharactError::Invalid(format!("sixpos: gravity {g_mps2} must be > 0")));
     }
     let mut bias = [0.0; 3];
@@ -46,12 +46,12 @@ pub fn six_position(p: &SixPositions, g_mps2: f64) -> Result<SixPosCalibration, 
         sf[i] = (up - down) / (2.0 * g_mps2) - 1.0;
     }
     let mut cross = [[0.0; 3]; 3];
-    for i in 0..3 {
-        for j in 0..3 {
+    for (i, row) in cross.iter_mut().enumerate() {
+        for (j, c) in row.iter_mut().enumerate() {
             if i != j {
                 let up = p.means_mps2[2 * j][i];
                 let down = p.means_mps2[2 * j + 1][i];
-                cross[i][j] = (up - down) / (2.0 * g_mps2);
+                *c = (up - down) / (2.0 * g_mps2);
             }
         }
     }

@@ -11,6 +11,7 @@
 //! - quantisation Q (u s), in the IEEE 952 model of a well-dithered quantiser: white noise on the
 //!   integral (angle/velocity), uniform with variance `Q^2` (steps of `Q sqrt(12)`), differenced;
 //!   AVAR `3 Q^2/tau^2`. (Rounding a slowly varying integral would not give white phase noise.)
+//!
 //! A ChaCha8 generator with the given seed makes it reproducible.
 
 use rand::SeedableRng;

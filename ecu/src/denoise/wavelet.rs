@@ -134,13 +134,11 @@ impl WaveletDenoiser {
             self.rings[j][idx] = a;
             let prev = self.rings[j][(idx + HIST - h) & (HIST - 1)];
             let d = 0.5 * (a - prev);
-            if j == 0 {
-                if let WaveletThreshold::Adaptive { time_constant_samples, .. } = self.config.threshold {
-                    // E|d1| = sigma/sqrt(2) * sqrt(2/pi) = sigma/sqrt(pi) for Gaussian white noise
-                    let inst = std::f64::consts::PI.sqrt() * d.abs();
-                    let alpha = 1.0 / time_constant_samples;
-                    self.sigma_est = if self.count == 0 { inst } else { self.sigma_est + alpha * (inst - self.sigma_est) };
-                }
+            if let (0, WaveletThreshold::Adaptive { time_constant_samples, .. }) = (j, self.config.threshold) {
+                // E|d1| = sigma/sqrt(2) * sqrt(2/pi) = sigma/sqrt(pi) for Gaussian white noise
+                let inst = std::f64::consts::PI.sqrt() * d.abs();
+                let alpha = 1.0 / time_constant_samples;
+                self.sigma_est = if self.count == 0 { inst } else { self.sigma_est + alpha * (inst - self.sigma_est) };
             }
             let t = k * sigma / 2f64.powf(0.5 * (j as f64 + 1.0));
             out += soft(d, t);
