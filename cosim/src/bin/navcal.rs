@@ -157,7 +157,7 @@ enum Cmd {
         #[command(flatten)]
         input: Input,
         /// Sensor-to-FRD mounting roll,pitch,yaw in degrees (v_frd = Rz Ry Rx v_sensor).
-        #[arg(long, value_delimiter = ',', num_args = 3, allow_hyphen_values = true)]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         mount_rpy_deg: Option<Vec<f64>>,
         /// Pre-filter per axis.
         #[arg(long, value_enum, default_value_t = Pre::None)]
@@ -323,10 +323,11 @@ fn print_fit(label: &str, fit: &NoiseFit) {
     }
 }
 
-fn mount(rpy: &Option<Vec<f64>>) -> Matrix3<f64> {
+fn mount(rpy: &Option<Vec<f64>>) -> Result<Matrix3<f64>> {
     match rpy.as_deref() {
-        Some([r, p, y]) => dcm_from_quat(&quat_from_euler(r.to_radians(), p.to_radians(), y.to_radians())),
-        _ => Matrix3::identity(),
+        None => Ok(Matrix3::identity()),
+        Some([r, p, y]) => Ok(dcm_from_quat(&quat_from_euler(r.to_radians(), p.to_radians(), y.to_radians()))),
+        Some(v) => bail!("--mount-rpy-deg needs three angles, got {}", v.len()),
     }
 }
 
@@ -441,7 +442,7 @@ fn main() -> Result<()> {
             if data.columns.len() != 3 {
                 bail!("align needs three accelerometer columns x,y,z");
             }
-            let m = mount(&mount_rpy_deg);
+            let m = mount(&mount_rpy_deg)?;
             let accel: Vec<Vector3<f64>> = (0..data.columns[0].len())
                 .map(|k| m * Vector3::new(data.columns[0][k], data.columns[1][k], data.columns[2][k]))
                 .collect();
