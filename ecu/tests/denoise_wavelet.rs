@@ -67,3 +67,31 @@ fn adaptive_sigma_tracks_noise_and_block_matches() {
     assert!(WaveletDenoiser::new(WaveletConfig { levels: 0, ..cfg }).is_err());
     assert!(WaveletDenoiser::new(WaveletConfig { levels: 11, ..cfg }).is_err());
 }
+
+#[test]
+fn front_end_from_config() {
+    use ecu::denoise::{Chebyshev2Config, DenoiseConfig, Denoiser, SampleFilter};
+    let cfgs = [
+        DenoiseConfig::None,
+        DenoiseConfig::Chebyshev2 {
+            design: Chebyshev2Config { order: 4, stopband_atten_db: 40.0, stopband_edge_hz: 10.0, sample_rate_hz: 100.0 },
+        },
+        DenoiseConfig::Wavelet { config: WaveletConfig { levels: 3, threshold: WaveletThreshold::KnownSigma { noise_sigma: 0.1, k: 3.0 } } },
+    ];
+    for cfg in &cfgs {
+        let text = serde_json::to_string(cfg).unwrap();
+        let back: DenoiseConfig = serde_json::from_str(&text).unwrap();
+        assert_eq!(&back, cfg);
+        let mut f = Denoiser::new(cfg).unwrap();
+        let mut y = 0.0;
+        for _ in 0..3000 {
+            y = f.process(1.5);
+        }
+        assert!((y - 1.5).abs() < 1e-9, "{cfg:?}: DC gain");
+        f.reset();
+    }
+    // unknown keys inside a design are rejected (serde cannot deny extras next to a unit variant's tag)
+    let bad = r#"{"kind":"chebyshev2","design":{"order":4,"stopband_atten_db":40,"stopband_edge_hz":10,"sample_rate_hz":100,"ripple_db":1}}"#;
+    assert!(serde_json::from_str::<DenoiseConfig>(bad).is_err());
+    assert!(serde_json::from_str::<DenoiseConfig>(r#"{"kind":"butterworth"}"#).is_err());
+}

@@ -24,3 +24,86 @@ pub enum DenoiseError {
         value: f64,
     },
 }
+
+/// A streaming one-channel filter: one sample in, one sample out, fixed state.
+pub trait SampleFilter {
+    /// Filters one sample.
+    fn process(&mut self, x: f64) -> f64;
+    /// Clears the state.
+    fn reset(&mut self);
+}
+
+impl SampleFilter for Chebyshev2 {
+    fn process(&mut self, x: f64) -> f64 {
+        Chebyshev2::process(self, x)
+    }
+    fn reset(&mut self) {
+        Chebyshev2::reset(self);
+    }
+}
+
+impl SampleFilter for WaveletDenoiser {
+    fn process(&mut self, x: f64) -> f64 {
+        WaveletDenoiser::process(self, x)
+    }
+    fn reset(&mut self) {
+        WaveletDenoiser::reset(self);
+    }
+}
+
+/// Front-end choice as configuration (TOML: `kind = "none" | "chebyshev2" | "wavelet"`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind", deny_unknown_fields)]
+pub enum DenoiseConfig {
+    /// Pass-through.
+    None,
+    /// Chebyshev type II low-pass.
+    Chebyshev2 {
+        /// Design.
+        design: Chebyshev2Config,
+    },
+    /// Causal wavelet denoiser.
+    Wavelet {
+        /// Configuration.
+        config: WaveletConfig,
+    },
+}
+
+/// A configured front end (runtime choice, same `process` for all).
+#[derive(Debug, Clone)]
+pub enum Denoiser {
+    /// Pass-through.
+    None,
+    /// Chebyshev type II low-pass.
+    Chebyshev2(Chebyshev2),
+    /// Causal wavelet denoiser.
+    Wavelet(WaveletDenoiser),
+}
+
+impl Denoiser {
+    /// Builds the front end from its configuration.
+    pub fn new(config: &DenoiseConfig) -> Result<Self, DenoiseError> {
+        Ok(match config {
+            DenoiseConfig::None => Self::None,
+            DenoiseConfig::Chebyshev2 { design } => Self::Chebyshev2(Chebyshev2::new(*design)?),
+            DenoiseConfig::Wavelet { config } => Self::Wavelet(WaveletDenoiser::new(*config)?),
+        })
+    }
+}
+
+impl SampleFilter for Denoiser {
+    fn process(&mut self, x: f64) -> f64 {
+        match self {
+            Self::None => x,
+            Self::Chebyshev2(f) => f.process(x),
+            Self::Wavelet(f) => f.process(x),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            Self::None => {}
+            Self::Chebyshev2(f) => f.reset(),
+            Self::Wavelet(f) => SampleFilter::reset(f),
+        }
+    }
+}
