@@ -69,13 +69,14 @@ pub enum DenoiseConfig {
     },
 }
 
-/// A configured front end (runtime choice, same `process` for all).
+/// A configured front end (runtime choice, same `process` for all; state allocated once at
+/// construction, nothing per sample).
 #[derive(Debug, Clone)]
 pub enum Denoiser {
     /// Pass-through.
     None,
     /// Chebyshev type II low-pass.
-    Chebyshev2(Chebyshev2),
+    Chebyshev2(Box<Chebyshev2>),
     /// Causal wavelet denoiser.
     Wavelet(WaveletDenoiser),
 }
@@ -85,7 +86,7 @@ impl Denoiser {
     pub fn new(config: &DenoiseConfig) -> Result<Self, DenoiseError> {
         Ok(match config {
             DenoiseConfig::None => Self::None,
-            DenoiseConfig::Chebyshev2 { design } => Self::Chebyshev2(Chebyshev2::new(*design)?),
+            DenoiseConfig::Chebyshev2 { design } => Self::Chebyshev2(Box::new(Chebyshev2::new(*design)?)),
             DenoiseConfig::Wavelet { config } => Self::Wavelet(WaveletDenoiser::new(*config)?),
         })
     }
