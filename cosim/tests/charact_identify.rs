@@ -80,3 +80,47 @@ fn toml_block_roundtrips_and_rejects_unknown_keys() {
     let bad = "[imu_noise.accel_x]\nvelocity_random_walk = 1.0\n";
     assert!(toml::from_str::<NoiseDoc>(bad).is_err());
 }
+
+#[test]
+fn rtklibexplorer_still_terms() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/rtklibexplorer-drive0708/imu_1934.csv");
+    let Ok(text) = std::fs::read_to_string(path) else {
+        eprintln!("SKIPPED: rtklibexplorer_still_terms: ../shared not found ({path})");
+        return;
+    };
+    // first 15 s are still (engine running): columns ax, ay, az [g], gx, gy, gz [deg/s], tick [ms]
+    let mut cols = vec![Vec::new(); 6];
+    let mut t0 = None;
+    for line in text.lines() {
+        let v: Vec<f64> = line.split(',').filter_map(|s| s.trim().parse().ok()).collect();
+        if v.len() != 7 {
+            continue;
+        }
+        if v[6] * 1e-3 - *t0.get_or_insert(v[6] * 1e-3) >= 15.0 {
+            break;
+        }
+        for i in 0..3 {
+            cols[i].push(v[i] * 9.80665);
+            cols[i + 3].push(v[i + 3].to_radians());
+        }
+    }
+    // above the engine-vibration bump (tau >= 0.16 s), white noise only: 15 s cannot show more
+    let cfg = IdentifyConfig {
+        terms: TermSet { quantization: false, white: true, bias_instability: false, random_walk: false, gauss_markov: false },
+        min_m: 16,
+        ..Default::default()
+    };
+    let names = ["accel x", "accel y", "accel z", "gyro x", "gyro y", "gyro z"];
+    let mut n_found = Vec::new();
+    for (name, c) in names.iter().zip(&cols) {
+        let fit = identify(&oadev_octave(c, 100.0).unwrap(), &cfg).unwrap();
+        let n = fit.get(Term::White).unwrap();
+        eprintln!("rtklibexplorer still 15 s, {name}: N = {:.3e} +- {:.1e} (SI per sqrt(Hz)), chi2 {:.1}/{} dof", n.value, n.sigma, fit.chi2, fit.dof);
+        n_found.push(n);
+    }
+    // upstream figure for the gyro: 0.0038 deg/s/rtHz; z (least vibration) matches it
+    let upstream = 0.0038f64.to_radians();
+    let gz = n_found[5];
+    eprintln!("gyro z N = {:.5} deg/s/rtHz vs upstream 0.0038", gz.value.to_degrees());
+    assert!((gz.value - upstream).abs() < 3.0 * gz.sigma, "gyro z N {} vs upstream {upstream}", gz.value);
+}
