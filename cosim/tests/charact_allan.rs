@@ -59,3 +59,41 @@ fn capped_streaming_equals_full_on_common_taus() {
     assert_eq!(octave_ms(4), vec![1]);
     assert!(oadev_octave(&[1.0], 10.0).is_err());
 }
+
+#[derive(serde::Deserialize)]
+struct EdfRow {
+    n_phase: f64,
+    m: f64,
+    alpha: i32,
+    edf: f64,
+    lo: f64,
+    hi: f64,
+}
+
+#[derive(serde::Deserialize)]
+struct EdfGolden {
+    ci: f64,
+    rows: Vec<EdfRow>,
+}
+
+#[test]
+fn edf_and_chi2_interval_match_allantools() {
+    use cosim::charact::allan_ci::{PowerLaw, confidence_interval, edf_simple};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/charact_edf.json");
+    let golden: EdfGolden = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert!(golden.rows.len() > 50);
+    for r in &golden.rows {
+        let noise = match r.alpha {
+            2 => PowerLaw::WhitePm,
+            1 => PowerLaw::FlickerPm,
+            0 => PowerLaw::WhiteFm,
+            -1 => PowerLaw::FlickerFm,
+            _ => PowerLaw::RandomWalkFm,
+        };
+        let edf = edf_simple(r.n_phase, r.m, noise);
+        assert!((edf - r.edf).abs() <= 1e-9 * r.edf, "edf N {} m {} alpha {}: {edf} vs {}", r.n_phase, r.m, r.alpha, r.edf);
+        let (lo, hi) = confidence_interval(1.0, r.edf, golden.ci);
+        assert!((lo - r.lo).abs() <= 1e-9 * r.lo, "lo edf {}: {lo} vs {}", r.edf, r.lo);
+        assert!((hi - r.hi).abs() <= 1e-9 * r.hi, "hi edf {}: {hi} vs {}", r.edf, r.hi);
+    }
+}

@@ -14,6 +14,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use cosim::charact::align::{PreFilter, static_alignment};
 use cosim::charact::allan::{OverlappingAllan, octave_ms};
+use cosim::charact::allan_ci::{confidence_interval, dominant_noise, edf_simple};
 use cosim::charact::frames::{frame_stats, mode_value};
 use cosim::charact::identify::{IdentifyConfig, NoiseFit, TermSet, identify};
 use cosim::charact::magcal::fit_ellipsoid;
@@ -36,7 +37,8 @@ struct Input {
     /// CSV file.
     #[arg(long)]
     input: PathBuf,
-    /// Data columns: header names or 0-based indices, comma separated.
+    /// Data columns: header names or 0-based indices, comma separated (for the TOML block and
+    /// align/magcal/sixpos, in the order x, y, z).
     #[arg(long, value_delimiter = ',', required = true)]
     columns: Vec<String>,
     /// The file has no header row.
@@ -197,6 +199,9 @@ enum Cmd {
     },
 }
 
+/// Two-sided probability of a 1-sigma interval.
+const ONE_SIGMA: f64 = 0.682_689_492_137_085_9;
+
 struct Loaded {
     columns: Vec<Vec<f64>>,
     names: Vec<String>,
@@ -298,10 +303,28 @@ fn unit(kind: Kind) -> &'static str {
 }
 
 fn finish_allan(a: &AllanArgs, curves: &[AllanCurve], title: &str) -> Result<()> {
+    let mut edf_json = Vec::new();
     for c in curves {
-        println!("# {}: tau_s adev n rel_err", c.label);
-        for p in &c.points {
-            println!("{:.6e} {:.6e} {} {:.3e}", p.tau_s, p.adev, p.n, p.rel_err);
+        match &c.fit {
+            None => {
+                println!("# {}: tau_s adev n rel_err(simple)", c.label);
+                for p in &c.points {
+                    println!("{:.6e} {:.6e} {} {:.3e}", p.tau_s, p.adev, p.n, p.rel_err);
+                }
+            }
+            Some(fit) => {
+                println!("# {}: tau_s adev n rel_err(simple) noise edf adev_lo_1sigma adev_hi_1sigma", c.label);
+                let n_phase = c.points.first().map_or(0.0, |p| (p.n + 2 * p.m) as f64);
+                let mut rows = Vec::new();
+                for p in &c.points {
+                    let noise = dominant_noise(fit, p.tau_s);
+                    let edf = edf_simple(n_phase, p.m as f64, noise);
+                    let (lo, hi) = confidence_interval(p.adev, edf, ONE_SIGMA);
+                    println!("{:.6e} {:.6e} {} {:.3e} {noise:?} {edf:.1} {lo:.6e} {hi:.6e}", p.tau_s, p.adev, p.n, p.rel_err);
+                    rows.push(serde_json::json!({"tau_s": p.tau_s, "noise": noise, "edf": edf, "lo": lo, "hi": hi}));
+                }
+                edf_json.push(serde_json::json!({"label": c.label, "edf_ci": rows}));
+            }
         }
     }
     if let Some(prefix) = &a.plot {
@@ -310,6 +333,7 @@ fn finish_allan(a: &AllanArgs, curves: &[AllanCurve], title: &str) -> Result<()>
     }
     if let Some(path) = &a.json {
         let v: Vec<_> = curves.iter().map(|c| serde_json::json!({"label": c.label, "points": c.points, "fit": c.fit})).collect();
+        let v = serde_json::json!({"curves": v, "edf_confidence": edf_json});
         std::fs::write(path, serde_json::to_string_pretty(&v)?)?;
         println!("wrote {}", path.display());
     }

@@ -16,7 +16,9 @@
 //! Confidence: the simple IEEE 952 / El-Sheimy approximation of the relative standard error of the
 //! Allan deviation, `1/sqrt(2 (N/m - 1))` (N rate samples, N/m clusters). It ignores the noise type
 //! (Greenhall's EDF would be tighter for white noise at overlapping estimates and wider for
-//! random walk at long taus); `n` is reported too so callers can do better.
+//! random walk at long taus); `n` is reported too so callers can do better, and
+//! [`crate::charact::allan_ci`] gives noise-type EDF and chi-square intervals (allantools
+//! `edf_simple` + `confidence_interval`), which `navcal identify` prints using the fitted model.
 
 use crate::charact::CharactError;
 

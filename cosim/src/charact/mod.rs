@@ -5,6 +5,7 @@
 
 pub mod align;
 pub mod allan;
+pub mod allan_ci;
 pub mod frames;
 pub mod identify;
 pub mod magcal;
