@@ -7,7 +7,8 @@
 //! `f_gm(tau; T) = (2T/tau) [1 - (T/(2tau)) (3 - 4 e^{-tau/T} + e^{-2tau/T})]` with `q_gm = sigma^2`
 //! (slope +1/2 for tau << T, -1/2 for tau >> T, peak near tau = 1.89 T).
 //!
-//! All coefficients enter linearly except T, which is found by a grid search (profile chi^2).
+//! All coefficients enter linearly except T, which is found by a grid search (profile chi^2); a
+//! Gauss-Markov term below two standard errors, or with T outside the fitted tau range, is dropped.
 //! Residuals are taken in the log domain, `(ln avar_i - ln model_i) / (2 rel_err_i)` (relative
 //! error of the ADEV from [`crate::charact::allan`]), minimised by Gauss-Newton from a linear WLS
 //! start. Non-negativity by an active set (a term whose coefficient goes negative is dropped and
@@ -315,7 +316,24 @@ pub fn identify(points: &[AllanPoint], config: &IdentifyConfig) -> Result<NoiseF
     } else if let Some(fit) = fit_cols(&taus, &avar, &relvar, &base) {
         best = Some((fit, None));
     }
-    let (fit, gm_tau) = best.ok_or_else(too_few)?;
+    let (mut fit, mut gm_tau) = best.ok_or_else(too_few)?;
+    // A Gauss-Markov term that is not significant (sigma^2 below 2 of its standard errors) or whose
+    // correlation time lies outside the fitted tau range is not identified: refit without it.
+    if let Some(tc) = gm_tau {
+        let j = fit.cols.iter().position(|c| matches!(c, Col::Gm(_)));
+        let insignificant = j.is_none_or(|j| {
+            let dof = taus.len().saturating_sub(fit.cols.len() + 1).max(1);
+            let birge = (fit.chi2 / dof as f64).max(1.0);
+            fit.coef[j] < 2.0 * (fit.cov[(j, j)] * birge).sqrt()
+        });
+        if insignificant || tc < tau_lo || tc > tau_hi {
+            if let Some(f) = fit_cols(&taus, &avar, &relvar, &base) {
+                fit = f;
+                gm_tau = None;
+                profile.clear();
+            }
+        }
+    }
     let n_par = fit.cols.len() + usize::from(gm_tau.is_some());
     let dof = taus.len().saturating_sub(n_par).max(1);
     let birge = (fit.chi2 / dof as f64).max(1.0);
