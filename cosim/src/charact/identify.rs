@@ -326,12 +326,11 @@ pub fn identify(points: &[AllanPoint], config: &IdentifyConfig) -> Result<NoiseF
             let birge = (fit.chi2 / dof as f64).max(1.0);
             fit.coef[j] < 2.0 * (fit.cov[(j, j)] * birge).sqrt()
         });
-        if insignificant || tc < tau_lo || tc > tau_hi {
-            if let Some(f) = fit_cols(&taus, &avar, &relvar, &base) {
-                fit = f;
-                gm_tau = None;
-                profile.clear();
-            }
+        let refit = if insignificant || tc < tau_lo || tc > tau_hi { fit_cols(&taus, &avar, &relvar, &base) } else { None };
+        if let Some(f) = refit {
+            fit = f;
+            gm_tau = None;
+            profile.clear();
         }
     }
     let n_par = fit.cols.len() + usize::from(gm_tau.is_some());
