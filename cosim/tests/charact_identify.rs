@@ -1,0 +1,126 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! Noise identification on seeded synthetic signals with known IEEE 952 terms: every term is
+//! recovered within 3 of its stated 1-sigma uncertainties, and the stated uncertainty is informative.
+
+use cosim::charact::allan::oadev_octave;
+use cosim::charact::identify::{IdentifyConfig, Term, TermSet, identify};
+use cosim::charact::synth::{SynthNoise, generate};
+
+fn check(name: &str, fit: &cosim::charact::identify::NoiseFit, term: Term, truth: f64, max_rel_sigma: f64) {
+    let est = fit.get(term).unwrap_or_else(|| panic!("{name}: {term:?} not found in {fit:?}"));
+    eprintln!(
+        "{name}: {term:?} truth {truth:.4e} est {:.4e} +- {:.2e} ({:+.1} sigma)",
+        est.value,
+        est.sigma,
+        (est.value - truth) / est.sigma
+    );
+    assert!((est.value - truth).abs() <= 3.0 * est.sigma, "{name}: {term:?} off by more than 3 sigma");
+    assert!(est.sigma <= max_rel_sigma * truth, "{name}: {term:?} sigma {} not informative", est.sigma);
+}
+
+#[test]
+fn recovers_white_flicker_random_walk() {
+    let truth = SynthNoise { bias: 0.2, white_n: 1e-3, bias_instability_b: 3e-4, random_walk_k: 2e-5, ..Default::default() };
+    for seed in [1u64, 2] {
+        let y = generate(&truth, 1 << 19, 100.0, seed);
+        let pts = oadev_octave(&y, 100.0).unwrap();
+        let fit = identify(&pts, &IdentifyConfig::default()).unwrap();
+        let name = format!("NBK seed {seed}");
+        check(&name, &fit, Term::White, truth.white_n, 0.05);
+        check(&name, &fit, Term::BiasInstability, truth.bias_instability_b, 0.25);
+        check(&name, &fit, Term::RandomWalk, truth.random_walk_k, 0.5);
+    }
+}
+
+#[test]
+fn recovers_white_and_gauss_markov() {
+    let truth = SynthNoise { white_n: 1e-3, gm_sigma: 2e-3, gm_tau_s: 5.0, ..Default::default() };
+    let cfg = IdentifyConfig {
+        terms: TermSet { quantization: false, white: true, bias_instability: false, random_walk: false, gauss_markov: true },
+        ..Default::default()
+    };
+    for seed in [3u64, 4] {
+        let y = generate(&truth, 1 << 18, 100.0, seed);
+        let pts = oadev_octave(&y, 100.0).unwrap();
+        let fit = identify(&pts, &cfg).unwrap();
+        let name = format!("N+GM seed {seed}");
+        check(&name, &fit, Term::White, truth.white_n, 0.1);
+        check(&name, &fit, Term::GaussMarkovSigma, truth.gm_sigma, 0.3);
+        check(&name, &fit, Term::GaussMarkovTau, truth.gm_tau_s, 0.5);
+    }
+}
+
+#[test]
+fn recovers_quantization_and_white() {
+    let truth = SynthNoise { white_n: 1e-4, quantization_q: 1e-4, ..Default::default() };
+    let cfg = IdentifyConfig {
+        terms: TermSet { quantization: true, white: true, bias_instability: false, random_walk: false, gauss_markov: false },
+        min_m: 1,
+        ..Default::default()
+    };
+    let y = generate(&truth, 1 << 17, 100.0, 9);
+    let pts = oadev_octave(&y, 100.0).unwrap();
+    let fit = identify(&pts, &cfg).unwrap();
+    check("Q+N", &fit, Term::Quantization, truth.quantization_q, 0.1);
+    check("Q+N", &fit, Term::White, truth.white_n, 0.1);
+}
+
+#[test]
+fn toml_block_roundtrips_and_rejects_unknown_keys() {
+    use cosim::charact::noise_toml::{AccelAxisNoise, ImuNoise, NoiseDoc};
+    let truth = SynthNoise { white_n: 1e-3, bias_instability_b: 3e-4, random_walk_k: 2e-5, ..Default::default() };
+    let y = generate(&truth, 1 << 16, 100.0, 1);
+    let fit = identify(&oadev_octave(&y, 100.0).unwrap(), &IdentifyConfig::default()).unwrap();
+    let doc = NoiseDoc { imu_noise: ImuNoise { accel_x: Some(AccelAxisNoise::from_fit(&fit)), ..Default::default() } };
+    let text = toml::to_string(&doc).unwrap();
+    assert!(text.contains("[imu_noise.accel_x]"), "{text}");
+    assert!(text.contains("velocity_random_walk_mps2_per_rthz = "), "{text}");
+    let back: NoiseDoc = toml::from_str(&text).unwrap();
+    assert_eq!(back, doc);
+    let bad = "[imu_noise.accel_x]\nvelocity_random_walk = 1.0\n";
+    assert!(toml::from_str::<NoiseDoc>(bad).is_err());
+}
+
+#[test]
+fn rtklibexplorer_still_terms() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/rtklibexplorer-drive0708/imu_1934.csv");
+    let Ok(text) = std::fs::read_to_string(path) else {
+        eprintln!("SKIPPED: rtklibexplorer_still_terms: ../shared not found ({path})");
+        return;
+    };
+    // first 15 s are still (engine running): columns ax, ay, az [g], gx, gy, gz [deg/s], tick [ms]
+    let mut cols = vec![Vec::new(); 6];
+    let mut t0 = None;
+    for line in text.lines() {
+        let v: Vec<f64> = line.split(',').filter_map(|s| s.trim().parse().ok()).collect();
+        if v.len() != 7 {
+            continue;
+        }
+        if v[6] * 1e-3 - *t0.get_or_insert(v[6] * 1e-3) >= 15.0 {
+            break;
+        }
+        for i in 0..3 {
+            cols[i].push(v[i] * 9.80665);
+            cols[i + 3].push(v[i + 3].to_radians());
+        }
+    }
+    // above the engine-vibration bump (tau >= 0.16 s), white noise only: 15 s cannot show more
+    let cfg = IdentifyConfig {
+        terms: TermSet { quantization: false, white: true, bias_instability: false, random_walk: false, gauss_markov: false },
+        min_m: 16,
+        ..Default::default()
+    };
+    let names = ["accel x", "accel y", "accel z", "gyro x", "gyro y", "gyro z"];
+    let mut n_found = Vec::new();
+    for (name, c) in names.iter().zip(&cols) {
+        let fit = identify(&oadev_octave(c, 100.0).unwrap(), &cfg).unwrap();
+        let n = fit.get(Term::White).unwrap();
+        eprintln!("rtklibexplorer still 15 s, {name}: N = {:.3e} +- {:.1e} (SI per sqrt(Hz)), chi2 {:.1}/{} dof", n.value, n.sigma, fit.chi2, fit.dof);
+        n_found.push(n);
+    }
+    // upstream figure for the gyro: 0.0038 deg/s/rtHz; z (least vibration) matches it
+    let upstream = 0.0038f64.to_radians();
+    let gz = n_found[5];
+    eprintln!("gyro z N = {:.5} deg/s/rtHz vs upstream 0.0038", gz.value.to_degrees());
+    assert!((gz.value - upstream).abs() < 3.0 * gz.sigma, "gyro z N {} vs upstream {upstream}", gz.value);
+}
