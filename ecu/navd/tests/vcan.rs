@@ -92,3 +92,77 @@ async fn socketcan_sends_what_candump_records() {
     // candump prints FD flags as it received them; our FD frames carry no ESI and BRS as sent.
     assert_eq!(recorded, frames, "candump recorded:\n{text}");
 }
+
+fn sh(cmd: &str) -> std::process::Child {
+    Command::new("sh").args(["-c", cmd]).spawn().expect("sh")
+}
+
+fn frames_of(path: &std::path::Path) -> Vec<(i64, Frame)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().filter_map(|l| parse_line(l).unwrap().map(|r| (r.t_ns, r.frame))).collect()
+}
+
+/// The whole chain on real SocketCAN: canplayer plays the demo drive into vcan0, `navd run` reads it and
+/// writes its output frames to vcan1, candump records both buses. The output recording equals, frame for
+/// frame, the offline replay of the input recording through the same configuration.
+#[test]
+#[ignore = "needs vcan: run tests/vcan/suite.sh"]
+fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
+    let dir = std::env::temp_dir().join(format!("navd-vcan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
+    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
+    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
+    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
+    let live = format!(
+        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
+         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
+         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
+    );
+    let cfg_path = dir.join("live.toml");
+    std::fs::write(&cfg_path, &live).unwrap();
+    let in_log = dir.join("in.log");
+    let out_log = dir.join("out.log");
+    let mut dump_in = sh(&format!("exec candump -L vcan0 > {}", in_log.display()));
+    let mut dump_out = sh(&format!("exec candump -L vcan1 > {}", out_log.display()));
+    let mut navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(&cfg_path)
+        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("canplayer").arg("-I").arg(repo().join("dbc/data/demo_drive.log")).arg("vcan0=can1").status().unwrap();
+    assert!(status.success());
+    std::thread::sleep(Duration::from_millis(500));
+    Command::new("kill").args(["-TERM", &navd.id().to_string()]).status().unwrap();
+    let st = navd.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    for c in [&mut dump_in, &mut dump_out] {
+        Command::new("kill").args(["-INT", &c.id().to_string()]).status().unwrap();
+        c.wait().unwrap();
+    }
+    let log = std::fs::read_to_string(dir.join("navd.stderr")).unwrap();
+    assert!(st.success(), "navd exited with {st}: {log}");
+    assert!(log.contains("SIGTERM") && log.contains("navd stopped"), "{log}");
+
+    let input = frames_of(&in_log);
+    let output: Vec<Frame> = frames_of(&out_log).into_iter().map(|(_, f)| f).collect();
+    assert_eq!(input.len(), log_frames(&repo().join("dbc/data/demo_drive.log")).len(), "candump saw every input frame");
+    let replay_cfg = format!(
+        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan0\" }}\n\n\
+         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan1\" }}\n\n{body}"
+    );
+    let cfg = navd::config::Config::from_toml(&replay_cfg, &dir).unwrap();
+    let mut pipe = navd::pipeline::Pipeline::new(&cfg, 10.0).unwrap();
+    let mut expected = Vec::new();
+    for (t, f) in &input {
+        pipe.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
+    }
+    assert!(expected.len() >= 500, "{} output frames", expected.len());
+    assert_eq!(output.len(), expected.len(), "output frame count");
+    for (i, (g, e)) in output.iter().zip(&expected).enumerate() {
+        assert_eq!(g, e, "output frame {i} differs");
+    }
+    eprintln!("vcan ({}): navd run produced {} output frames equal to the offline replay", std::env::var("VCAN_KERNEL").unwrap_or_default(), output.len());
+}

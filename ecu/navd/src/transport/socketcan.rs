@@ -45,11 +45,14 @@ impl SocketCan {
     }
 }
 
+/// The kernel timestamp in integer nanoseconds, truncated to the microsecond: candump -L records
+/// microseconds, so a recording of the bus replays through the pipeline with exactly the times navd saw.
 fn to_ns(t: SystemTime) -> i64 {
-    match t.duration_since(UNIX_EPOCH) {
+    let ns = match t.duration_since(UNIX_EPOCH) {
         Ok(d) => i64::try_from(d.as_nanos()).unwrap_or(i64::MAX),
         Err(e) => -i64::try_from(e.duration().as_nanos()).unwrap_or(i64::MAX),
-    }
+    };
+    ns - ns.rem_euclid(1000)
 }
 
 /// A socketcan frame as the project's [`Frame`].
