@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Context, Result, bail};
 use navd::config::{Config, TransportConfig};
 use navd::pipeline::{Epoch, Pipeline};
-use navd::service::{RunReport, run as run_service};
+use navd::service::{Options, RunReport, run as run_service};
 use navd::transport::any::AnyTransport;
 use navd::transport::socketcan::SocketCan;
 use navd::transport::udp::Cannelloni;
@@ -17,6 +17,12 @@ async fn open(t: &TransportConfig) -> Result<AnyTransport> {
         TransportConfig::Cannelloni { bind, peer } => AnyTransport::Cannelloni(Cannelloni::bind(*bind, *peer).await?),
         TransportConfig::Replay { .. } => bail!("a replay transport only works with `navd replay`"),
     })
+}
+
+fn now_ns() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
 }
 
 /// The shutdown future: SIGTERM (systemd stop) or SIGINT (Ctrl-C).
@@ -69,7 +75,13 @@ pub async fn run(config: &Path) -> Result<()> {
             last_mode = Some(mode);
         }
     };
-    let report: RunReport = run_service(&mut pipe, inputs, output, shutdown_signal(), on_epoch).await?;
+    let names: Vec<String> = cfg.bus.iter().map(|b| b.name.clone()).collect();
+    let on_error = |bus: usize, e: &navd::Error| {
+        tracing::error!(bus = %names.get(bus).map_or("?", String::as_str), error = %e, "input transport error; reading again");
+    };
+    // Output keeps going while inputs are silent, judged on the host's clock (the frames' clock live).
+    let opts = Options { tick: Some((std::time::Duration::from_secs_f64(1.0 / rate), now_ns)), ..Options::default() };
+    let report: RunReport = run_service(&mut pipe, inputs, output, shutdown_signal(), on_epoch, opts, on_error).await?;
     let c = pipe.counters;
     tracing::info!(
         stopped = ?report.stopped,

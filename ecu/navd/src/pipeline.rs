@@ -106,6 +106,7 @@ pub struct Pipeline {
     encoder: OutputEncoder,
     last_gyro_z: Option<f64>,
     last_yaw_rate: Option<f64>,
+    last_frame_ns: Option<i64>,
     /// Lifetime distance before this trip (from the persisted state), m.
     pub total_distance_base_m: f64,
     /// Counters.
@@ -137,6 +138,7 @@ impl Pipeline {
             encoder: OutputEncoder::new()?,
             last_gyro_z: None,
             last_yaw_rate: None,
+            last_frame_ns: None,
             total_distance_base_m: 0.0,
             dbs,
             mapper,
@@ -171,6 +173,7 @@ impl Pipeline {
     /// One frame of bus `bus` received at `t_ns`. The output epochs due by `t_ns` go to `out`.
     pub fn on_frame(&mut self, bus: usize, t_ns: i64, frame: &Frame, out: &mut impl FnMut(&Epoch)) {
         self.counters.frames += 1;
+        self.last_frame_ns = Some(t_ns);
         let Some(db) = self.dbs.get(bus) else {
             self.counters.unknown_id += 1;
             return;
@@ -208,6 +211,17 @@ impl Pipeline {
         self.emit_due(t_ns, out);
     }
 
+    /// The service's clock tick while inputs are silent: when no frame has arrived for two output periods
+    /// before `now_ns`, the due epoch is emitted anyway, with input health judged at `now_ns` (so receivers
+    /// see the inputs as stopped in NAV_STATUS instead of seeing nothing). While frames flow this does
+    /// nothing, so a live run and the offline replay of its recording stay identical.
+    pub fn tick(&mut self, now_ns: i64, out: &mut impl FnMut(&Epoch)) {
+        let (Some(last), Some(next)) = (self.last_frame_ns, self.next_output_ns) else { return };
+        if now_ns.saturating_sub(last) > 2 * self.output_period_ns && now_ns >= next {
+            self.emit_due(now_ns, out);
+        }
+    }
+
     /// Emits the estimate at every output instant up to `t_ns` that has passed (on the frame clock): the
     /// first frame sets the phase, after that one estimate per period, never two for one instant.
     fn emit_due(&mut self, t_ns: i64, out: &mut impl FnMut(&Epoch)) {
@@ -222,6 +236,11 @@ impl Pipeline {
             };
             let (health, health_changed) = self.health.update(t_ns);
             let status = Status { health, rejected: self.counters.rejected.iter().sum() };
+            // Without a live IMU the estimate is not being propagated: say so in the mode.
+            let mut e = e;
+            if health[0] != crate::output::Health::Ok && health[0] != crate::output::Health::NotConfigured {
+                e.mode = ecu::estimate::Mode::Degraded;
+            }
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
             out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, health, health_changed, frames });

@@ -35,35 +35,59 @@ pub struct RunReport {
     pub input_errors: u64,
 }
 
+/// Live-service options.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// When set, every period the pipeline gets a [`Pipeline::tick`] at `clock()`: output goes on (with
+    /// the inputs reported stopped) while no frames arrive. `None` for replays and tests that must stay
+    /// deterministic.
+    pub tick: Option<(std::time::Duration, fn() -> i64)>,
+    /// After an input transport error, wait this long before reading it again (a bus that is down).
+    pub retry: std::time::Duration,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { tick: None, retry: std::time::Duration::from_millis(100) }
+    }
+}
+
 /// Runs until `shutdown` completes or every input ends. `inputs` are `(bus index, transport)`;
 /// `on_epoch` sees every output epoch (for logs and persistence) before its frames are sent to `output`.
+/// An input transport error is reported to `on_error` and the transport is read again after
+/// `opts.retry`: a bus that goes down and comes back is read again without a restart.
 pub async fn run<I, O, S>(
     pipeline: &mut Pipeline,
     inputs: Vec<(usize, I)>,
     mut output: Option<O>,
     shutdown: S,
     mut on_epoch: impl FnMut(&Epoch),
+    opts: Options,
+    mut on_error: impl FnMut(usize, &Error),
 ) -> Result<RunReport, Error>
 where
     I: Transport + Send + 'static,
     O: Transport,
     S: Future<Output = ()>,
 {
-    let (tx, mut rx) = mpsc::channel::<Result<(usize, Received), Error>>(4096);
+    let (tx, mut rx) = mpsc::channel::<Result<(usize, Received), (usize, Error)>>(4096);
     let mut tasks = Vec::with_capacity(inputs.len());
     for (bus, mut t) in inputs {
         let tx = tx.clone();
+        let retry = opts.retry;
         tasks.push(tokio::spawn(async move {
             loop {
                 let r = t.recv().await;
-                let msg = match r {
-                    Ok(Some(rcv)) => Ok((bus, rcv)),
+                let (msg, is_err) = match r {
+                    Ok(Some(rcv)) => (Ok((bus, rcv)), false),
                     Ok(None) => break,
-                    Err(e) => Err(e),
+                    Err(e) => (Err((bus, e)), true),
                 };
-                let is_err = msg.is_err();
-                if tx.send(msg).await.is_err() || is_err {
+                if tx.send(msg).await.is_err() {
                     break;
+                }
+                if is_err {
+                    tokio::time::sleep(retry).await;
                 }
             }
         }));
@@ -72,36 +96,61 @@ where
     let mut report = RunReport { stopped: Stopped::InputsEnded, frames_sent: 0, send_errors: 0, input_errors: 0 };
     let mut epochs: Vec<Epoch> = Vec::with_capacity(4);
     tokio::pin!(shutdown);
+    let mut ticker = opts.tick.map(|(period, clock)| {
+        let mut i = tokio::time::interval(period);
+        i.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        (i, clock)
+    });
     loop {
+        let tick = async {
+            match &mut ticker {
+                Some((i, clock)) => {
+                    i.tick().await;
+                    clock()
+                }
+                None => std::future::pending().await,
+            }
+        };
         let item = tokio::select! {
             biased;
             () = &mut shutdown => { report.stopped = Stopped::Shutdown; break; }
             item = rx.recv() => item,
+            now = tick => {
+                epochs.clear();
+                pipeline.tick(now, &mut |e: &Epoch| epochs.push(*e));
+                send_epochs(&epochs, &mut output, &mut on_epoch, &mut report).await;
+                continue;
+            }
         };
         let Some(item) = item else { break };
         let (bus, rcv) = match item {
             Ok(x) => x,
-            Err(_) => {
+            Err((bus, e)) => {
                 report.input_errors += 1;
+                on_error(bus, &e);
                 continue;
             }
         };
         epochs.clear();
         pipeline.on_frame(bus, rcv.t_ns, &rcv.frame, &mut |e: &Epoch| epochs.push(*e));
-        for e in &epochs {
-            on_epoch(e);
-            if let Some(out) = &mut output {
-                for f in &e.frames {
-                    match out.send(f).await {
-                        Ok(()) => report.frames_sent += 1,
-                        Err(_) => report.send_errors += 1,
-                    }
-                }
-            }
-        }
+        send_epochs(&epochs, &mut output, &mut on_epoch, &mut report).await;
     }
     for t in tasks {
         t.abort();
     }
     Ok(report)
+}
+
+async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_epoch: &mut impl FnMut(&Epoch), report: &mut RunReport) {
+    for e in epochs {
+        on_epoch(e);
+        if let Some(out) = output {
+            for f in &e.frames {
+                match out.send(f).await {
+                    Ok(()) => report.frames_sent += 1,
+                    Err(_) => report.send_errors += 1,
+                }
+            }
+        }
+    }
 }

@@ -48,6 +48,7 @@ fn samples(cfg: &Config, log: &Path) -> Vec<Sample> {
         .map(|b| match &b.transport {
             navd::config::TransportConfig::Replay { log_iface } => log_iface.clone(),
             navd::config::TransportConfig::Socketcan { iface } => iface.clone(),
+            navd::config::TransportConfig::Cannelloni { .. } => String::new(),
         })
         .collect();
     let mut buf = dbc::codec::DecodeBuf::with_capacity(dbs.iter().map(|d| d.max_signals()).max().unwrap());

@@ -10,7 +10,7 @@ use dbc::Frame;
 use dbc::candump::Reader;
 use navd::config::Config;
 use navd::pipeline::Pipeline;
-use navd::service::{Stopped, run};
+use navd::service::{Options, Stopped, run};
 use navd::transport::memory::MemoryBus;
 use navd::transport::udp::Cannelloni;
 use navd::transport::{Received, Transport};
@@ -63,7 +63,7 @@ async fn in_memory_bus_output_equals_offline_replay() {
         }
     });
     let mut epochs = 0;
-    let report = run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| epochs += 1).await.unwrap();
+    let report = run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| epochs += 1, Options::default(), |_, _| {}).await.unwrap();
     feed.await.unwrap();
     assert_eq!(report.stopped, Stopped::InputsEnded);
     assert_eq!((report.frames_sent, report.send_errors, epochs), (600, 0, 100));
@@ -135,7 +135,7 @@ async fn cannelloni_udp_output_equals_offline_replay_of_what_arrived() {
         }
         got
     });
-    let report = run(&mut pipe, vec![(0, tap)], Some(navd_out), async { let _ = stop_rx.await; }, |_| {}).await.unwrap();
+    let report = run(&mut pipe, vec![(0, tap)], Some(navd_out), async { let _ = stop_rx.await; }, |_| {}, Options::default(), |_, _| {}).await.unwrap();
     feed.await.unwrap();
     watcher.await.unwrap();
     assert_eq!(report.stopped, Stopped::Shutdown);

@@ -147,7 +147,8 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
     assert!(log.contains("SIGTERM") && log.contains("navd stopped"), "{log}");
 
     let input = frames_of(&in_log);
-    let output: Vec<Frame> = frames_of(&out_log).into_iter().map(|(_, f)| f).collect();
+    let output_t = frames_of(&out_log);
+    let output: Vec<Frame> = output_t.iter().map(|(_, f)| *f).collect();
     assert_eq!(input.len(), log_frames(&repo().join("dbc/data/demo_drive.log")).len(), "candump saw every input frame");
     let replay_cfg = format!(
         "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan0\" }}\n\n\
@@ -160,9 +161,119 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
         pipe.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
     }
     assert!(expected.len() >= 500, "{} output frames", expected.len());
-    assert_eq!(output.len(), expected.len(), "output frame count");
+    // After the last input frame navd goes on with status-only epochs on its clock tick (inputs silent for
+    // more than two output periods); everything up to then is the offline replay exactly.
+    assert!(output.len() >= expected.len(), "output frame count {} < {}", output.len(), expected.len());
     for (i, (g, e)) in output.iter().zip(&expected).enumerate() {
         assert_eq!(g, e, "output frame {i} differs");
     }
+    let last_in = input.last().unwrap().0;
+    for (t, _) in &output_t[expected.len()..] {
+        assert!(*t > last_in + 200_000_000, "an extra output frame before the inputs went silent");
+    }
     eprintln!("vcan ({}): navd run produced {} output frames equal to the offline replay", std::env::var("VCAN_KERNEL").unwrap_or_default(), output.len());
+}
+
+/// `ip link set vcan0 down` during a run: navd logs the loss, keeps sending NAV_STATUS with the inputs
+/// reported stopped, and is back to healthy within a second of `ip link set vcan0 up`.
+#[test]
+#[ignore = "needs vcan: run tests/vcan/suite.sh"]
+fn link_down_and_up_is_reported_and_survived() {
+    let dir = std::env::temp_dir().join(format!("navd-vcan-link-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
+    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
+    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
+    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
+    let cfg = format!(
+        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
+         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
+         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
+    );
+    std::fs::write(dir.join("live.toml"), cfg).unwrap();
+    let out_log = dir.join("out.log");
+    let mut dump_out = sh(&format!("exec candump -L vcan1 > {}", out_log.display()));
+    let mut navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(dir.join("live.toml"))
+        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+
+    // A sensor module: the demo drive's frames at their own pace, on and on; send errors while the link is
+    // down are expected and ignored.
+    let frames: Vec<(i64, Frame)> = frames_of(&repo().join("dbc/data/demo_drive.log"));
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let sender = std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+        rt.block_on(async move {
+            let mut bus = open("vcan0");
+            let t0 = std::time::Instant::now();
+            let (first, mut lap) = (frames[0].0, 0i64);
+            let mut errors = 0u64;
+            while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+                for (t, f) in &frames {
+                    let due = Duration::from_nanos((t - first + lap) as u64);
+                    if let Some(wait) = due.checked_sub(t0.elapsed()) {
+                        tokio::time::sleep(wait).await;
+                    }
+                    if bus.send(f).await.is_err() {
+                        errors += 1;
+                    }
+                    if stop2.load(std::sync::atomic::Ordering::Relaxed) {
+                        break;
+                    }
+                }
+                lap += 10_010_000_000;
+            }
+            errors
+        })
+    });
+    let now = || std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as i64;
+    std::thread::sleep(Duration::from_secs(3));
+    let t_down = now();
+    assert!(Command::new("ip").args(["link", "set", "vcan0", "down"]).status().unwrap().success());
+    std::thread::sleep(Duration::from_secs(2));
+    let t_up = now();
+    assert!(Command::new("ip").args(["link", "set", "vcan0", "up"]).status().unwrap().success());
+    std::thread::sleep(Duration::from_secs(3));
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let send_errors = sender.join().unwrap();
+    Command::new("kill").args(["-TERM", &navd.id().to_string()]).status().unwrap();
+    let st = navd.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill").args(["-INT", &dump_out.id().to_string()]).status().unwrap();
+    dump_out.wait().unwrap();
+    let log = std::fs::read_to_string(dir.join("navd.stderr")).unwrap();
+    assert!(st.success(), "navd exited with {st}: {log}");
+
+    // NAV_STATUS over time, decoded with the repo's output DBC.
+    let db = dbc::load::load_file(&output_dbc).unwrap();
+    let status = db.message_index("NAV_STATUS").unwrap();
+    let imu_sig = db.messages[status].signal_index("HEALTH_IMU").unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
+    let states: Vec<(i64, f64)> = frames_of(&out_log)
+        .into_iter()
+        .filter_map(|(t, f)| match db.decode(&f, &mut buf) {
+            Some(Ok(m)) if m == status => Some((t, buf.value(imu_sig).unwrap())),
+            _ => None,
+        })
+        .collect();
+    let ok_before = states.iter().filter(|(t, h)| *t < t_down && *h == 0.0).count();
+    let stopped_during = states.iter().filter(|(t, h)| *t > t_down && *t < t_up && *h == 2.0).count();
+    let back = states.iter().find(|(t, h)| *t > t_up && *h == 0.0).map(|(t, _)| t - t_up);
+    assert!(ok_before > 5, "healthy before: {ok_before} ({states:?})");
+    assert!(stopped_during >= 5, "status kept coming and said STOPPED while down: {stopped_during}");
+    let back = back.expect("IMU healthy again after the link came back");
+    assert!(back < 1_000_000_000, "healthy again {:.3} s after up", back as f64 * 1e-9);
+    assert!(log.contains("input transport error"), "the loss is logged: {log}");
+    assert!(log.contains("input health changed") && log.contains("Stopped"), "{log}");
+    eprintln!(
+        "vcan ({}): link down {:.1} s, {stopped_during} NAV_STATUS frames said STOPPED, healthy {:.3} s after up; {send_errors} sends refused while down",
+        std::env::var("VCAN_KERNEL").unwrap_or_default(),
+        (t_up - t_down) as f64 * 1e-9,
+        back as f64 * 1e-9
+    );
 }

@@ -26,6 +26,9 @@ const CAN_ERR_MASK: u32 = 0x1FFF_FFFF;
 pub struct SocketCan {
     iface: String,
     sock: CanFdSocket,
+    reopen: bool,
+    /// Read errors seen (interface down, removed, bus errors at the socket).
+    pub read_errors: u64,
 }
 
 impl SocketCan {
@@ -33,10 +36,14 @@ impl SocketCan {
     /// error frames enabled.
     pub fn open(iface: &str) -> Result<Self, Error> {
         let io = |source: std::io::Error| Error::Io { what: format!("SocketCAN interface {iface}"), source };
-        let sock = CanFdSocket::open(iface).map_err(io)?;
-        sock.set_recv_timestamp(true).map_err(io)?;
-        sock.set_error_filter_accept_all().map_err(io)?;
-        Ok(Self { iface: iface.to_owned(), sock })
+        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, read_errors: 0 })
+    }
+
+    fn socket(iface: &str) -> std::io::Result<CanFdSocket> {
+        let sock = CanFdSocket::open(iface)?;
+        sock.set_recv_timestamp(true)?;
+        sock.set_error_filter_accept_all()?;
+        Ok(sock)
     }
 
     /// The interface name.
@@ -85,13 +92,27 @@ pub fn to_socketcan(f: &Frame) -> Option<CanAnyFrame> {
 }
 
 impl Transport for SocketCan {
+    /// Link loss: when the interface goes down the kernel reports `ENETDOWN` once on the socket, which stays
+    /// bound and delivers frames again when the interface comes back up; when the interface is removed
+    /// (`ENODEV`), the next call reopens it. Either way the error is returned (and counted) so the service
+    /// can log it, and the caller simply calls again.
     async fn recv(&mut self) -> Result<Option<Received>, Error> {
+        const ENODEV: i32 = 19;
+        if self.reopen {
+            let sock = Self::socket(&self.iface)
+                .map_err(|source| Error::Io { what: format!("reopening SocketCAN interface {}", self.iface), source })?;
+            self.sock = sock;
+            self.reopen = false;
+        }
         loop {
-            let (frame, t) = self
-                .sock
-                .read_frame_with_timestamp()
-                .await
-                .map_err(|source| Error::Io { what: format!("reading SocketCAN interface {}", self.iface), source })?;
+            let (frame, t) = match self.sock.read_frame_with_timestamp().await {
+                Ok(x) => x,
+                Err(source) => {
+                    self.read_errors += 1;
+                    self.reopen = source.raw_os_error() == Some(ENODEV);
+                    return Err(Error::Io { what: format!("reading SocketCAN interface {}", self.iface), source });
+                }
+            };
             // A frame the kernel delivers always converts; a None here would be a socketcan invariant broken,
             // and dropping that one frame is the safe answer.
             if let Some(frame) = from_socketcan(&frame) {
