@@ -160,9 +160,40 @@ pub struct Database {
     pub messages: Vec<Message>,
     /// Whether the DBC declares J1939 (`BA_ "ProtocolType" "J1939"`).
     pub j1939: bool,
-    pub(crate) by_key: HashMap<u32, usize>,
-    pub(crate) by_pgn: HashMap<u32, usize>,
+    pub(crate) by_key: HashMap<u32, usize, IdHash>,
+    /// Direct table for 11-bit ids: `std_table[id]` = message index + 1 (0 = none).
+    pub(crate) std_table: Vec<u32>,
+    pub(crate) by_pgn: HashMap<u32, usize, IdHash>,
     pub(crate) by_name: HashMap<String, usize>,
+}
+
+/// A multiplicative hash for CAN ids (SipHash is needlessly slow for u32 keys from our own DBCs).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct IdHash;
+
+/// The hasher of [`IdHash`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct IdHasher(u64);
+
+impl std::hash::BuildHasher for IdHash {
+    type Hasher = IdHasher;
+    fn build_hasher(&self) -> IdHasher {
+        IdHasher(0)
+    }
+}
+
+impl std::hash::Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (u64::from(i) ^ self.0).wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(29);
+    }
 }
 
 #[inline]
@@ -182,8 +213,12 @@ impl Database {
         self.by_key.clear();
         self.by_pgn.clear();
         self.by_name.clear();
+        self.std_table = vec![0; 0x800];
         for (i, m) in self.messages.iter().enumerate() {
             self.by_key.insert(key(m.id, m.extended), i);
+            if !m.extended && m.id < 0x800 {
+                self.std_table[m.id as usize] = i as u32 + 1;
+            }
             if m.j1939 && m.extended {
                 self.by_pgn.insert(j1939_pgn(m.id), i);
             }
@@ -201,6 +236,12 @@ impl Database {
     /// Index of the message a frame belongs to: exact id first, then J1939 PGN for J1939 messages.
     #[inline]
     pub fn lookup(&self, id: u32, extended: bool) -> Option<usize> {
+        if !extended {
+            return match self.std_table.get(id as usize) {
+                Some(&i) if i > 0 => Some(i as usize - 1),
+                _ => None,
+            };
+        }
         if let Some(&i) = self.by_key.get(&key(id, extended)) {
             return Some(i);
         }
