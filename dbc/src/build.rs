@@ -50,6 +50,9 @@ fn attr_num(v: &AttributeValue) -> Option<f64> {
     }
 }
 
+/// One `SG_MUL_VAL_`: (signal, switch, inclusive value ranges).
+type ExtMux<'a> = (&'a str, &'a str, Vec<(u64, u64)>);
+
 /// Lookups over the AST, built once (the big DBCs have thousands of `VAL_` and `BA_` entries).
 struct Index<'a> {
     choices: HashMap<(u32, &'a str), &'a [can_dbc::ValDescription]>,
@@ -60,7 +63,7 @@ struct Index<'a> {
     sig_attrs: HashMap<(u32, &'a str, &'a str), &'a AttributeValue>,
     defaults: HashMap<&'a str, &'a AttributeValue>,
     /// `SG_MUL_VAL_` per message: (signal, switch, ranges).
-    ext_mux: HashMap<u32, Vec<(&'a str, &'a str, Vec<(u64, u64)>)>>,
+    ext_mux: HashMap<u32, Vec<ExtMux<'a>>>,
     frame_format_def: Option<&'a AttributeValueType>,
 }
 
@@ -114,11 +117,10 @@ impl<'a> Index<'a> {
             ));
         }
         for d in &dbc.attribute_definitions {
-            if let AttributeDefinition::Message(name, t) = d {
-                if name == "VFrameFormat" {
+            if let AttributeDefinition::Message(name, t) = d
+                && name == "VFrameFormat" {
                     ix.frame_format_def = Some(t);
                 }
-            }
         }
         ix
     }
@@ -139,8 +141,47 @@ impl<'a> Index<'a> {
     }
 }
 
-/// Builds the database from a parsed DBC.
+/// Line numbers of `BO_` and `SG_` definitions in the (normalized) text, for error messages.
+#[derive(Debug, Default)]
+pub struct Lines {
+    messages: HashMap<u32, usize>,
+    signals: HashMap<(u32, String), usize>,
+}
+
+impl Lines {
+    /// Scans the text once: `BO_ <id>` lines and the ` SG_ <name>` lines under them.
+    pub fn scan(text: &str) -> Self {
+        let mut l = Lines::default();
+        let mut cur = None;
+        for (n, line) in text.lines().enumerate() {
+            let t = line.trim_start();
+            let mut words = t.split_whitespace();
+            match words.next() {
+                Some("BO_") => {
+                    cur = words.next().and_then(|w| w.parse::<u32>().ok());
+                    if let Some(id) = cur {
+                        l.messages.insert(id, n + 1);
+                    }
+                }
+                Some("SG_") => {
+                    if let (Some(id), Some(name)) = (cur, words.next()) {
+                        l.signals.insert((id, name.trim_end_matches(':').to_string()), n + 1);
+                    }
+                }
+                _ => {}
+            }
+        }
+        l
+    }
+}
+
+/// Builds the database from a parsed DBC (errors without line numbers; see [`build_with_lines`]).
 pub fn build(dbc: &Dbc, file: &Path) -> Result<Database, Error> {
+    build_with_lines(dbc, file, &Lines::default())
+}
+
+/// Builds the database from a parsed DBC; `lines` gives the positions errors report.
+pub fn build_with_lines(dbc: &Dbc, file: &Path, lines: &Lines) -> Result<Database, Error> {
     let ix = Index::new(dbc);
     let j1939 = dbc
         .attribute_values_database
@@ -151,12 +192,12 @@ pub fn build(dbc: &Dbc, file: &Path) -> Result<Database, Error> {
         if m.name == "VECTOR__INDEPENDENT_SIG_MSG" {
             continue;
         }
-        messages.push(build_message(m, &ix, j1939, file)?);
+        messages.push(build_message(m, &ix, j1939, file, lines)?);
     }
     Ok(Database::from_messages(messages, j1939))
 }
 
-fn build_message(m: &can_dbc::Message, ix: &Index<'_>, db_j1939: bool, file: &Path) -> Result<Message, Error> {
+fn build_message(m: &can_dbc::Message, ix: &Index<'_>, db_j1939: bool, file: &Path, lines: &Lines) -> Result<Message, Error> {
     let raw_id = m.id.raw();
     let (id, extended) = match m.id {
         can_dbc::MessageId::Standard(i) => (u32::from(i), false),
@@ -164,6 +205,11 @@ fn build_message(m: &can_dbc::Message, ix: &Index<'_>, db_j1939: bool, file: &Pa
     };
     let def_err = |signal: Option<&str>, reason: String| Error::DbcDefinition {
         file: file.to_path_buf(),
+        line: signal
+            .and_then(|s| lines.signals.get(&(raw_id, s.to_string())))
+            .or_else(|| lines.messages.get(&raw_id))
+            .copied()
+            .unwrap_or(0),
         message: m.name.clone(),
         id,
         signal: signal.map(str::to_string),
@@ -282,7 +328,7 @@ type MuxValid = Vec<(usize, Vec<(u64, u64)>)>;
 fn resolve_mux(
     m: &can_dbc::Message,
     signals: &mut [Signal],
-    ext: &[(&str, &str, Vec<(u64, u64)>)],
+    ext: &[ExtMux<'_>],
 ) -> (Vec<usize>, MuxValid) {
     let n = signals.len();
     let switches: Vec<&str> = m
@@ -319,16 +365,14 @@ fn resolve_mux(
         let Some(parent) = parent else { continue };
         let ids_switch = single.or_else(|| switch_of.get(name).copied());
         let mut ranges = Vec::new();
-        if single.is_some() {
-            if let MultiplexIndicator::MultiplexedSignal(v) = ind {
+        if single.is_some()
+            && let MultiplexIndicator::MultiplexedSignal(v) = ind {
                 ranges.push((v, v));
             }
-        }
-        if let Some(sw) = ids_switch {
-            if let Some(r) = ext_ranges.get(&(sw, name)) {
+        if let Some(sw) = ids_switch
+            && let Some(r) = ext_ranges.get(&(sw, name)) {
                 ranges.extend(r.iter().copied());
             }
-        }
         // An unknown switch, or no ids: cantools never decodes the signal (empty ranges).
         let multiplexer = index_of(parent).unwrap_or(usize::MAX);
         if multiplexer == usize::MAX || multiplexer == i {

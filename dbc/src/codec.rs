@@ -116,11 +116,10 @@ impl Message {
         buf.reset(self.signals.len());
         for &i in &self.decode_order {
             let s = &self.signals[i];
-            if let Some(c) = &s.mux {
-                if !(buf.active[c.multiplexer] && c.matches(buf.mux_int[c.multiplexer])) {
+            if let Some(c) = &s.mux
+                && !(buf.active[c.multiplexer] && c.matches(buf.mux_int[c.multiplexer])) {
                     continue;
                 }
-            }
             let raw = raw_of(s, &pad);
             let phys = raw.as_f64() * s.factor + s.offset;
             buf.raws[i] = raw;
@@ -129,15 +128,14 @@ impl Message {
             if s.is_multiplexer {
                 let v = phys as i64;
                 buf.mux_int[i] = v;
-                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i) {
-                    if !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
+                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i)
+                    && !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
                         return Err(Error::Decode {
                             message: self.name.clone(),
                             id: self.id,
                             reason: format!("multiplexer {} = {v} selects no signal", s.name),
                         });
                     }
-                }
             }
         }
         Ok(())
@@ -240,11 +238,10 @@ impl Message {
         }
         for &i in &self.decode_order {
             let s = &self.signals[i];
-            if let Some(c) = &s.mux {
-                if !(active[c.multiplexer] && c.matches(mux_int[c.multiplexer])) {
+            if let Some(c) = &s.mux
+                && !(active[c.multiplexer] && c.matches(mux_int[c.multiplexer])) {
                     continue;
                 }
-            }
             let bits = match (values.get(i).copied().flatten(), s.start_value_raw) {
                 (Some(v), _) => s.encode_bits(v, &self.name, opts)?,
                 (None, Some(r)) => s.encode_bits(r * s.factor + s.offset, &self.name, opts)?,

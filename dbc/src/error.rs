@@ -38,10 +38,12 @@ pub enum Error {
         reason: String,
     },
     /// A DBC file that parses but defines something the codec cannot represent.
-    #[error("{file}: message {message} (0x{id:X}){}: {reason}", signal.as_ref().map(|s| format!(" signal {s}")).unwrap_or_default())]
+    #[error("{file}:{line}: message {message} (0x{id:X}){}: {reason}", signal.as_ref().map(|s| format!(" signal {s}")).unwrap_or_default())]
     DbcDefinition {
         /// The DBC file.
         file: PathBuf,
+        /// 1-based line of the `BO_` or `SG_` concerned (0 when not known).
+        line: usize,
         /// Message name.
         message: String,
         /// Message id as in the DBC (without the extended flag).

@@ -77,7 +77,7 @@ impl Layout {
                     // k = 0 is the most significant bit.
                     pos[length as usize - 1 - k] = b as u16;
                     if k + 1 < length as usize {
-                        b = if b % 8 == 0 { b + 15 } else { b - 1 };
+                        b = if b.is_multiple_of(8) { b + 15 } else { b - 1 };
                         if b >= 512 {
                             return Err(LayoutError::OutOfFrame);
                         }

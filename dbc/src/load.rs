@@ -66,6 +66,14 @@ pub fn parse_ast(text: &str, file: &Path) -> Result<can_dbc::Dbc, Error> {
     can_dbc::Dbc::try_from(norm.as_str()).map_err(|e| syntax_error(e, file))
 }
 
+/// Loads a DBC from text (`file` names it in errors).
+pub fn load_str(text: &str, file: impl Into<PathBuf>) -> Result<Database, Error> {
+    let file = file.into();
+    let norm = normalize(text);
+    let ast = can_dbc::Dbc::try_from(norm.as_str()).map_err(|e| syntax_error(e, &file))?;
+    crate::build::build_with_lines(&ast, &file, &crate::build::Lines::scan(&norm))
+}
+
 fn syntax_error(e: can_dbc::DbcError, file: &Path) -> Error {
     match e {
         can_dbc::DbcError::Pest(pe) => {
@@ -85,12 +93,6 @@ fn syntax_error(e: can_dbc::DbcError, file: &Path) -> Error {
     }
 }
 
-/// Loads a DBC from text (`file` names it in errors).
-pub fn load_str(text: &str, file: impl Into<PathBuf>) -> Result<Database, Error> {
-    let file = file.into();
-    let ast = parse_ast(text, &file)?;
-    crate::build::build(&ast, &file)
-}
 
 /// Loads a DBC from raw bytes (any encoding the module docs list).
 pub fn load_bytes(bytes: &[u8], file: impl Into<PathBuf>) -> Result<Database, Error> {

@@ -61,6 +61,7 @@ fn sign_magnitude_and_twos_complement_encode_like_cantools() {
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // 3.14159 is just a value with a fraction, not meant as pi
 fn ieee_float_and_double_via_sig_valtype() {
     let db = db();
     let m = db.message_by_name("FLOATS").unwrap();
@@ -195,7 +196,8 @@ fn errors_name_file_line_message_and_signal() {
     }
     let outside = format!("{SNIPPET_HEAD}BO_ 1 M: 2 A\n SG_ S : 8|16@1+ (1,0) [0|0] \"\" A\n");
     let e = dbc::load_str(&outside, "outside.dbc").unwrap_err();
-    assert!(matches!(&e, Error::DbcDefinition { message, signal: Some(s), .. } if message == "M" && s == "S"), "{e}");
+    assert!(matches!(&e, Error::DbcDefinition { message, signal: Some(s), line: 10, .. } if message == "M" && s == "S"), "{e}");
+    assert!(e.to_string().starts_with("outside.dbc:10: message M (0x1) signal S:"), "{e}");
     let float16 = format!("{SNIPPET_HEAD}BO_ 1 M: 8 A\n SG_ F : 0|16@1+ (1,0) [0|0] \"\" A\n\nSIG_VALTYPE_ 1 F : 1;\n");
     assert!(dbc::load_str(&float16, "f16.dbc").is_err());
     // References to unknown signals are ignored, as cantools ignores them.

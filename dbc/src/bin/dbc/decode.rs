@@ -102,6 +102,13 @@ pub fn run(a: &Args) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = BufWriter::with_capacity(1 << 16, stdout.lock());
     let mut buf = DecodeBuf::with_capacity(db.max_signals());
+    // JSON-escaped `"name":` keys, built once per message and signal (no formatting per frame).
+    let msg_keys: Vec<String> = db.messages.iter().map(|m| serde_json::to_string(&m.name)).collect::<Result<_, _>>()?;
+    let sig_keys: Vec<Vec<String>> = db
+        .messages
+        .iter()
+        .map(|m| m.signals.iter().map(|s| serde_json::to_string(&s.name).map(|k| k + ":")).collect::<Result<_, _>>())
+        .collect::<Result<_, _>>()?;
     let (mut frames, mut decoded, mut unknown, mut errors) = (0u64, 0u64, 0u64, 0u64);
     while let Some(rec) = reader.next_record() {
         let rec = rec?;
@@ -129,14 +136,16 @@ pub fn run(a: &Args) -> Result<()> {
         let m = &db.messages[mi];
         out.write_all(b"{\"t\":")?;
         write_t(&mut out, rec.t_ns)?;
-        write!(out, ",\"iface\":{},\"id\":{},\"name\":{},\"signals\":{{", serde_json::to_string(rec.iface)?, rec.frame.id, serde_json::to_string(&m.name)?)?;
+        out.write_all(b",\"iface\":")?;
+        serde_json::to_writer(&mut out, rec.iface)?;
+        write!(out, ",\"id\":{},\"name\":{},\"signals\":{{", rec.frame.id, msg_keys[mi])?;
         let mut first = true;
         for (i, v) in buf.iter() {
             if !first {
                 out.write_all(b",")?;
             }
             first = false;
-            write!(out, "{}:", serde_json::to_string(&m.signals[i].name)?)?;
+            out.write_all(sig_keys[mi][i].as_bytes())?;
             match a.choices.then(|| label(m, i, &buf)).flatten() {
                 Some(l) => out.write_all(serde_json::to_string(l)?.as_bytes())?,
                 None => write_num(&mut out, v)?,

@@ -17,11 +17,10 @@ fn layout(m: &Message) -> String {
     for (i, s) in m.signals.iter().enumerate() {
         for (byte, mask) in s.layout().byte_masks() {
             for bit in 0..8 {
-                if mask & (1 << bit) != 0 {
-                    if let Some(c) = grid.get_mut(byte * 8 + bit) {
+                if mask & (1 << bit) != 0
+                    && let Some(c) = grid.get_mut(byte * 8 + bit) {
                         *c = if *c == b'.' { mark(i) as u8 } else { b'X' };
                     }
-                }
             }
         }
     }
