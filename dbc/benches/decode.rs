@@ -2,13 +2,15 @@
 //! 45.1 measured in the same run.
 //!
 //! `cargo bench -p dbc --bench decode` runs:
-//! - criterion `rav4/parse_decode` (every line parsed, every defined frame decoded) and
+//! - criterion `rav4/parse_decode` (every line parsed by `candump::Reader`, every defined frame decoded),
+//!   `rav4/parse_line_decode` (the same calling `candump::parse_line` per line),
 //!   `rav4/parse_only` (the candump reader alone) and `rav4/decode_only` (pre-parsed frames), in frames
 //!   (log lines) per second;
 //! - then the baselines: `dbc/scripts/bench_cantools.py` doing the same loop in Python with cantools
 //!   (best of 3, DBC load excluded) against the same loop here (best of 10 with `Instant`), and the
 //!   end-to-end CLIs: `dbc decode` (JSON lines) vs `python3 -m cantools decode --single-line` on the log,
-//!   both written to /dev/null, wall clock including start-up and DBC loading.
+//!   both written to /dev/null, wall clock including start-up and DBC loading, and CPU time (user + sys,
+//!   through GNU time) which is steadier on a loaded machine.
 //!
 //! Without ../shared it prints a loud SKIPPED and measures nothing.
 
@@ -19,7 +21,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
-use dbc::candump::Reader;
+use dbc::candump::{Reader, parse_line};
 use dbc::{Database, DecodeBuf, Frame};
 
 fn shared() -> Option<PathBuf> {
@@ -47,6 +49,21 @@ fn parse_decode(db: &Database, log: &[u8], buf: &mut DecodeBuf) -> (u64, u64) {
     (n, dec)
 }
 
+/// The same with [`dbc::candump::parse_line`] on each line directly (one parse per line).
+fn parse_line_decode(db: &Database, log: &[u8], buf: &mut DecodeBuf) -> (u64, u64) {
+    let (mut n, mut dec) = (0u64, 0u64);
+    for line in log.split(|&b| b == b'\n') {
+        let Ok(s) = std::str::from_utf8(line) else { continue };
+        let Ok(Some(rec)) = parse_line(s) else { continue };
+        n += 1;
+        if let Some(Ok(_)) = db.decode(&rec.frame, buf) {
+            dec += 1;
+            black_box(buf.value(0));
+        }
+    }
+    (n, dec)
+}
+
 fn best_of(n: usize, mut f: impl FnMut()) -> Duration {
     (0..n)
         .map(|_| {
@@ -64,13 +81,33 @@ fn wall(cmd: &mut Command) -> Option<Duration> {
     st.success().then(|| t.elapsed())
 }
 
+/// CPU seconds (user + sys) of a command, via GNU time (`/usr/bin/time -f`), when available: on a shared,
+/// loaded machine this is steadier than wall clock.
+fn cpu(program: &str, args: &[&std::ffi::OsStr], stdin: Option<&Path>) -> Option<f64> {
+    let mut c = Command::new("/usr/bin/time");
+    c.arg("-f").arg("CPU %U %S").arg(program).args(args);
+    if let Some(p) = stdin {
+        c.stdin(std::fs::File::open(p).ok()?);
+    }
+    let o = c.stdout(Stdio::null()).output().ok()?;
+    let err = String::from_utf8_lossy(&o.stderr);
+    let line = err.lines().rev().find(|l| l.starts_with("CPU "))?;
+    let v: Vec<f64> = line[4..].split(' ').filter_map(|x| x.parse().ok()).collect();
+    (o.status.success() && v.len() == 2).then(|| v[0] + v[1])
+}
+
 fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
     let mut buf = DecodeBuf::with_capacity(db.max_signals());
     let rust = best_of(10, || {
         black_box(parse_decode(db, log, &mut buf));
     });
     let rust_fps = lines as f64 / rust.as_secs_f64();
-    println!("rust  parse+decode: {lines} lines in {:.2} ms = {:.2} M frames/s", rust.as_secs_f64() * 1e3, rust_fps / 1e6);
+    println!("rust  Reader + decode: {lines} lines in {:.2} ms = {:.2} M frames/s", rust.as_secs_f64() * 1e3, rust_fps / 1e6);
+    let single = best_of(10, || {
+        black_box(parse_line_decode(db, log, &mut buf));
+    });
+    let single_fps = lines as f64 / single.as_secs_f64();
+    println!("rust  parse_line + decode: {lines} lines in {:.2} ms = {:.2} M frames/s", single.as_secs_f64() * 1e3, single_fps / 1e6);
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/bench_cantools.py");
     let out = Command::new("python3").arg(&script).arg(shared).arg("3").output();
     match out {
@@ -79,7 +116,7 @@ fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
             let (frames, secs) = (v["frames"].as_f64().unwrap_or(0.0), v["seconds"].as_f64().unwrap_or(f64::NAN));
             let py_fps = frames / secs;
             println!("cantools parse+decode (python loop): {frames} lines in {:.1} ms = {:.0} frames/s", secs * 1e3, py_fps);
-            println!("RATIO library loop rust/cantools = {:.0}x", rust_fps / py_fps);
+            println!("RATIO library loop rust/cantools = {:.0}x (Reader), {:.0}x (parse_line)", rust_fps / py_fps, single_fps / py_fps);
         }
         _ => println!("SKIPPED: cantools baseline: python3 {} failed (is cantools 45.1 installed?)", script.display()),
     }
@@ -102,6 +139,17 @@ fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
             b.as_secs_f64() / a.as_secs_f64()
         ),
         _ => println!("SKIPPED: CLI comparison (dbc decode or python3 -m cantools failed)"),
+    }
+    let ours = cpu(env!("CARGO_BIN_EXE_dbc"), &["decode".as_ref(), "--dbc".as_ref(), dbc_file.as_os_str(), log_file.as_os_str()], None);
+    let cantools_args = ["-m", "cantools", "decode", "--single-line", "--no-strict", "--no-decode-choices"];
+    let mut args: Vec<&std::ffi::OsStr> = cantools_args.iter().map(|a| a.as_ref()).collect();
+    args.push(dbc_file.as_os_str());
+    let theirs = cpu("python3", &args, Some(&log_file));
+    match (ours, theirs) {
+        (Some(a), Some(b)) => {
+            println!("CLI end to end, CPU time: dbc decode {:.0} ms, cantools decode {:.0} ms: RATIO {:.0}x", a * 1e3, b * 1e3, b / a)
+        }
+        _ => println!("SKIPPED: CLI CPU-time comparison (needs GNU time at /usr/bin/time)"),
     }
 }
 
@@ -139,6 +187,7 @@ fn main() {
         let mut g = c.benchmark_group("rav4");
         g.throughput(Throughput::Elements(lines));
         g.bench_function("parse_decode", |b| b.iter(|| parse_decode(&db, black_box(&log), &mut buf)));
+        g.bench_function("parse_line_decode", |b| b.iter(|| parse_line_decode(&db, black_box(&log), &mut buf)));
         g.bench_function("parse_only", |b| {
             b.iter(|| {
                 let mut r = Reader::new(Cursor::new(black_box(&log[..])), "vehicle_can.log");

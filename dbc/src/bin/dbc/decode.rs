@@ -6,7 +6,7 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use dbc::candump::Reader;
+use dbc::candump::parse_line;
 use dbc::{Database, DecodeBuf, Message};
 
 #[derive(Debug, clap::Args)]
@@ -91,7 +91,7 @@ pub fn run(a: &Args) -> Result<()> {
         Some(p) => Box::new(BufReader::with_capacity(1 << 16, File::open(p).with_context(|| format!("opening {}", p.display()))?)),
     };
     let name = a.log.clone().unwrap_or_else(|| PathBuf::from("-"));
-    let mut reader = Reader::new(input, name).skip_bad_lines(a.skip_bad_lines);
+    let mut input = input;
     let mut csv = match &a.csv {
         Some(dir) => {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -110,8 +110,23 @@ pub fn run(a: &Args) -> Result<()> {
         .map(|m| m.signals.iter().map(|s| serde_json::to_string(&s.name).map(|k| k + ":")).collect::<Result<_, _>>())
         .collect::<Result<_, _>>()?;
     let (mut frames, mut decoded, mut unknown, mut errors) = (0u64, 0u64, 0u64, 0u64);
-    while let Some(rec) = reader.next_record() {
-        let rec = rec?;
+    // One `candump::parse_line` per line over a reused buffer (`candump::Reader` parses each line twice).
+    let (mut line, mut line_no, mut bad) = (Vec::with_capacity(256), 0u64, 0u64);
+    loop {
+        line.clear();
+        if input.read_until(b'\n', &mut line).map_err(|source| dbc::Error::Io { file: name.clone(), source })? == 0 {
+            break;
+        }
+        line_no += 1;
+        let rec = match std::str::from_utf8(&line).map_err(|_| "line is not valid UTF-8").and_then(parse_line) {
+            Ok(Some(rec)) => rec,
+            Ok(None) => continue,
+            Err(_) if a.skip_bad_lines => {
+                bad += 1;
+                continue;
+            }
+            Err(reason) => return Err(dbc::Error::CandumpLine { file: name.clone(), line: line_no, reason }.into()),
+        };
         frames += 1;
         let mi = match db.decode(&rec.frame, &mut buf) {
             None => {
@@ -160,8 +175,7 @@ pub fn run(a: &Args) -> Result<()> {
         }
     }
     eprintln!(
-        "dbc decode: {frames} frames, {decoded} decoded, {unknown} with ids not in the DBC, {errors} decode errors, {} bad lines skipped",
-        reader.bad_lines()
+        "dbc decode: {frames} frames, {decoded} decoded, {unknown} with ids not in the DBC, {errors} decode errors, {bad} bad lines skipped"
     );
     Ok(())
 }
