@@ -71,3 +71,18 @@ fn csv_per_message_and_dump() {
     assert!(out.contains("MOTO 0x64 8 bytes, cycle 20 ms"));
     assert!(out.contains("   byte  0  . . . . a a a a"), "{out}");
 }
+
+#[test]
+fn several_dbc_files_merge() {
+    let first_demo = std::fs::read_to_string(LOG).unwrap().lines().find(|l| l.starts_with('(')).unwrap().to_string();
+    let input = format!("{first_demo}\n(0000000001.000000) can0 064#05C3FF4000FF1F65\n(0000000002.000000) can0 7FF#00\n");
+    let path = std::env::temp_dir().join(format!("dbc-cli-merge-{}.log", std::process::id()));
+    std::fs::write(&path, input).unwrap();
+    let (out, err) = run(&["decode", "--dbc", DBC, "--dbc", LAYOUTS, path.to_str().unwrap()]);
+    std::fs::remove_file(&path).unwrap();
+    let names: Vec<String> =
+        out.lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["name"].as_str().unwrap().to_string()).collect();
+    assert_eq!(names.len(), 2, "{out}");
+    assert_eq!(names[1], "MOTO");
+    assert!(err.contains("1 with ids not in the DBC"), "{err}");
+}
