@@ -171,6 +171,10 @@ pub struct EncodeOptions {
     pub missing: Missing,
 }
 
+/// Encoding keeps its per-signal state on the stack: at most this many signals per message (a 64-byte
+/// payload holds at most 512 one-bit signals; more is only possible with multiplexing).
+pub const MAX_SIGNALS_ENCODE: usize = 512;
+
 fn raw_limits(s: &Signal) -> (f64, f64) {
     let len = i32::from(s.length);
     if s.signed { (-(2f64.powi(len - 1)), 2f64.powi(len - 1) - 1.0) } else { (0.0, 2f64.powi(len) - 1.0) }
@@ -231,10 +235,10 @@ impl Message {
     pub fn encode(&self, values: &[Option<f64>], opts: EncodeOptions) -> Result<Frame, Error> {
         let mut data = [0u8; MAX_DATA];
         let n = self.signals.len();
-        let mut active = [false; 256];
-        let mut mux_int = [0i64; 256];
+        let mut active = [false; MAX_SIGNALS_ENCODE];
+        let mut mux_int = [0i64; MAX_SIGNALS_ENCODE];
         if n > active.len() {
-            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: "more than 256 signals".into() });
+            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: format!("more than {MAX_SIGNALS_ENCODE} signals") });
         }
         for &i in &self.decode_order {
             let s = &self.signals[i];
