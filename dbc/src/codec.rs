@@ -190,13 +190,29 @@ impl Signal {
         let mut phys = phys;
         let lo = self.min.unwrap_or(f64::NEG_INFINITY);
         let hi = self.max.unwrap_or(f64::INFINITY);
-        if phys < lo || phys > hi {
+        // A value decoded from an in-range raw value may exceed [min, max] by a rounding error
+        // (raw 1021 * 0.04 - 20.4 = 20.440000000000005 for max 20.44): tolerate 1e-9 relative.
+        let tol = 1e-9 * lo.abs().max(hi.abs()).max(self.factor.abs()).min(f64::MAX);
+        if phys < lo - tol || phys > hi + tol {
             match opts.out_of_range {
                 OutOfRange::Error => return Err(err(format!("{phys} is outside [{lo}, {hi}]"))),
                 OutOfRange::Clamp => phys = phys.clamp(lo, hi),
             }
         }
-        let scaled = (phys - self.offset) / self.factor;
+        self.raw_to_bits((phys - self.offset) / self.factor, &err, opts)
+    }
+
+    /// The payload bits for a raw value (no `[min, max]` check; the bit width's range still applies):
+    /// how a `GenSigStartValue`, which is raw, is sent.
+    pub fn encode_raw_bits(&self, raw: f64, message: &str, opts: EncodeOptions) -> Result<u64, Error> {
+        let err = |reason: String| Error::Encode { message: message.to_string(), signal: self.name.clone(), reason };
+        if raw.is_nan() && self.kind == ValueKind::Integer {
+            return Err(err("raw value is NaN".into()));
+        }
+        self.raw_to_bits(raw, &err, opts)
+    }
+
+    fn raw_to_bits(&self, scaled: f64, err: &dyn Fn(String) -> Error, opts: EncodeOptions) -> Result<u64, Error> {
         match self.kind {
             ValueKind::Float32 => Ok(u64::from((scaled as f32).to_bits())),
             ValueKind::Float64 => Ok(scaled.to_bits()),
@@ -207,7 +223,7 @@ impl Signal {
                     match opts.out_of_range {
                         OutOfRange::Error => {
                             return Err(err(format!(
-                                "{phys} gives raw {r}, outside the {}-bit {} range",
+                                "raw {r} is outside the {}-bit {} range",
                                 self.length,
                                 if self.signed { "signed" } else { "unsigned" }
                             )));
@@ -248,7 +264,7 @@ impl Message {
                 }
             let bits = match (values.get(i).copied().flatten(), s.start_value_raw) {
                 (Some(v), _) => s.encode_bits(v, &self.name, opts)?,
-                (None, Some(r)) => s.encode_bits(r * s.factor + s.offset, &self.name, opts)?,
+                (None, Some(r)) => s.encode_raw_bits(r, &self.name, opts)?,
                 (None, None) if opts.missing == Missing::RawZero => 0,
                 (None, None) => {
                     return Err(Error::Encode {

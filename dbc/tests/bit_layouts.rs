@@ -200,6 +200,18 @@ fn errors_name_file_line_message_and_signal() {
     assert!(e.to_string().starts_with("outside.dbc:10: message M (0x1) signal S:"), "{e}");
     let float16 = format!("{SNIPPET_HEAD}BO_ 1 M: 8 A\n SG_ F : 0|16@1+ (1,0) [0|0] \"\" A\n\nSIG_VALTYPE_ 1 F : 1;\n");
     assert!(dbc::load_str(&float16, "f16.dbc").is_err());
+    // A GenSigStartValue outside the signal's own [min|max] (ford_lincoln has such) is sent as the raw value.
+    let start = format!(
+        "{SNIPPET_HEAD}BO_ 1 M: 2 A\n SG_ S : 0|10@1+ (0.04,-20.4) [-20.4|20.44] \"\" A\n\n\
+         BA_DEF_ SG_ \"GenSigStartValue\" INT 0 1023;\nBA_ \"GenSigStartValue\" SG_ 1 S 1022;\n"
+    );
+    let db = dbc::load_str(&start, "start.dbc").unwrap();
+    let m = db.message_by_name("M").unwrap();
+    let f = m.encode(&[None], EncodeOptions::default()).unwrap();
+    assert_eq!(f.data(), &[0xFE, 0x03]);
+    // ... while the same physical value given explicitly is out of range; a decoded in-range raw re-encodes.
+    assert!(m.encode(&[Some(1022.0 * 0.04 - 20.4)], EncodeOptions::default()).is_err());
+    assert!(m.encode(&[Some(1021.0 * 0.04 - 20.4)], EncodeOptions::default()).is_ok());
     // References to unknown signals are ignored, as cantools ignores them.
     let unknown = format!("{SNIPPET_HEAD}BO_ 1 M: 8 A\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" A\n\nVAL_ 1 NOPE 0 \"x\";\nCM_ SG_ 7 S \"?\";\n");
     assert!(dbc::load_str(&unknown, "unknown.dbc").is_ok());

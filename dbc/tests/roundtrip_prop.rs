@@ -41,7 +41,10 @@ impl Rng {
 
 /// A random physical value of `s` that encodes without clamping.
 fn random_value(s: &Signal, rng: &mut Rng) -> Option<f64> {
-    let (pmin, pmax) = (s.min.unwrap_or(f64::NEG_INFINITY), s.max.unwrap_or(f64::INFINITY));
+    let (lo, hi) = (s.min.unwrap_or(f64::NEG_INFINITY), s.max.unwrap_or(f64::INFINITY));
+    // The encoder's tolerance on [min, max] (a decoded in-range raw value may exceed max by rounding).
+    let tol = 1e-9 * lo.abs().max(hi.abs()).max(s.factor.abs()).min(f64::MAX);
+    let (pmin, pmax) = (lo - tol, hi + tol);
     match s.kind {
         ValueKind::Float32 | ValueKind::Float64 => {
             let x = (rng.next() >> 11) as f64 / (1u64 << 53) as f64;
