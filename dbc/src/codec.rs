@@ -116,11 +116,10 @@ impl Message {
         buf.reset(self.signals.len());
         for &i in &self.decode_order {
             let s = &self.signals[i];
-            if let Some(c) = &s.mux {
-                if !(buf.active[c.multiplexer] && c.matches(buf.mux_int[c.multiplexer])) {
+            if let Some(c) = &s.mux
+                && !(buf.active[c.multiplexer] && c.matches(buf.mux_int[c.multiplexer])) {
                     continue;
                 }
-            }
             let raw = raw_of(s, &pad);
             let phys = raw.as_f64() * s.factor + s.offset;
             buf.raws[i] = raw;
@@ -129,15 +128,14 @@ impl Message {
             if s.is_multiplexer {
                 let v = phys as i64;
                 buf.mux_int[i] = v;
-                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i) {
-                    if !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
+                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i)
+                    && !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
                         return Err(Error::Decode {
                             message: self.name.clone(),
                             id: self.id,
                             reason: format!("multiplexer {} = {v} selects no signal", s.name),
                         });
                     }
-                }
             }
         }
         Ok(())
@@ -173,6 +171,10 @@ pub struct EncodeOptions {
     pub missing: Missing,
 }
 
+/// Encoding keeps its per-signal state on the stack: at most this many signals per message (a 64-byte
+/// payload holds at most 512 one-bit signals; more is only possible with multiplexing).
+pub const MAX_SIGNALS_ENCODE: usize = 512;
+
 fn raw_limits(s: &Signal) -> (f64, f64) {
     let len = i32::from(s.length);
     if s.signed { (-(2f64.powi(len - 1)), 2f64.powi(len - 1) - 1.0) } else { (0.0, 2f64.powi(len) - 1.0) }
@@ -188,13 +190,29 @@ impl Signal {
         let mut phys = phys;
         let lo = self.min.unwrap_or(f64::NEG_INFINITY);
         let hi = self.max.unwrap_or(f64::INFINITY);
-        if phys < lo || phys > hi {
+        // A value decoded from an in-range raw value may exceed [min, max] by a rounding error
+        // (raw 1021 * 0.04 - 20.4 = 20.440000000000005 for max 20.44): tolerate 1e-9 relative.
+        let tol = 1e-9 * lo.abs().max(hi.abs()).max(self.factor.abs()).min(f64::MAX);
+        if phys < lo - tol || phys > hi + tol {
             match opts.out_of_range {
                 OutOfRange::Error => return Err(err(format!("{phys} is outside [{lo}, {hi}]"))),
                 OutOfRange::Clamp => phys = phys.clamp(lo, hi),
             }
         }
-        let scaled = (phys - self.offset) / self.factor;
+        self.raw_to_bits((phys - self.offset) / self.factor, &err, opts)
+    }
+
+    /// The payload bits for a raw value (no `[min, max]` check; the bit width's range still applies):
+    /// how a `GenSigStartValue`, which is raw, is sent.
+    pub fn encode_raw_bits(&self, raw: f64, message: &str, opts: EncodeOptions) -> Result<u64, Error> {
+        let err = |reason: String| Error::Encode { message: message.to_string(), signal: self.name.clone(), reason };
+        if raw.is_nan() && self.kind == ValueKind::Integer {
+            return Err(err("raw value is NaN".into()));
+        }
+        self.raw_to_bits(raw, &err, opts)
+    }
+
+    fn raw_to_bits(&self, scaled: f64, err: &dyn Fn(String) -> Error, opts: EncodeOptions) -> Result<u64, Error> {
         match self.kind {
             ValueKind::Float32 => Ok(u64::from((scaled as f32).to_bits())),
             ValueKind::Float64 => Ok(scaled.to_bits()),
@@ -205,7 +223,7 @@ impl Signal {
                     match opts.out_of_range {
                         OutOfRange::Error => {
                             return Err(err(format!(
-                                "{phys} gives raw {r}, outside the {}-bit {} range",
+                                "raw {r} is outside the {}-bit {} range",
                                 self.length,
                                 if self.signed { "signed" } else { "unsigned" }
                             )));
@@ -233,21 +251,20 @@ impl Message {
     pub fn encode(&self, values: &[Option<f64>], opts: EncodeOptions) -> Result<Frame, Error> {
         let mut data = [0u8; MAX_DATA];
         let n = self.signals.len();
-        let mut active = [false; 256];
-        let mut mux_int = [0i64; 256];
+        let mut active = [false; MAX_SIGNALS_ENCODE];
+        let mut mux_int = [0i64; MAX_SIGNALS_ENCODE];
         if n > active.len() {
-            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: "more than 256 signals".into() });
+            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: format!("more than {MAX_SIGNALS_ENCODE} signals") });
         }
         for &i in &self.decode_order {
             let s = &self.signals[i];
-            if let Some(c) = &s.mux {
-                if !(active[c.multiplexer] && c.matches(mux_int[c.multiplexer])) {
+            if let Some(c) = &s.mux
+                && !(active[c.multiplexer] && c.matches(mux_int[c.multiplexer])) {
                     continue;
                 }
-            }
             let bits = match (values.get(i).copied().flatten(), s.start_value_raw) {
                 (Some(v), _) => s.encode_bits(v, &self.name, opts)?,
-                (None, Some(r)) => s.encode_bits(r * s.factor + s.offset, &self.name, opts)?,
+                (None, Some(r)) => s.encode_raw_bits(r, &self.name, opts)?,
                 (None, None) if opts.missing == Missing::RawZero => 0,
                 (None, None) => {
                     return Err(Error::Encode {
