@@ -268,7 +268,7 @@ impl<R: BufRead> Reader<R> {
 
     /// The next frame, `None` at the end of input. After an I/O error the reader stops.
     pub fn next_record(&mut self) -> Option<Result<Record<'_>, Error>> {
-        loop {
+        let found = loop {
             if self.done {
                 return None;
             }
@@ -285,22 +285,26 @@ impl<R: BufRead> Reader<R> {
                 }
             }
             self.line_no += 1;
-            // Decide first (ending the borrow of the buffer), then parse again to hand out the record.
+            // Parse once; keep the record's parts and where its interface name lies in the buffer, so the
+            // borrow of the buffer can be handed out after the loop.
             let outcome = match std::str::from_utf8(&self.buf) {
                 Err(_) => Err("line is not valid UTF-8"),
-                Ok(s) => parse_line(s).map(|r| r.is_some()),
+                Ok(s) => parse_line(s).map(|r| {
+                    r.map(|r| (r.t_ns, r.frame, r.direction, r.iface.as_ptr() as usize - s.as_ptr() as usize, r.iface.len()))
+                }),
             };
             match outcome {
-                Ok(false) => continue,
-                Ok(true) => break,
+                Ok(None) => continue,
+                Ok(Some(parts)) => break parts,
                 Err(_) if self.skip_bad => self.bad += 1,
                 Err(reason) => return Some(Err(self.err(reason))),
             }
-        }
-        match std::str::from_utf8(&self.buf).map(parse_line) {
-            Ok(Ok(Some(rec))) => Some(Ok(rec)),
-            // Not reached: the same bytes parsed a moment ago; report rather than panic.
-            _ => Some(Err(self.err("line changed while parsing"))),
+        };
+        let (t_ns, frame, direction, at, len) = found;
+        // The interface name is ASCII-delimited text that was valid UTF-8 a moment ago.
+        match std::str::from_utf8(&self.buf[at..at + len]) {
+            Ok(iface) => Some(Ok(Record { t_ns, iface, frame, direction })),
+            Err(_) => Some(Err(self.err("line is not valid UTF-8"))),
         }
     }
 
