@@ -58,7 +58,7 @@ pub fn run(kind: EstimatorKind, cfg: &EstimatorConfig, spec: &DriveSpec) -> Figu
         if let ecu::Sample::Imu(_) = s {
             let tr: &Truth = &truth[ti];
             ti += 1;
-            if ti % 5 != 0 {
+            if !ti.is_multiple_of(5) {
                 continue;
             }
             let e = est.estimate();

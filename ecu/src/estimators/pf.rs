@@ -16,6 +16,7 @@
 use super::planar_model::{self, NX, NZ, PSI, PlanarInput, PlanarModelConfig, X9};
 use super::planar_wrapper::PlanarCore;
 use crate::error::{Result, ensure};
+use crate::estimator::Rejection;
 use crate::rng::Xoshiro256pp;
 use nalgebra::{SMatrix, Vector2};
 use serde::{Deserialize, Serialize};
@@ -143,7 +144,7 @@ impl Pf {
 }
 
 impl PlanarCore for Pf {
-    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), ()> {
+    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), Rejection> {
         let q = self.model.q_diag(dt);
         let sd = q.map(f64::sqrt);
         for k in 0..self.particles.len() {
@@ -156,7 +157,7 @@ impl PlanarCore for Pf {
         Ok(())
     }
 
-    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), ()> {
+    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), Rejection> {
         let (r0, r1) = (r[(0, 0)] * self.cfg.likelihood_inflation, r[(1, 1)] * self.cfg.likelihood_inflation);
         let mut max = f64::NEG_INFINITY;
         for k in 0..self.particles.len() {
@@ -177,7 +178,7 @@ impl PlanarCore for Pf {
             self.w.fill(1.0 / n);
             self.logw.fill(0.0);
             self.failures += 1;
-            return Err(());
+            return Err(Rejection::NumericalFailure);
         }
         for k in 0..self.particles.len() {
             self.w[k] /= sum;

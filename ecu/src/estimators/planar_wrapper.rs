@@ -13,10 +13,10 @@ use nalgebra::{SMatrix, Vector2, Vector3};
 
 /// What the shell needs from a core.
 pub trait PlanarCore: core::fmt::Debug + Send {
-    /// Propagate over `dt`; `Err` on a numerical failure (state kept finite).
-    fn predict(&mut self, dt: f64, u: &PlanarInput) -> Result<(), ()>;
+    /// Propagate over `dt`; `Err(NumericalFailure)` on a numerical failure (state kept finite).
+    fn predict(&mut self, dt: f64, u: &PlanarInput) -> Result<(), Rejection>;
     /// GNSS velocity update; `Err` on a numerical failure (state unchanged).
-    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> Result<(), ()>;
+    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> Result<(), Rejection>;
     /// Mean.
     fn mean(&self) -> X9;
     /// Covariance (symmetric).

@@ -20,6 +20,7 @@ use super::common::cholesky_repair;
 use super::planar_model::{self, NX, NZ, PlanarInput, PlanarModelConfig, X9};
 use super::planar_wrapper::PlanarCore;
 use crate::error::{Result, ensure};
+use crate::estimator::Rejection;
 use nalgebra::{SMatrix, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -111,7 +112,7 @@ impl Ukf {
     }
 
     /// Sigma points of (x, P); `Err` when even the repaired Cholesky failed (P then reset to its diagonal).
-    fn sigma_points(&mut self) -> std::result::Result<[X9; NS], ()> {
+    fn sigma_points(&mut self) -> std::result::Result<[X9; NS], Rejection> {
         let mut m = self.p * self.gamma2;
         for i in 0..NX {
             for j in 0..i {
@@ -133,7 +134,7 @@ impl Ukf {
                     d[(i, i)] = if v.is_finite() && v > 1e-12 { v } else { self.cfg.model.init_std[i].powi(2) };
                 }
                 self.p = d;
-                return Err(());
+                return Err(Rejection::NumericalFailure);
             }
         };
         let mut s = [self.x; NS];
@@ -146,32 +147,29 @@ impl Ukf {
     }
 
     /// Predict over `dt` with trapezoid inputs `u` (Eq. 5.10-5.18 on each sigma point).
-    pub fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), ()> {
+    pub fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), Rejection> {
         let q = M9::from_diagonal(&self.cfg.model.q_diag(dt));
         self.predict_with_q(dt, u, &q)
     }
 
     /// Predict with an explicit Q (golden tests).
-    pub fn predict_with_q(&mut self, dt: f64, u: &PlanarInput, q: &M9) -> std::result::Result<(), ()> {
+    pub fn predict_with_q(&mut self, dt: f64, u: &PlanarInput, q: &M9) -> std::result::Result<(), Rejection> {
         let sig = self.sigma_points()?;
         let zero = X9::zeros();
-        let mut f = [X9::zeros(); NS];
-        for i in 0..NS {
-            f[i] = planar_model::propagate(&self.cfg.model, &sig[i], dt, u, &zero);
-        }
+        let f = sig.map(|s| planar_model::propagate(&self.cfg.model, &s, dt, u, &zero));
         let mut x = X9::zeros();
-        for i in 0..NS {
-            x += f[i] * self.wm[i];
+        for (fi, w) in f.iter().zip(&self.wm) {
+            x += fi * *w;
         }
         let mut p = M9::zeros();
-        for i in 0..NS {
-            let d = f[i] - x;
-            p += (d * self.wc[i]) * d.transpose();
+        for (fi, w) in f.iter().zip(&self.wc) {
+            let d = fi - x;
+            p += (d * *w) * d.transpose();
         }
         p += q;
         if !x.iter().chain(p.iter()).all(|v| v.is_finite()) {
             self.failures += 1;
-            return Err(());
+            return Err(Rejection::NumericalFailure);
         }
         self.x = x;
         self.p = p;
@@ -179,7 +177,7 @@ impl Ukf {
     }
 
     /// Update with GNSS [v_N, v_E] and variances `r` (Eq. 5.19-5.21 through the unscented transform).
-    pub fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), ()> {
+    pub fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), Rejection> {
         let sig = self.sigma_points()?;
         let mut zs = [Vector2::zeros(); NS];
         let mut zp = Vector2::zeros();
@@ -197,14 +195,14 @@ impl Ukf {
         s += r;
         let Some(si) = s.try_inverse() else {
             self.failures += 1;
-            return Err(());
+            return Err(Rejection::NumericalFailure);
         };
         let k = pxz * si;
         let x = self.x + k * (z - zp);
         let p = self.p - k * s * k.transpose();
         if !x.iter().chain(p.iter()).all(|v| v.is_finite()) {
             self.failures += 1;
-            return Err(());
+            return Err(Rejection::NumericalFailure);
         }
         self.x = x;
         self.p = p;
@@ -213,10 +211,10 @@ impl Ukf {
 }
 
 impl PlanarCore for Ukf {
-    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), ()> {
+    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), Rejection> {
         Ukf::predict(self, dt, u)
     }
-    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), ()> {
+    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), Rejection> {
         Ukf::update(self, z, r)
     }
     fn mean(&self) -> X9 {
