@@ -147,6 +147,12 @@ impl IkfConfig {
     }
 }
 
+/// Eq. 5.2: `f_l(t) = A_l exp(-B (t - t_D)^2)` for the distance and speed gains, `dt_s = t - t_D`.
+pub fn kgca_f(cfg: &KgcaConfig, dt_s: f64) -> [f64; 2] {
+    let g = (-cfg.b_per_s2 * dt_s * dt_s).exp();
+    [cfg.a[0] * g, cfg.a[1] * g]
+}
+
 /// Which refinement runs on top of the LKF.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Variant {
@@ -223,6 +229,16 @@ impl Lkf {
     /// Covariance.
     pub fn covariance(&self) -> &Mn {
         &self.p
+    }
+
+    /// Time of the last detected acceleration change t_D (KGCA), ns.
+    pub fn last_acceleration_change_ns(&self) -> Option<i64> {
+        self.t_d_ns
+    }
+
+    /// The Eq. 5.3 GNSS distance S_GPS accumulated so far (IKF: after the Eq. 5.4 rule), m.
+    pub fn gnss_distance_m(&self) -> f64 {
+        self.s_gnss
     }
 
     /// Corrected acceleration with the Section 2.4 zeroing rule; returns (a, zeroed).
@@ -322,10 +338,9 @@ impl Lkf {
         let mut k = self.p * h.transpose() * si;
         if let (Variant::Kgca(c), Some(td)) = (self.variant, self.t_d_ns) {
             // Eq. 5.1-5.2: K_corrected = K + diag(f), f = A exp(-B (t - t_D)^2); capped at 1.
-            let dt = (obs.t_ns - td) as f64 * 1e-9;
-            let g = (-c.b_per_s2 * dt * dt).exp();
+            let f = kgca_f(&c, (obs.t_ns - td) as f64 * 1e-9);
             for l in 0..2 {
-                k[(l, l)] = (k[(l, l)] + c.a[l] * g).min(1.0);
+                k[(l, l)] = (k[(l, l)] + f[l]).min(1.0);
             }
         }
         let (x0, p0) = (self.x, self.p);

@@ -28,6 +28,8 @@ pub struct DriveSpec {
     pub duration_s: f64,
     pub outage_s: (f64, f64),
     pub accel_bias: [f64; 2],
+    /// Forward accelerometer scale-factor error k (measured = (1 + k) a + b).
+    pub accel_scale: f64,
     pub gyro_bias: f64,
     pub accel_noise_density: f64,
     pub gyro_noise_density: f64,
@@ -43,6 +45,7 @@ impl Default for DriveSpec {
             duration_s: 150.0,
             outage_s: (100.0, 130.0),
             accel_bias: [0.05, -0.03],
+            accel_scale: 0.0,
             gyro_bias: 0.002,
             accel_noise_density: 0.02,
             gyro_noise_density: 0.002,
@@ -94,7 +97,7 @@ pub fn drive(spec: &DriveSpec) -> (Vec<Sample>, Vec<Truth>) {
         truth.push(Truth { t_ns, speed_mps: v, heading_rad: psi, accel_mps2: a, distance_m: dist, north_m: north, east_m: east });
         let imu = ImuSample {
             t_ns,
-            accel_frd_mps2: [a + spec.accel_bias[0] + sa * rng.normal(), v * r + spec.accel_bias[1] + sa * rng.normal(), -9.80665 + sa * rng.normal()],
+            accel_frd_mps2: [(1.0 + spec.accel_scale) * a + spec.accel_bias[0] + sa * rng.normal(), v * r + spec.accel_bias[1] + sa * rng.normal(), -9.80665 + sa * rng.normal()],
             gyro_frd_radps: [sg * rng.normal(), sg * rng.normal(), r + spec.gyro_bias + sg * rng.normal()],
         };
         samples.push(Sample::Imu(imu));
