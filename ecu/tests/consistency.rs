@@ -84,7 +84,11 @@ pub fn run(kind: EstimatorKind, cfg: &EstimatorConfig, spec: &DriveSpec) -> Figu
 }
 
 fn check(kind: EstimatorKind, cfg: &EstimatorConfig) -> Figures {
-    let spec = DriveSpec::default();
+    check_on(kind, cfg, &DriveSpec::default())
+}
+
+fn check_on(kind: EstimatorKind, cfg: &EstimatorConfig, spec: &DriveSpec) -> Figures {
+    let spec = *spec;
     let f = run(kind, cfg, &spec);
     let base = run(EstimatorKind::DrHold, &test_config(&spec), &spec);
     eprintln!(
@@ -153,4 +157,14 @@ fn pf_consistent_and_beats_dr_hold() {
 #[test]
 fn dr_hold_consistent() {
     let _ = check(EstimatorKind::DrHold, &test_config(&DriveSpec::default()));
+}
+
+/// Starting southbound (heading pi): before the GNSS course is known the 1-D filters' along-track
+/// measurement must not be the projection on the initial heading guess (it would be negative).
+#[test]
+fn southbound_start_is_consistent() {
+    let spec = DriveSpec { initial_heading_rad: 3.0, ..DriveSpec::default() };
+    for k in [EstimatorKind::Lkf, EstimatorKind::Ikf, EstimatorKind::Ekf, EstimatorKind::Ukf] {
+        let _ = check_on(k, &test_config(&spec), &spec);
+    }
 }

@@ -130,10 +130,16 @@ impl PlanarTrack {
         self.pos_ned_m.y += speed_mps * s * dt;
         self.pos_var += (speed_var + speed_mps * speed_mps * self.heading_var) * dt * dt;
     }
-    /// GNSS velocity projected on the track heading, m/s: the along-track speed measurement of the 1-D
-    /// filters. Unlike the magnitude |v_NE| (Rayleigh-biased: ~1.25 sigma when still) it is zero-mean when
-    /// the vehicle stands, whatever the heading; while moving the heading follows the GNSS course.
-    pub fn along_track_mps(&self, obs: &GnssObs) -> f64 {
+    /// Along-track speed measurement of the 1-D filters, m/s: the GNSS velocity projected on the track
+    /// heading. Unlike the magnitude |v_NE| (Rayleigh-biased: ~1.25 sigma when still) it is zero-mean when
+    /// the vehicle stands, whatever the heading. Before the heading is known (no GNSS course yet), a fix
+    /// at `still_speed_mps` or more uses the magnitude instead (the projection on an unknown heading could
+    /// even be negative), a slower one the projection (zero-mean noise).
+    pub fn along_track_mps(&self, obs: &GnssObs, still_speed_mps: f64) -> f64 {
+        let sp = obs.speed_mps();
+        if !self.heading_ok && sp >= still_speed_mps {
+            return sp;
+        }
         let (s, c) = self.heading_rad.sin_cos();
         obs.vel_ned_mps.x * c + obs.vel_ned_mps.y * s
     }

@@ -246,7 +246,7 @@ impl Ekf {
             self.s_gnss += obs.dist_increment_m; // Eq. 5.3; a still fix adds nothing (see lkf module doc)
         }
         let sv = obs.speed_acc_mps.unwrap_or(self.cfg.gnss_speed_std_mps);
-        self.update_measurement(Vector2::new(self.s_gnss, self.track.along_track_mps(obs)), [self.cfg.gnss_dist_std_m.powi(2), sv * sv], obs.dt_since_prev_s)?;
+        self.update_measurement(Vector2::new(self.s_gnss, self.track.along_track_mps(obs, self.common.gnss_still_speed_mps)), [self.cfg.gnss_dist_std_m.powi(2), sv * sv], obs.dt_since_prev_s)?;
         self.initialised = true;
         self.last_update_ns = Some(obs.t_ns);
         Ok(())

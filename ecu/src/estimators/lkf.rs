@@ -312,7 +312,7 @@ impl Lkf {
         }
         self.abs_a_sum = 0.0;
         self.abs_a_n = 0;
-        let mut z_v = self.track.along_track_mps(obs);
+        let mut z_v = self.track.along_track_mps(obs, self.common.gnss_still_speed_mps);
         if !self.initialised || obs.dt_since_prev_s > self.common.gnss_outage_s {
             self.s_gnss = self.x[DIST];
         } else {

@@ -215,6 +215,13 @@ impl PlanarCore for Pf {
         }
     }
 
+    fn set_forward_speed(&mut self, v: f64, var: f64) {
+        let sd = var.sqrt();
+        for k in 0..self.particles.len() {
+            self.particles[k][planar_model::VX] = v + sd * self.rng.normal();
+            self.particles[k][planar_model::VY] = sd * self.rng.normal();
+        }
+    }
     fn inflate(&mut self, q_diag: &X9) {
         for k in 0..self.particles.len() {
             for i in 0..NX {

@@ -23,6 +23,8 @@ pub trait PlanarCore: core::fmt::Debug + Send {
     fn cov(&self) -> SMatrix<f64, NX, NX>;
     /// Set heading and its variance (decorrelated), at initialisation.
     fn set_heading(&mut self, psi: f64, var: f64);
+    /// Set the body velocity to (v, 0) with variance `var` each (decorrelated), at heading initialisation.
+    fn set_forward_speed(&mut self, v: f64, var: f64);
     /// Add to the covariance diagonal (time gaps).
     fn inflate(&mut self, q_diag: &X9);
     /// Model config.
@@ -160,9 +162,19 @@ impl<C: PlanarCore> Estimator for PlanarEstimator<C> {
                     return Ok(());
                 }
                 let sv = obs.speed_acc_mps.unwrap_or(self.core.model().gnss_vel_std_mps);
-                if !self.heading_ok && obs.speed_mps() > self.common.course_min_speed_mps {
-                    self.core.set_heading(obs.course_rad(), (sv / obs.speed_mps()).powi(2));
-                    self.heading_ok = true;
+                if !self.heading_ok {
+                    // Alignment: a GNSS velocity cannot be interpreted in the body frame before the heading is
+                    // known. At standstill (below `gnss_still_speed_mps`) it is used as is (it observes v ~ 0
+                    // whatever the heading); at `course_min_speed_mps` or more it sets the heading to the course
+                    // and the body velocity to (|v|, 0); in between it is not used.
+                    let sp = obs.speed_mps();
+                    if sp > self.common.course_min_speed_mps {
+                        self.core.set_heading(obs.course_rad(), (sv / sp).powi(2));
+                        self.core.set_forward_speed(sp, sv * sv);
+                        self.heading_ok = true;
+                    } else if sp >= self.common.gnss_still_speed_mps {
+                        return Ok(());
+                    }
                 }
                 let z = Vector2::new(obs.vel_ned_mps.x, obs.vel_ned_mps.y);
                 let r = SMatrix::<f64, NZ, NZ>::new(sv * sv, 0.0, 0.0, sv * sv);

@@ -233,6 +233,18 @@ impl PlanarCore for Ukf {
         }
         self.p[(planar_model::PSI, planar_model::PSI)] = var;
     }
+    fn set_forward_speed(&mut self, v: f64, var: f64) {
+        use planar_model::{VX, VY};
+        self.x[VX] = v;
+        self.x[VY] = 0.0;
+        for j in [VX, VY] {
+            for i in 0..NX {
+                self.p[(i, j)] = 0.0;
+                self.p[(j, i)] = 0.0;
+            }
+            self.p[(j, j)] = var;
+        }
+    }
     fn inflate(&mut self, q_diag: &X9) {
         for i in 0..NX {
             self.p[(i, i)] += q_diag[i];

@@ -30,6 +30,8 @@ pub struct DriveSpec {
     pub accel_bias: [f64; 2],
     /// Forward accelerometer scale-factor error k (measured = (1 + k) a + b).
     pub accel_scale: f64,
+    /// Heading at the start, rad clockwise from north.
+    pub initial_heading_rad: f64,
     pub gyro_bias: f64,
     pub accel_noise_density: f64,
     pub gyro_noise_density: f64,
@@ -46,6 +48,7 @@ impl Default for DriveSpec {
             outage_s: (100.0, 130.0),
             accel_bias: [0.05, -0.03],
             accel_scale: 0.0,
+            initial_heading_rad: 0.4,
             gyro_bias: 0.002,
             accel_noise_density: 0.02,
             gyro_noise_density: 0.002,
@@ -76,7 +79,7 @@ pub fn drive(spec: &DriveSpec) -> (Vec<Sample>, Vec<Truth>) {
     let mut rng = Xoshiro256pp::seed(spec.seed);
     let dt = 1.0 / spec.imu_hz;
     let n = (spec.duration_s * spec.imu_hz) as usize;
-    let (mut v, mut psi, mut dist, mut north, mut east) = (0.0f64, 0.4f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut v, mut psi, mut dist, mut north, mut east) = (0.0f64, spec.initial_heading_rad, 0.0f64, 0.0f64, 0.0f64);
     let sa = spec.accel_noise_density / dt.sqrt();
     let sg = spec.gyro_noise_density / dt.sqrt();
     let ned = ecu::geodesy::LocalNed::new(ecu::geodesy::Geodetic { lat_rad: LAT0, lon_rad: LON0, alt_m: 30.0 });
