@@ -11,6 +11,8 @@ as the Rust test uses (they are written in the JSON header and read back by the 
 Files (float64 little-endian, row-major):
   filterpy_ukf_input.bin   10000 x 6 : u_fx, u_fy, u_wz, has_gnss, z_vn, z_ve
   filterpy_ukf_out_{0,1,2}.bin  steps split in 3 parts (each < 2 MB), per step 54: x(9), upper triangle of P (45, row-major)
+  filterpy_ukf_{thesis,rotation}_{input,out}.bin  2,000 steps each, same layouts, for the model's other
+                           branches (no transport term; norm / rotation measurement)
   filterpy_ekf_input.bin   10000 x 4 : f_x, has_gnss, z_s, z_v
   filterpy_ekf_out.bin     10000 x 14: nominal x(4) after feedback, upper triangle of P (10)
   filterpy_golden.json     header: config, sizes, versions
@@ -48,17 +50,24 @@ cfg = dict(alpha=0.5, beta=2.0, kappa=0.0, fading=[0.9999, 0.9999, 0.9999], tran
            x0=[0, 0, 0, 0, 0, 0, 0, 0, 0.3])
 BAX, BAY, AX, AY, VX, VY, BWZ, WZ, PSI = range(9)
 
-def fx_fn(x, dt, u):
+def fx_fn(x, dt, u, cfg=cfg):
     b1, b2, b3 = cfg["fading"]
     y = x.copy()
     y[BAX] = b1 * x[BAX]; y[BAY] = b2 * x[BAY]; y[BWZ] = b3 * x[BWZ]
     y[AX] = u[0] - x[BAX]; y[AY] = u[1] - x[BAY]; y[WZ] = u[2] - x[BWZ]
-    y[VX] = x[VX] + dt * (y[AX] + y[WZ] * x[VY])
-    y[VY] = x[VY] + dt * (y[AY] - y[WZ] * x[VX])
+    if cfg["transport_rate"]:
+        y[VX] = x[VX] + dt * (y[AX] + y[WZ] * x[VY])
+        y[VY] = x[VY] + dt * (y[AY] - y[WZ] * x[VX])
+    else:
+        y[VX] = x[VX] + dt * y[AX]
+        y[VY] = x[VY] + dt * y[AY]
     y[PSI] = x[PSI] + dt * y[WZ]
     return y
 
-def hx_fn(x):
+def hx_fn(x, cfg=cfg):
+    if cfg["velocity_model"] == "rotation":
+        s, c = np.sin(x[PSI]), np.cos(x[PSI])
+        return np.array([x[VX] * c - x[VY] * s, x[VX] * s + x[VY] * c])
     sp = np.sqrt(x[VX] * x[VX] + x[VY] * x[VY])
     return np.array([sp * np.cos(x[PSI]), sp * np.sin(x[PSI])])
 
@@ -67,24 +76,39 @@ def q_diag(dt):
     qb, qw = cfg["accel_bias_rw"] ** 2, cfg["gyro_bias_rw"] ** 2
     return np.array([qb * dt, qb * dt, na2 / dt, na2 / dt, na2 * dt, na2 * dt, qw * dt, nw2 / dt, nw2 * dt])
 
-pts = MerweScaledSigmaPoints(9, alpha=cfg["alpha"], beta=cfg["beta"], kappa=cfg["kappa"])
-ukf = UnscentedKalmanFilter(dim_x=9, dim_z=2, dt=DT, fx=fx_fn, hx=hx_fn, points=pts)
-ukf.x = np.array(cfg["x0"], dtype=float)
-ukf.P = np.diag(np.array(cfg["init_std"]) ** 2)
-ukf.Q = np.diag(q_diag(DT))
-ukf.R = np.eye(2) * cfg["gnss_vel_std"] ** 2
-iu = np.triu_indices(9)
-uin = np.zeros((STEPS, 6)); uout = np.zeros((STEPS, 54))
-for k in range(STEPS):
-    u = np.array([0.5 * (fx[k + 1] + fx[k]), 0.5 * (fy[k + 1] + fy[k]), 0.5 * (wz[k + 1] + wz[k])])
-    ukf.predict(u=u)
-    uin[k, :3] = u
-    if (k + 1) % GNSS_EVERY == 0:
-        z = np.array([vn[k + 1], ve[k + 1]])
-        ukf.update(z)
-        uin[k, 3:] = [1.0, z[0], z[1]]
-    uout[k, :9] = ukf.x
-    uout[k, 9:] = ukf.P[iu]
+def run_ukf(cfg, steps):
+    pts = MerweScaledSigmaPoints(9, alpha=cfg["alpha"], beta=cfg["beta"], kappa=cfg["kappa"])
+    ukf = UnscentedKalmanFilter(dim_x=9, dim_z=2, dt=DT, fx=lambda x, dt, u: fx_fn(x, dt, u, cfg),
+                                hx=lambda x: hx_fn(x, cfg), points=pts)
+    ukf.x = np.array(cfg["x0"], dtype=float)
+    ukf.P = np.diag(np.array(cfg["init_std"]) ** 2)
+    ukf.Q = np.diag(q_diag(DT))
+    ukf.R = np.eye(2) * cfg["gnss_vel_std"] ** 2
+    iu = np.triu_indices(9)
+    uin = np.zeros((steps, 6)); uout = np.zeros((steps, 54))
+    for k in range(steps):
+        u = np.array([0.5 * (fx[k + 1] + fx[k]), 0.5 * (fy[k + 1] + fy[k]), 0.5 * (wz[k + 1] + wz[k])])
+        ukf.predict(u=u)
+        uin[k, :3] = u
+        if (k + 1) % GNSS_EVERY == 0:
+            z = np.array([vn[k + 1], ve[k + 1]])
+            ukf.update(z)
+            uin[k, 3:] = [1.0, z[0], z[1]]
+        uout[k, :9] = ukf.x
+        uout[k, 9:] = ukf.P[iu]
+    return ukf, uin, uout
+
+ukf, uin, uout = run_ukf(cfg, STEPS)
+# the other branches of the model, 2,000 steps each (still, then the acceleration to 18 m/s): the thesis-exact
+# default (no transport term, norm measurement) and the rotation measurement
+VARIANT_STEPS = 2000
+variants = {}
+for name, tr, vm in [("thesis", False, "thesis-norm"), ("rotation", False, "rotation")]:
+    vcfg = dict(cfg, transport_rate=tr, velocity_model=vm)
+    _, vin, vout = run_ukf(vcfg, VARIANT_STEPS)
+    variants[name] = dict(transport_rate=tr, velocity_model=vm, steps=VARIANT_STEPS)
+    vin.astype("<f8").tofile(os.path.join(OUT, f"filterpy_ukf_{name}_input.bin"))
+    vout.astype("<f8").tofile(os.path.join(OUT, f"filterpy_ukf_{name}_out.bin"))
 
 # ---------------- EKF (error state with feedback) via KalmanFilter ----------------
 ecfg = dict(accel_noise=0.02, accel_bias_rw=1e-3, scale_rw=1e-4, dist_std=2.0, speed_std=0.2,
@@ -130,7 +154,7 @@ for i, idx in enumerate(parts):
 w("filterpy_ekf_input.bin", ein)
 w("filterpy_ekf_out.bin", eout)
 hdr = dict(generator=f"filterpy {filterpy.__version__}, numpy {np.__version__}", steps=STEPS, dt=DT,
-           gnss_every=GNSS_EVERY, ukf=cfg, ukf_parts=[int(len(p)) for p in parts], ekf=ecfg)
+           gnss_every=GNSS_EVERY, ukf=cfg, ukf_variants=variants, ukf_parts=[int(len(p)) for p in parts], ekf=ecfg)
 with open(os.path.join(OUT, "filterpy_golden.json"), "w") as f:
     json.dump(hdr, f, indent=1)
 print("UKF final x", ukf.x, "\nEKF final nominal", nom)

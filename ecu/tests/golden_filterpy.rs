@@ -66,17 +66,15 @@ fn reference_diag(row: &[f64], n: usize, i: usize) -> f64 {
     row[n + off]
 }
 
-#[test]
-fn ukf_matches_filterpy_every_step() {
+/// Run our UKF on a golden input and compare every step; returns (worst, step, element).
+fn ukf_golden(transport_rate: bool, velocity_model: VelocityModel, input_name: &str, out_names: &[String]) -> (f64, usize, usize, usize) {
     let h = header();
     let u = &h["ukf"];
-    let steps = h["steps"].as_u64().unwrap() as usize;
     let dt = h["dt"].as_f64().unwrap();
-    assert_eq!(u["velocity_model"].as_str().unwrap(), "thesis-norm");
     let model = PlanarModelConfig {
         fading: arr::<3>(&u["fading"]),
-        transport_rate: u["transport_rate"].as_bool().unwrap(),
-        velocity_model: VelocityModel::ThesisNorm,
+        transport_rate,
+        velocity_model,
         accel_noise_mps2_per_sqrt_hz: u["accel_noise"].as_f64().unwrap(),
         accel_bias_rw_mps3_per_sqrt_hz: u["accel_bias_rw"].as_f64().unwrap(),
         gyro_noise_radps_per_sqrt_hz: u["gyro_noise"].as_f64().unwrap(),
@@ -87,11 +85,12 @@ fn ukf_matches_filterpy_every_step() {
     let cfg = UkfConfig { alpha: u["alpha"].as_f64().unwrap(), beta: u["beta"].as_f64().unwrap(), kappa: u["kappa"].as_f64().unwrap(), model };
     cfg.validate().unwrap();
     let mut f = Ukf::new(cfg, X9::from(arr::<9>(&u["x0"])));
-    let input = read_f64("filterpy_ukf_input.bin");
+    let input = read_f64(input_name);
     let mut out = Vec::new();
-    for i in 0..3 {
-        out.extend(read_f64(&format!("filterpy_ukf_out_{i}.bin")));
+    for n in out_names {
+        out.extend(read_f64(n));
     }
+    let steps = input.len() / 6;
     assert_eq!(input.len(), steps * 6);
     assert_eq!(out.len(), steps * 54);
     let r = SMatrix::<f64, 2, 2>::identity() * cfg.model.gnss_vel_std_mps.powi(2);
@@ -111,10 +110,29 @@ fn ukf_matches_filterpy_every_step() {
         if w > worst_all.0 {
             worst_all = (w, k, idx);
         }
-        assert!(w <= REL, "step {k}: element {idx} differs by {w:e} relative (ours {:?})", if idx < 9 { x[idx] } else { f64::NAN });
+        assert!(w <= REL, "{input_name} step {k}: element {idx} differs by {w:e} relative");
     }
     assert_eq!(updates, steps / 50);
-    eprintln!("UKF vs filterpy: {steps} steps, {updates} updates, worst relative difference {:.3e} at step {} element {}", worst_all.0, worst_all.1, worst_all.2);
+    (worst_all.0, worst_all.1, worst_all.2, steps)
+}
+
+#[test]
+fn ukf_matches_filterpy_every_step() {
+    let h = header();
+    assert_eq!(h["ukf"]["velocity_model"].as_str().unwrap(), "thesis-norm");
+    assert!(h["ukf"]["transport_rate"].as_bool().unwrap());
+    let parts: Vec<String> = (0..3).map(|i| format!("filterpy_ukf_out_{i}.bin")).collect();
+    let (w, k, i, steps) = ukf_golden(true, VelocityModel::ThesisNorm, "filterpy_ukf_input.bin", &parts);
+    assert_eq!(steps, h["steps"].as_u64().unwrap() as usize);
+    eprintln!("UKF vs filterpy (transport term, norm measurement): {steps} steps, worst relative difference {w:.3e} at step {k} element {i}");
+}
+
+#[test]
+fn ukf_model_branches_match_filterpy() {
+    for (name, vm) in [("thesis", VelocityModel::ThesisNorm), ("rotation", VelocityModel::Rotation)] {
+        let (w, k, i, steps) = ukf_golden(false, vm, &format!("filterpy_ukf_{name}_input.bin"), &[format!("filterpy_ukf_{name}_out.bin")]);
+        eprintln!("UKF vs filterpy ({name}: no transport term, {vm:?}): {steps} steps, worst relative difference {w:.3e} at step {k} element {i}");
+    }
 }
 
 #[test]
