@@ -32,8 +32,8 @@ pub struct PfConfig {
     /// Resample when N_eff < threshold * N.
     pub resample_threshold: f64,
     /// Roughening constant K (Gordon, Salmond & Smith 1993): after each resampling every state gets
-    /// Gaussian jitter of std `K * (max - min) * N^(-1/9)` over the particles, against sample
-    /// impoverishment. 0 = the pure bootstrap filter (which, like the thesis's, collapses).
+    /// Gaussian jitter of std `max(K * (max - min) * N^(-1/9), sqrt(Q over 1 s))` over the particles,
+    /// against sample impoverishment. 0 = the pure bootstrap filter (which, like the thesis's, collapses).
     pub roughening: f64,
     /// Factor on the GNSS velocity variance in the likelihood (>= 1; 1 = the exact likelihood). With a
     /// finite particle cloud a likelihood much narrower than the cloud's spacing collapses the weights
@@ -133,7 +133,9 @@ impl Pf {
                 lo = lo.inf(p);
                 hi = hi.sup(p);
             }
-            let sd = (hi - lo) * scale;
+            // floor: the process noise of one second, so a collapsed cloud (range 0) can still move
+            let floor = self.model.q_diag(1.0).map(f64::sqrt);
+            let sd = ((hi - lo) * scale).sup(&floor);
             for k in 0..n {
                 for i in 0..NX {
                     self.particles[k][i] += sd[i] * self.rng.normal();
