@@ -16,6 +16,7 @@
 use super::planar_model::{self, NX, NZ, PSI, PlanarInput, PlanarModelConfig, X9};
 use super::planar_wrapper::PlanarCore;
 use crate::error::{Result, ensure};
+use crate::estimator::Rejection;
 use crate::rng::Xoshiro256pp;
 use nalgebra::{SMatrix, Vector2};
 use serde::{Deserialize, Serialize};
@@ -31,8 +32,8 @@ pub struct PfConfig {
     /// Resample when N_eff < threshold * N.
     pub resample_threshold: f64,
     /// Roughening constant K (Gordon, Salmond & Smith 1993): after each resampling every state gets
-    /// Gaussian jitter of std `K * (max - min) * N^(-1/9)` over the particles, against sample
-    /// impoverishment. 0 = the pure bootstrap filter (which, like the thesis's, collapses).
+    /// Gaussian jitter of std `max(K * (max - min) * N^(-1/9), sqrt(Q over 1 s))` over the particles,
+    /// against sample impoverishment. 0 = the pure bootstrap filter (which, like the thesis's, collapses).
     pub roughening: f64,
     /// Factor on the GNSS velocity variance in the likelihood (>= 1; 1 = the exact likelihood). With a
     /// finite particle cloud a likelihood much narrower than the cloud's spacing collapses the weights
@@ -132,7 +133,9 @@ impl Pf {
                 lo = lo.inf(p);
                 hi = hi.sup(p);
             }
-            let sd = (hi - lo) * scale;
+            // floor: the process noise of one second, so a collapsed cloud (range 0) can still move
+            let floor = self.model.q_diag(1.0).map(f64::sqrt);
+            let sd = ((hi - lo) * scale).sup(&floor);
             for k in 0..n {
                 for i in 0..NX {
                     self.particles[k][i] += sd[i] * self.rng.normal();
@@ -143,7 +146,7 @@ impl Pf {
 }
 
 impl PlanarCore for Pf {
-    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), ()> {
+    fn predict(&mut self, dt: f64, u: &PlanarInput) -> std::result::Result<(), Rejection> {
         let q = self.model.q_diag(dt);
         let sd = q.map(f64::sqrt);
         for k in 0..self.particles.len() {
@@ -156,7 +159,7 @@ impl PlanarCore for Pf {
         Ok(())
     }
 
-    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), ()> {
+    fn update(&mut self, z: &Vector2<f64>, r: &SMatrix<f64, NZ, NZ>) -> std::result::Result<(), Rejection> {
         let (r0, r1) = (r[(0, 0)] * self.cfg.likelihood_inflation, r[(1, 1)] * self.cfg.likelihood_inflation);
         let mut max = f64::NEG_INFINITY;
         for k in 0..self.particles.len() {
@@ -177,7 +180,7 @@ impl PlanarCore for Pf {
             self.w.fill(1.0 / n);
             self.logw.fill(0.0);
             self.failures += 1;
-            return Err(());
+            return Err(Rejection::NumericalFailure);
         }
         for k in 0..self.particles.len() {
             self.w[k] /= sum;
@@ -214,6 +217,13 @@ impl PlanarCore for Pf {
         }
     }
 
+    fn set_forward_speed(&mut self, v: f64, var: f64) {
+        let sd = var.sqrt();
+        for k in 0..self.particles.len() {
+            self.particles[k][planar_model::VX] = v + sd * self.rng.normal();
+            self.particles[k][planar_model::VY] = sd * self.rng.normal();
+        }
+    }
     fn inflate(&mut self, q_diag: &X9) {
         for k in 0..self.particles.len() {
             for i in 0..NX {

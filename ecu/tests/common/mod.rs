@@ -28,6 +28,10 @@ pub struct DriveSpec {
     pub duration_s: f64,
     pub outage_s: (f64, f64),
     pub accel_bias: [f64; 2],
+    /// Forward accelerometer scale-factor error k (measured = (1 + k) a + b).
+    pub accel_scale: f64,
+    /// Heading at the start, rad clockwise from north.
+    pub initial_heading_rad: f64,
     pub gyro_bias: f64,
     pub accel_noise_density: f64,
     pub gyro_noise_density: f64,
@@ -43,6 +47,8 @@ impl Default for DriveSpec {
             duration_s: 150.0,
             outage_s: (100.0, 130.0),
             accel_bias: [0.05, -0.03],
+            accel_scale: 0.0,
+            initial_heading_rad: 0.4,
             gyro_bias: 0.002,
             accel_noise_density: 0.02,
             gyro_noise_density: 0.002,
@@ -73,7 +79,7 @@ pub fn drive(spec: &DriveSpec) -> (Vec<Sample>, Vec<Truth>) {
     let mut rng = Xoshiro256pp::seed(spec.seed);
     let dt = 1.0 / spec.imu_hz;
     let n = (spec.duration_s * spec.imu_hz) as usize;
-    let (mut v, mut psi, mut dist, mut north, mut east) = (0.0f64, 0.4f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut v, mut psi, mut dist, mut north, mut east) = (0.0f64, spec.initial_heading_rad, 0.0f64, 0.0f64, 0.0f64);
     let sa = spec.accel_noise_density / dt.sqrt();
     let sg = spec.gyro_noise_density / dt.sqrt();
     let ned = ecu::geodesy::LocalNed::new(ecu::geodesy::Geodetic { lat_rad: LAT0, lon_rad: LON0, alt_m: 30.0 });
@@ -94,7 +100,7 @@ pub fn drive(spec: &DriveSpec) -> (Vec<Sample>, Vec<Truth>) {
         truth.push(Truth { t_ns, speed_mps: v, heading_rad: psi, accel_mps2: a, distance_m: dist, north_m: north, east_m: east });
         let imu = ImuSample {
             t_ns,
-            accel_frd_mps2: [a + spec.accel_bias[0] + sa * rng.normal(), v * r + spec.accel_bias[1] + sa * rng.normal(), -9.80665 + sa * rng.normal()],
+            accel_frd_mps2: [(1.0 + spec.accel_scale) * a + spec.accel_bias[0] + sa * rng.normal(), v * r + spec.accel_bias[1] + sa * rng.normal(), -9.80665 + sa * rng.normal()],
             gyro_frd_radps: [sg * rng.normal(), sg * rng.normal(), r + spec.gyro_bias + sg * rng.normal()],
         };
         samples.push(Sample::Imu(imu));
