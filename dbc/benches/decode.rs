@@ -132,12 +132,22 @@ fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
         )
     });
     match (ours, theirs) {
-        (Some(a), Some(b)) => println!(
-            "CLI end to end: dbc decode {:.1} ms, cantools decode {:.1} ms: RATIO {:.0}x",
-            a.as_secs_f64() * 1e3,
-            b.as_secs_f64() * 1e3,
-            b.as_secs_f64() / a.as_secs_f64()
-        ),
+        (Some(a), Some(b)) => {
+            println!(
+                "CLI end to end: dbc decode {:.1} ms, cantools decode {:.1} ms: RATIO {:.0}x",
+                a.as_secs_f64() * 1e3,
+                b.as_secs_f64() * 1e3,
+                b.as_secs_f64() / a.as_secs_f64()
+            );
+            // The figure: candump parse + decode throughput against `cantools decode` on the same log.
+            let cantools_fps = lines as f64 / b.as_secs_f64();
+            println!(
+                "RATIO candump parse+decode throughput ({:.2} M frames/s) / cantools decode throughput ({:.0} frames/s) = {:.0}x",
+                rust_fps / 1e6,
+                cantools_fps,
+                rust_fps / cantools_fps
+            );
+        }
         _ => println!("SKIPPED: CLI comparison (dbc decode or python3 -m cantools failed)"),
     }
     let ours = cpu(env!("CARGO_BIN_EXE_dbc"), &["decode".as_ref(), "--dbc".as_ref(), dbc_file.as_os_str(), log_file.as_os_str()], None);
