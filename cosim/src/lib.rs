@@ -1,5 +1,9 @@
 //! Co-simulation harness: recorded drives, the sensor simulator, replay, the outage benchmark, and the
 //! sensor characterisation tools.
 
+pub mod bench;
 pub mod charact;
+pub mod drive;
+pub mod error;
+pub mod geo;
 pub mod sim;
