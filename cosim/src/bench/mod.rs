@@ -1,1 +1,274 @@
-//! placeholder
+//! The outage benchmark of shared/notes/outage-benchmark.md, for any estimator implementing [`Nav`].
+//!
+//! Protocol (the note, exactly):
+//! - GNSS reaches the estimator at 1 Hz: of the drive's GNSS epochs, the one nearest each whole second of
+//!   the drive clock is kept ([`select_gnss_1hz`]); every other sensor flows at its recorded rate; the
+//!   truth is never fed.
+//! - Outage windows for L in {30, 60, 90} s start at `t0 = first GNSS epoch + 120 s` (drives under 3
+//!   minutes: + 15 s) and then every 60 s, while the window ends before the last truth epoch; lengths
+//!   with no window are left out. Each window is its own replay from the start of the drive, in which no
+//!   GNSS sample with `start <= t <= end` reaches the estimator; a replay stops after the window's end.
+//! - Metrics per window: see [`metrics`]. Plus one replay without outage for the whole-drive position RMSE
+//!   and distance.
+//!
+//! The input stream handed to estimators is in the VEHICLE frame: IMU and magnetometer samples are rotated
+//! by drive.toml's `to_vehicle` and IMU times shifted by `time_offset_s` (the best-known mounting is part
+//! of the drive, not of the estimator).
+
+pub mod estimators;
+pub mod metrics;
+pub mod report;
+
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+use crate::drive::{Drive, DriveToml, GnssSample, MagSample, WheelSample, YawRateSample};
+use crate::error::{CosimError, Result};
+use crate::geo::Lla;
+pub use metrics::{DriveMetrics, WindowMetrics};
+pub use report::{BenchReport, LengthStats, Stat};
+
+/// One timestamped input of an estimator, vehicle frame FRD.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sample {
+    /// Specific force (m/s^2) and angular rate (rad/s) in the vehicle frame.
+    Imu { t_ns: i64, accel_frd_mps2: [f64; 3], gyro_frd_radps: [f64; 3] },
+    Gnss(GnssSample),
+    Wheels(WheelSample),
+    YawRate(YawRateSample),
+    /// Magnetic field (uT) rotated into the vehicle frame.
+    Mag(MagSample),
+}
+
+impl Sample {
+    pub fn t_ns(&self) -> i64 {
+        match self {
+            Sample::Imu { t_ns, .. } => *t_ns,
+            Sample::Gnss(g) => g.t_ns,
+            Sample::Wheels(w) => w.t_ns,
+            Sample::YawRate(y) => y.t_ns,
+            Sample::Mag(m) => m.t_ns,
+        }
+    }
+}
+
+/// An estimate of the navigation state at `t_ns`, with optional 1-sigma uncertainties (for the plots'
+/// 3-sigma bounds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavEstimate {
+    pub t_ns: i64,
+    pub pos: Lla,
+    pub vel_ned_mps: Vector3<f64>,
+    /// Heading (deg clockwise from north); `None` = take it from the velocity.
+    pub heading_deg: Option<f64>,
+    pub pos_sigma_ned_m: Option<Vector3<f64>>,
+    pub vel_sigma_ned_mps: Option<Vector3<f64>>,
+    pub heading_sigma_deg: Option<f64>,
+}
+
+/// A navigation estimator under test: samples in (time ordered), estimates out. `estimate(t)` may
+/// propagate the state from its last sample to `t` without changing it (the benchmark asks at truth
+/// epochs, after feeding every sample with a time <= t).
+pub trait Nav: Send {
+    fn feed(&mut self, s: &Sample);
+    fn estimate(&self, t_ns: i64) -> Option<NavEstimate>;
+}
+
+/// Builds fresh estimators (one per replay) for a drive.
+pub trait NavFactory: Sync {
+    /// Name used on the command line and in the reports.
+    fn name(&self) -> &str;
+    fn build(&self, meta: &DriveToml) -> Box<dyn Nav>;
+}
+
+/// Keeps, of the GNSS epochs (sorted by time), the one nearest each whole second of the drive clock.
+pub fn select_gnss_1hz(gnss: &[GnssSample]) -> Vec<GnssSample> {
+    let mut out: Vec<(i64, GnssSample)> = Vec::new();
+    for g in gnss {
+        let sec = (g.t_ns as f64 * 1e-9).round() as i64;
+        let dist = (g.t_ns - sec * 1_000_000_000).abs();
+        match out.last_mut() {
+            Some((s, best)) if *s == sec => {
+                let bd = (best.t_ns - sec * 1_000_000_000).abs();
+                if dist < bd {
+                    *best = *g;
+                }
+            }
+            _ => out.push((sec, *g)),
+        }
+    }
+    out.into_iter().map(|(_, g)| g).collect()
+}
+
+/// The time-ordered input stream of a drive (GNSS at 1 Hz, vehicle frame, IMU time offset applied).
+pub fn input_stream(d: &Drive) -> Vec<Sample> {
+    let m: Matrix3<f64> = d.meta.to_vehicle();
+    let off_ns = (d.meta.imu.time_offset_s * 1e9).round() as i64;
+    let mut v = Vec::with_capacity(d.imu.len() + d.gnss.len() + d.wheels.len() + d.yaw_rate.len() + d.mag.len());
+    for s in &d.imu {
+        let a = m * Vector3::from(s.accel_mps2);
+        let g = m * Vector3::from(s.gyro_radps);
+        v.push(Sample::Imu { t_ns: s.t_ns + off_ns, accel_frd_mps2: [a.x, a.y, a.z], gyro_frd_radps: [g.x, g.y, g.z] });
+    }
+    v.extend(select_gnss_1hz(&d.gnss).into_iter().map(Sample::Gnss));
+    v.extend(d.wheels.iter().copied().map(Sample::Wheels));
+    v.extend(d.yaw_rate.iter().copied().map(Sample::YawRate));
+    for s in &d.mag {
+        let b = m * Vector3::from(s.mag_ut);
+        v.push(Sample::Mag(MagSample { t_ns: s.t_ns, mag_ut: [b.x, b.y, b.z] }));
+    }
+    v.sort_by_key(Sample::t_ns);
+    v
+}
+
+/// One outage window (ns on the drive clock, both ends inclusive).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Outage {
+    pub length_s: u32,
+    pub start_ns: i64,
+    pub end_ns: i64,
+}
+
+/// The benchmark's outage lengths (s).
+pub const LENGTHS_S: [u32; 3] = [30, 60, 90];
+
+/// The windows of the protocol for a drive whose 1 Hz GNSS starts at `first_gnss_ns` and whose truth spans
+/// `[first_truth_ns, last_truth_ns]`.
+pub fn outage_windows(first_gnss_ns: i64, first_truth_ns: i64, last_truth_ns: i64) -> Vec<Outage> {
+    let s = 1_000_000_000i64;
+    let short = last_truth_ns - first_truth_ns < 180 * s;
+    let t0 = first_gnss_ns + if short { 15 } else { 120 } * s;
+    let mut out = Vec::new();
+    for &l in &LENGTHS_S {
+        let mut start = t0;
+        while start + i64::from(l) * s < last_truth_ns {
+            out.push(Outage { length_s: l, start_ns: start, end_ns: start + i64::from(l) * s });
+            start += 60 * s;
+        }
+    }
+    out
+}
+
+/// The estimates of one replay at the truth epochs it covers (None where the estimator had none).
+pub type Track = Vec<Option<NavEstimate>>;
+
+/// Replays `stream` into a fresh estimator, withholding GNSS during `outage`, and returns its estimate at
+/// each truth epoch up to `until_ns` (all truth epochs if `None`).
+pub fn replay(
+    factory: &dyn NavFactory,
+    meta: &DriveToml,
+    stream: &[Sample],
+    truth_t_ns: &[i64],
+    outage: Option<&Outage>,
+    until_ns: Option<i64>,
+) -> Track {
+    let mut nav = factory.build(meta);
+    let mut k = 0;
+    let mut out = Vec::with_capacity(truth_t_ns.len());
+    for &t in truth_t_ns {
+        if until_ns.is_some_and(|u| t > u) {
+            break;
+        }
+        while let Some(s) = stream.get(k) {
+            if s.t_ns() > t {
+                break;
+            }
+            let withheld = matches!(s, Sample::Gnss(g) if outage.is_some_and(|o| g.t_ns >= o.start_ns && g.t_ns <= o.end_ns));
+            if !withheld {
+                nav.feed(s);
+            }
+            k += 1;
+        }
+        out.push(nav.estimate(t));
+    }
+    out
+}
+
+/// Runs the whole benchmark of one estimator on one drive (windows in parallel).
+pub fn run(drive: &Drive, factory: &dyn NavFactory) -> Result<BenchReport> {
+    let stream = input_stream(drive);
+    run_with_stream(drive, &stream, factory).map(|(r, _)| r)
+}
+
+/// As [`run`] on a prepared stream; also returns the no-outage track and the per-window tracks (for plots).
+pub fn run_with_stream(
+    drive: &Drive,
+    stream: &[Sample],
+    factory: &dyn NavFactory,
+) -> Result<(BenchReport, Tracks)> {
+    if drive.truth.len() < 2 {
+        return Err(CosimError::Invalid(format!("drive `{}` has no truth: nothing to measure", drive.meta.name)));
+    }
+    let first_gnss = stream
+        .iter()
+        .find_map(|s| if let Sample::Gnss(g) = s { Some(g.t_ns) } else { None })
+        .ok_or_else(|| CosimError::Invalid(format!("drive `{}` has no GNSS", drive.meta.name)))?;
+    let truth_t: Vec<i64> = drive.truth.iter().map(|t| t.t_ns).collect();
+    let (t_first, t_last) = (truth_t[0], truth_t[truth_t.len() - 1]);
+    let windows = outage_windows(first_gnss, t_first, t_last);
+    let ctx = metrics::TruthCtx::new(&drive.truth);
+    let jobs: Vec<Option<Outage>> = std::iter::once(None).chain(windows.iter().copied().map(Some)).collect();
+    let tracks: Vec<Track> = jobs
+        .par_iter()
+        .map(|o| replay(factory, &drive.meta, stream, &truth_t, o.as_ref(), o.map(|o| o.end_ns)))
+        .collect();
+    let no_outage = metrics::drive_metrics(&ctx, &tracks[0]);
+    let per_window: Vec<(Outage, WindowMetrics)> = windows
+        .iter()
+        .zip(&tracks[1..])
+        .map(|(o, tr)| (*o, metrics::window_metrics(&ctx, tr, o)))
+        .collect();
+    let report = report::summarise(&drive.meta.name, factory.name(), &no_outage, &per_window);
+    let mut it = tracks.into_iter();
+    let full = it.next().unwrap_or_default();
+    Ok((report, Tracks { no_outage: full, windows: windows.into_iter().zip(it).collect(), per_window }))
+}
+
+/// Tracks of one benchmark run, for the plots.
+#[derive(Debug, Clone)]
+pub struct Tracks {
+    pub no_outage: Track,
+    pub windows: Vec<(Outage, Track)>,
+    pub per_window: Vec<(Outage, WindowMetrics)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn g(t_ns: i64) -> GnssSample {
+        GnssSample {
+            t_ns,
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+            vel_ned_mps: None,
+            h_acc_m: None,
+            v_acc_m: None,
+            fix: None,
+        }
+    }
+
+    #[test]
+    fn gnss_1hz_selection_keeps_nearest_to_whole_seconds() {
+        let ms = 1_000_000;
+        let v: Vec<GnssSample> = (0..40).map(|k| g(10_000 * ms + 45 * ms + k * 100 * ms)).collect();
+        let s = select_gnss_1hz(&v);
+        let t: Vec<i64> = s.iter().map(|x| x.t_ns / ms).collect();
+        // epochs at .045, .145, ..., .945: nearest to k is k+0.045 (and 10.045 is nearest to 10)
+        assert_eq!(t, vec![10_045, 11_045, 12_045, 13_045, 13_945]);
+    }
+
+    #[test]
+    fn windows_follow_the_protocol() {
+        let s = 1_000_000_000i64;
+        let w = outage_windows(2 * s, 0, 548 * s);
+        let starts = |l: u32| w.iter().filter(|o| o.length_s == l).map(|o| o.start_ns / s).collect::<Vec<_>>();
+        assert_eq!(starts(30), vec![122, 182, 242, 302, 362, 422, 482]);
+        assert_eq!(starts(60), vec![122, 182, 242, 302, 362, 422, 482]);
+        assert_eq!(starts(90), vec![122, 182, 242, 302, 362, 422]);
+        // short drive (60 s): + 15 s, only L = 30 fits
+        let w = outage_windows(s, 0, 60 * s);
+        assert_eq!(w, vec![Outage { length_s: 30, start_ns: 16 * s, end_ns: 46 * s }]);
+    }
+}

@@ -1,0 +1,218 @@
+//! Baseline estimators of the benchmark (the real filters live in the `ecu` crate):
+//! - `dr-hold-velocity`: holds the last GNSS position and velocity and extrapolates linearly, the trivial
+//!   dead reckoning the benchmark's hand-computed test uses;
+//! - `odo-gyro-dr`: classic 2-D dead reckoning: speed from the wheels (scale calibrated against GNSS
+//!   speed) or, without wheels, the last GNSS speed; heading from the GNSS course while moving, else
+//!   integrated from the IMU rate about the vertical (gyro bias learnt while standing still); position
+//!   reset at each GNSS fix.
+
+use nalgebra::Vector3;
+
+use super::{Nav, NavEstimate, NavFactory, Sample};
+use crate::drive::{DriveToml, GnssSample};
+use crate::error::{CosimError, Result};
+use crate::geo::{self, Lla};
+
+fn fix_pos(g: &GnssSample) -> Lla {
+    Lla::from_deg(g.lat_deg, g.lon_deg, g.alt_m)
+}
+
+/// Holds the last GNSS fix and velocity: `p(t) = p_fix + v_fix (t - t_fix)`. Without GNSS velocity, the
+/// velocity is the difference of the last two fixes.
+#[derive(Debug, Clone, Default)]
+pub struct DrHoldVelocity {
+    last: Option<(i64, Lla, Vector3<f64>)>,
+}
+
+impl Nav for DrHoldVelocity {
+    fn feed(&mut self, s: &Sample) {
+        if let Sample::Gnss(g) = s {
+            let p = fix_pos(g);
+            let v = match (g.vel_ned_mps, self.last) {
+                (Some(v), _) => Vector3::from(v),
+                (None, Some((t0, p0, _))) if g.t_ns > t0 => {
+                    let ll = geo::LocalLevel::new(&p0);
+                    ll.ned(&p) / ((g.t_ns - t0) as f64 * 1e-9)
+                }
+                _ => Vector3::zeros(),
+            };
+            self.last = Some((g.t_ns, p, v));
+        }
+    }
+
+    fn estimate(&self, t_ns: i64) -> Option<NavEstimate> {
+        let (t0, p, v) = self.last?;
+        let dt = (t_ns - t0) as f64 * 1e-9;
+        Some(NavEstimate {
+            t_ns,
+            pos: geo::displace(&p, &(v * dt)),
+            vel_ned_mps: v,
+            heading_deg: None,
+            pos_sigma_ned_m: None,
+            vel_sigma_ned_mps: None,
+            heading_sigma_deg: None,
+        })
+    }
+}
+
+/// Wheel-odometry + gyro dead reckoning, reset by GNSS.
+#[derive(Debug, Clone)]
+pub struct OdoGyroDr {
+    t_ns: Option<i64>,
+    pos: Option<Lla>,
+    heading_rad: f64,
+    heading_known: bool,
+    speed_mps: f64,
+    wheel_speed_mps: Option<f64>,
+    wheel_scale: f64,
+    gnss_speed_mps: f64,
+    accel_lp: Vector3<f64>,
+    gyro_bias_radps: f64,
+    last_imu_ns: Option<i64>,
+}
+
+impl Default for OdoGyroDr {
+    fn default() -> Self {
+        Self {
+            t_ns: None,
+            pos: None,
+            heading_rad: 0.0,
+            heading_known: false,
+            speed_mps: 0.0,
+            wheel_speed_mps: None,
+            wheel_scale: 1.0,
+            gnss_speed_mps: 0.0,
+            accel_lp: Vector3::new(0.0, 0.0, -9.8),
+            gyro_bias_radps: 0.0,
+            last_imu_ns: None,
+        }
+    }
+}
+
+impl OdoGyroDr {
+    fn propagate(&mut self, t_ns: i64) {
+        if let (Some(t0), Some(p)) = (self.t_ns, self.pos) {
+            let dt = (t_ns - t0) as f64 * 1e-9;
+            if dt > 0.0 {
+                let (s, c) = self.heading_rad.sin_cos();
+                self.pos = Some(geo::displace(&p, &Vector3::new(c, s, 0.0).scale(self.speed_mps * dt)));
+            }
+        }
+        self.t_ns = Some(t_ns);
+    }
+
+    fn still(&self) -> bool {
+        self.wheel_speed_mps.map_or(self.gnss_speed_mps < 0.2, |w| w < 0.01)
+    }
+}
+
+impl Nav for OdoGyroDr {
+    fn feed(&mut self, s: &Sample) {
+        let t = s.t_ns();
+        self.propagate(t);
+        match s {
+            Sample::Imu { accel_frd_mps2, gyro_frd_radps, .. } => {
+                let dt = self.last_imu_ns.map_or(0.0, |t0| (t - t0) as f64 * 1e-9).clamp(0.0, 0.1);
+                self.last_imu_ns = Some(t);
+                let a = Vector3::from(*accel_frd_mps2);
+                let k = (dt / 1.0).min(1.0);
+                self.accel_lp += (a - self.accel_lp) * k;
+                // rate about the local vertical: the down direction is opposite the mean specific force
+                let down = -self.accel_lp.normalize();
+                let r = Vector3::from(*gyro_frd_radps).dot(&down);
+                if self.still() {
+                    self.gyro_bias_radps += (r - self.gyro_bias_radps) * (dt / 5.0).min(1.0);
+                } else {
+                    self.heading_rad += (r - self.gyro_bias_radps) * dt;
+                }
+            }
+            Sample::Wheels(w) => {
+                let v = w.speed_mps.or_else(|| w.wheels_mps.map(|x| x.iter().sum::<f64>() / 4.0));
+                self.wheel_speed_mps = v;
+                if let Some(v) = v {
+                    self.speed_mps = v * self.wheel_scale;
+                }
+            }
+            Sample::Gnss(g) => {
+                self.pos = Some(fix_pos(g));
+                if let Some(v) = g.vel_ned_mps {
+                    let sp = v[0].hypot(v[1]);
+                    self.gnss_speed_mps = sp;
+                    if sp > 2.0 {
+                        self.heading_rad = v[1].atan2(v[0]);
+                        self.heading_known = true;
+                    }
+                    match self.wheel_speed_mps {
+                        Some(w) if w > 2.0 && sp > 2.0 => {
+                            self.wheel_scale += (sp / w - self.wheel_scale) * 0.05;
+                            self.speed_mps = w * self.wheel_scale;
+                        }
+                        Some(_) => {}
+                        None => self.speed_mps = sp,
+                    }
+                }
+            }
+            Sample::YawRate(_) | Sample::Mag(_) => {}
+        }
+    }
+
+    fn estimate(&self, t_ns: i64) -> Option<NavEstimate> {
+        let mut me = self.clone();
+        me.propagate(t_ns);
+        let pos = me.pos?;
+        let (s, c) = me.heading_rad.sin_cos();
+        Some(NavEstimate {
+            t_ns,
+            pos,
+            vel_ned_mps: Vector3::new(c, s, 0.0) * me.speed_mps,
+            heading_deg: me.heading_known.then(|| geo::wrap_deg_360(me.heading_rad.to_degrees())),
+            pos_sigma_ned_m: None,
+            vel_sigma_ned_mps: None,
+            heading_sigma_deg: None,
+        })
+    }
+}
+
+/// A factory from a name and a constructor.
+#[derive(Debug, Clone, Copy)]
+pub struct SimpleFactory {
+    pub name: &'static str,
+    pub make: fn(&DriveToml) -> Box<dyn Nav>,
+}
+
+impl NavFactory for SimpleFactory {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn build(&self, meta: &DriveToml) -> Box<dyn Nav> {
+        (self.make)(meta)
+    }
+}
+
+/// Every estimator the benchmark knows, in report order.
+pub fn all() -> Vec<SimpleFactory> {
+    vec![
+        SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) },
+        SimpleFactory { name: "odo-gyro-dr", make: |_| Box::new(OdoGyroDr::default()) },
+    ]
+}
+
+/// Looks estimators up by name (comma-separated list, or `all`).
+pub fn by_names(list: &str) -> Result<Vec<SimpleFactory>> {
+    let known = all();
+    if list.trim() == "all" {
+        return Ok(known);
+    }
+    let names: Vec<String> = known.iter().map(|f| f.name.to_string()).collect();
+    list.split(',')
+        .map(str::trim)
+        .filter(|n| !n.is_empty())
+        .map(|n| {
+            known
+                .iter()
+                .find(|f| f.name == n)
+                .copied()
+                .ok_or_else(|| CosimError::UnknownEstimator(n.to_string(), names.join(", ")))
+        })
+        .collect()
+}

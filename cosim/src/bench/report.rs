@@ -1,0 +1,220 @@
+//! Summaries over windows (median and maximum), the JSON of the benchmark note (exactly its keys) and the
+//! Markdown tables (the note's layout and the thesis's Tables 6.2/6.3 layout).
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use super::metrics::{DriveMetrics, WindowMetrics};
+use super::{LENGTHS_S, Outage};
+
+/// Median and maximum of a metric over the windows where it is defined (null if none).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Stat {
+    pub median: Option<f64>,
+    pub max: Option<f64>,
+}
+
+impl Stat {
+    /// Median (mean of the two middle values for an even count) and maximum.
+    pub fn of(values: impl IntoIterator<Item = Option<f64>>) -> Self {
+        let mut v: Vec<f64> = values.into_iter().flatten().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return Self::default();
+        }
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let median = if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) };
+        Self { median: Some(median), max: Some(v[n - 1]) }
+    }
+}
+
+/// The per-length block of the JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct LengthStats {
+    pub windows: usize,
+    pub vel_rmse_speed_kmh: Stat,
+    pub vel_rmse_vector_kmh: Stat,
+    pub max_dv_kmh: Stat,
+    pub end_error_m: Stat,
+    pub end_error_pct: Stat,
+    pub heading_rmse_deg: Stat,
+}
+
+/// `no_outage` of the JSON.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct NoOutage {
+    pub pos_rmse_m: Option<f64>,
+    pub distance_m: Option<f64>,
+    pub distance_true_m: Option<f64>,
+    pub distance_error_pct: Option<f64>,
+}
+
+/// One drive and estimator: exactly the JSON object of the benchmark note.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    pub drive: String,
+    pub estimator: String,
+    pub no_outage: NoOutage,
+    /// Keyed by the length in seconds ("30", "60", "90"; only lengths with at least one window).
+    pub outages: BTreeMap<String, LengthStats>,
+}
+
+/// Builds the report from the per-window metrics.
+pub fn summarise(drive: &str, estimator: &str, no: &DriveMetrics, w: &[(Outage, WindowMetrics)]) -> BenchReport {
+    let mut outages = BTreeMap::new();
+    for &l in &LENGTHS_S {
+        let ws: Vec<&WindowMetrics> = w.iter().filter(|(o, _)| o.length_s == l).map(|(_, m)| m).collect();
+        if ws.is_empty() {
+            continue;
+        }
+        outages.insert(
+            l.to_string(),
+            LengthStats {
+                windows: ws.len(),
+                vel_rmse_speed_kmh: Stat::of(ws.iter().map(|m| m.vel_rmse_speed_kmh)),
+                vel_rmse_vector_kmh: Stat::of(ws.iter().map(|m| m.vel_rmse_vector_kmh)),
+                max_dv_kmh: Stat::of(ws.iter().map(|m| m.max_dv_kmh)),
+                end_error_m: Stat::of(ws.iter().map(|m| m.end_error_m)),
+                end_error_pct: Stat::of(ws.iter().map(|m| m.end_error_pct)),
+                heading_rmse_deg: Stat::of(ws.iter().map(|m| m.heading_rmse_deg)),
+            },
+        );
+    }
+    BenchReport {
+        drive: drive.to_string(),
+        estimator: estimator.to_string(),
+        no_outage: NoOutage {
+            pos_rmse_m: no.pos_rmse_m,
+            distance_m: no.distance_m,
+            distance_true_m: no.distance_true_m,
+            distance_error_pct: no.distance_error_pct,
+        },
+        outages,
+    }
+}
+
+/// Three significant digits, like the note's tables ("-" for undefined).
+pub fn fmt3(x: Option<f64>) -> String {
+    match x {
+        None => "-".into(),
+        Some(v) if !v.is_finite() => "-".into(),
+        Some(v) => {
+            let a = v.abs();
+            if a >= 100.0 {
+                format!("{v:.0}")
+            } else if a >= 10.0 {
+                format!("{v:.1}")
+            } else if a >= 1.0 {
+                format!("{v:.2}")
+            } else {
+                format!("{v:.3}")
+            }
+        }
+    }
+}
+
+fn mm(s: &Stat) -> String {
+    format!("{} / {}", fmt3(s.median), fmt3(s.max))
+}
+
+/// Markdown: for each drive, the note's layout (median / max per metric, one row per estimator and
+/// length), the thesis's layout (one row per length, an RMSE/dV column pair per estimator, medians) and
+/// the no-outage figures.
+pub fn markdown(reports: &[BenchReport]) -> String {
+    let mut drives: Vec<&str> = reports.iter().map(|r| r.drive.as_str()).collect();
+    drives.dedup();
+    let mut s = String::new();
+    for d in drives {
+        let rs: Vec<&BenchReport> = reports.iter().filter(|r| r.drive == d).collect();
+        s += &format!("### {d}\n\nMedian / max over the outage windows (GNSS 1 Hz, one outage per run).\n\n");
+        s += "| estimator | L s | windows | speed RMSE km/h | vector vel RMSE km/h | max dV km/h | end error m | end error % | heading RMSE deg |\n";
+        s += "|---|---|---|---|---|---|---|---|---|\n";
+        for r in &rs {
+            for (l, st) in &r.outages {
+                s += &format!(
+                    "| {} | {l} | {} | {} | {} | {} | {} | {} | {} |\n",
+                    r.estimator,
+                    st.windows,
+                    mm(&st.vel_rmse_speed_kmh),
+                    mm(&st.vel_rmse_vector_kmh),
+                    mm(&st.max_dv_kmh),
+                    mm(&st.end_error_m),
+                    mm(&st.end_error_pct),
+                    mm(&st.heading_rmse_deg)
+                );
+            }
+        }
+        s += "\nIn the layout of the thesis's Tables 6.2/6.3 (medians over the windows):\n\n";
+        s += "| Period of GPS outage |";
+        for r in &rs {
+            s += &format!(" {} RMSE km/h | {} dV km/h |", r.estimator, r.estimator);
+        }
+        s += "\n|---|";
+        for _ in &rs {
+            s += "---|---|";
+        }
+        s += "\n";
+        let mut lengths: Vec<&String> = rs.iter().flat_map(|r| r.outages.keys()).collect();
+        lengths.sort_by_key(|l| l.parse::<u32>().unwrap_or(0));
+        lengths.dedup();
+        for l in lengths {
+            s += &format!("| {l} s |");
+            for r in &rs {
+                let st = r.outages.get(l).copied().unwrap_or_default();
+                s += &format!(" {} | {} |", fmt3(st.vel_rmse_vector_kmh.median), fmt3(st.max_dv_kmh.median));
+            }
+            s += "\n";
+        }
+        s += "\nWith GNSS throughout:\n\n| estimator | pos RMSE m | distance m | distance true m | distance error % |\n|---|---|---|---|---|\n";
+        for r in &rs {
+            let n = &r.no_outage;
+            s += &format!(
+                "| {} | {} | {} | {} | {} |\n",
+                r.estimator,
+                fmt3(n.pos_rmse_m),
+                fmt3(n.distance_m),
+                fmt3(n.distance_true_m),
+                fmt3(n.distance_error_pct)
+            );
+        }
+        s += "\n";
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_max() {
+        let s = Stat::of([Some(3.0), None, Some(1.0), Some(2.0)]);
+        assert_eq!((s.median, s.max), (Some(2.0), Some(3.0)));
+        let s = Stat::of([Some(4.0), Some(1.0), Some(2.0), Some(3.0)]);
+        assert_eq!((s.median, s.max), (Some(2.5), Some(4.0)));
+        assert_eq!(Stat::of([None]), Stat::default());
+    }
+
+    #[test]
+    fn json_has_exactly_the_keys_of_the_note() {
+        let r = summarise("d", "e", &DriveMetrics::default(), &[]);
+        let j = serde_json::to_value(&r).unwrap_or_default();
+        let keys: Vec<&str> = j.as_object().map(|o| o.keys().map(String::as_str).collect()).unwrap_or_default();
+        assert_eq!(keys, vec!["drive", "estimator", "no_outage", "outages"]);
+        let st = serde_json::to_value(LengthStats::default()).unwrap_or_default();
+        let keys: Vec<&str> = st.as_object().map(|o| o.keys().map(String::as_str).collect()).unwrap_or_default();
+        assert_eq!(
+            keys,
+            vec![
+                "end_error_m",
+                "end_error_pct",
+                "heading_rmse_deg",
+                "max_dv_kmh",
+                "vel_rmse_speed_kmh",
+                "vel_rmse_vector_kmh",
+                "windows"
+            ]
+        );
+    }
+}
