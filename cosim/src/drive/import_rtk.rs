@@ -1,1 +1,172 @@
+//! Importer of the rtklibexplorer drive (shared/drives/rtklibexplorer-drive0708) into a [`Drive`].
+//!
+//! - IMU: `imu_1934_gpst.csv` (header `gps_week,gps_tow_s,ax_g,...,gz_dps`): g -> m/s^2 (x 9.80665),
+//!   deg/s -> rad/s; a partial last line is skipped (only the last line may be bad). `t_s` = GPS seconds
+//!   of the week of the first solution epoch (GPST).
+//! - Mounting: upstream's roll/pitch/yaw [180, 0, 180] deg followed by the residual [0, -6.79, 5.35] deg,
+//!   each an aerospace ZYX rotation `R(r, p, y) = Rz(y) Ry(p) Rx(r)` taking sensor to vehicle, composed as
+//!   `M = R(residual) R(mount)` (v_vehicle = M v_sensor). Checked on the data (tests/import_real.rs): the
+//!   still IMU reads ~[0, 0, -g]; in motion the lateral specific force does not correlate with the
+//!   along-track acceleration (the other composition order leaves a -0.23 coefficient, no residual -0.13).
+//! - `time_offset_s = -0.125`: the IMU stamps lag by ~0.125 s (upstream; the gyro z agrees best with the
+//!   solution's course rate at this shift).
+//! - GNSS and truth: `gnss_1934_sf.pos` (RTKLIB, GPST, 4 Hz): lat, lon, ellipsoidal height, vn/ve/vu;
+//!   `h_acc = sqrt(sdn^2 + sde^2)`, `v_acc = sdu`, Q 1 (fix) -> 4, Q 2 (float) -> 2, Q 4 (DGPS) -> 2,
+//!   Q 5 (single) -> 1. The truth is the same solution (cm class); its heading is the course of the
+//!   velocity where the horizontal speed exceeds 1 m/s (no side slip assumed), else empty.
 
+use std::path::Path;
+
+use nalgebra::Matrix3;
+
+use super::{Drive, GnssSample, ImuSample, TruthSample};
+use crate::error::{CosimError, Result};
+use crate::geo;
+
+const G0: f64 = 9.80665;
+const WEEK_S: i64 = 604_800;
+
+/// Days from 1970-01-01 of a proleptic Gregorian date (H. Hinnant's `days_from_civil`).
+pub fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+/// GPS time (ns since 1980-01-06 00:00:00 GPST) of an RTKLIB "yyyy/mm/dd hh:mm:ss.sss" GPST stamp.
+pub fn gpst_ns(date: &str, time: &str) -> Option<i64> {
+    let mut dp = date.split('/').map(|x| x.parse::<i64>().ok());
+    let (y, mo, d) = (dp.next()??, dp.next()??, dp.next()??);
+    let mut tp = time.split(':');
+    let h: i64 = tp.next()?.parse().ok()?;
+    let mi: i64 = tp.next()?.parse().ok()?;
+    let s_ns = super::parse_s_to_ns(tp.next()?)?;
+    let days = days_from_civil(y, mo, d) - days_from_civil(1980, 1, 6);
+    Some((days * 86_400 + h * 3600 + mi * 60) * 1_000_000_000 + s_ns)
+}
+
+/// The mounting rotation of this drive (see the module doc).
+pub fn to_vehicle() -> Matrix3<f64> {
+    let r = |a: [f64; 3]| geo::c_nb_from_euler(a[0].to_radians(), a[1].to_radians(), a[2].to_radians());
+    r([0.0, -6.79, 5.35]) * r([180.0, 0.0, 180.0])
+}
+
+/// One parsed solution epoch.
+#[derive(Debug, Clone, Copy)]
+struct PosEpoch {
+    gpst_ns: i64,
+    lat: f64,
+    lon: f64,
+    h: f64,
+    q: u8,
+    sd: [f64; 3],
+    v_enu: [f64; 3],
+}
+
+fn read_pos(path: &Path) -> Result<Vec<PosEpoch>> {
+    let text = std::fs::read_to_string(path).map_err(|e| CosimError::io(path, e))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('%') {
+            continue;
+        }
+        let f: Vec<&str> = l.split_whitespace().collect();
+        let bad = |msg: &str| CosimError::Csv { path: path.into(), line: i as u64 + 1, msg: msg.to_string() };
+        if f.len() < 18 {
+            return Err(bad("fewer than 18 fields"));
+        }
+        let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad(&format!("bad number in field {}", k + 1)));
+        out.push(PosEpoch {
+            gpst_ns: gpst_ns(f[0], f[1]).ok_or_else(|| bad("bad GPST date/time"))?,
+            lat: num(2)?,
+            lon: num(3)?,
+            h: num(4)?,
+            q: num(5)? as u8,
+            sd: [num(7)?, num(8)?, num(9)?],
+            v_enu: [num(16)?, num(15)?, num(17)?],
+        });
+    }
+    Ok(out)
+}
+
+fn fix_of_q(q: u8) -> u8 {
+    match q {
+        1 => 4,
+        2 | 4 => 2,
+        5 => 1,
+        _ => 0,
+    }
+}
+
+/// Imports the drive from its folder `src`.
+pub fn import(src: &Path) -> Result<Drive> {
+    let pos = read_pos(&src.join("gnss_1934_sf.pos"))?;
+    let first = pos.first().ok_or_else(|| CosimError::Invalid("gnss_1934_sf.pos has no epoch".into()))?;
+    let week0 = first.gpst_ns.div_euclid(WEEK_S * 1_000_000_000);
+    let base_ns = week0 * WEEK_S * 1_000_000_000;
+    let mut d = Drive::empty("rtklibexplorer-drive0708");
+    for p in &pos {
+        let t_ns = p.gpst_ns - base_ns;
+        let vel_ned = [p.v_enu[1], p.v_enu[0], -p.v_enu[2]];
+        d.gnss.push(GnssSample {
+            t_ns,
+            lat_deg: p.lat,
+            lon_deg: p.lon,
+            alt_m: p.h,
+            vel_ned_mps: Some(vel_ned),
+            h_acc_m: Some(p.sd[0].hypot(p.sd[1])),
+            v_acc_m: Some(p.sd[2]),
+            fix: Some(fix_of_q(p.q)),
+        });
+        let sp = vel_ned[0].hypot(vel_ned[1]);
+        d.truth.push(TruthSample {
+            t_ns,
+            lat_deg: p.lat,
+            lon_deg: p.lon,
+            alt_m: p.h,
+            vel_ned_mps: Some(vel_ned),
+            roll_deg: None,
+            pitch_deg: None,
+            heading_deg: (sp > 1.0).then(|| geo::wrap_deg_360(vel_ned[1].atan2(vel_ned[0]).to_degrees())),
+        });
+    }
+    // IMU
+    let ipath = src.join("imu_1934_gpst.csv");
+    let text = std::fs::read_to_string(&ipath).map_err(|e| CosimError::io(&ipath, e))?;
+    let lines: Vec<&str> = text.lines().collect();
+    for (i, line) in lines.iter().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').map(str::trim).collect();
+        let vals: Option<Vec<f64>> =
+            if f.len() == 8 { f.iter().map(|x| x.parse::<f64>().ok()).collect() } else { None };
+        let tow = f.get(1).and_then(|x| super::parse_s_to_ns(x));
+        let (Some(v), Some(tow_ns)) = (vals, tow) else {
+            if i + 1 == lines.len() {
+                break; // the partial last line upstream warns about
+            }
+            return Err(CosimError::Csv { path: ipath, line: i as u64 + 1, msg: "malformed IMU row".into() });
+        };
+        let week = v[0] as i64;
+        d.imu.push(ImuSample {
+            t_ns: (week - week0) * WEEK_S * 1_000_000_000 + tow_ns,
+            accel_mps2: [v[2] * G0, v[3] * G0, v[4] * G0],
+            gyro_radps: [v[5].to_radians(), v[6].to_radians(), v[7].to_radians()],
+        });
+    }
+    d.meta.set_to_vehicle(&to_vehicle());
+    d.meta.imu.time_offset_s = -0.125;
+    d.meta.imu.accel_noise_psd = Some(70e-6 * G0);
+    d.meta.imu.gyro_noise_psd = Some(0.0038f64.to_radians());
+    d.meta.gnss.lever_arm_m = [0.0, 0.0, -0.65];
+    d.meta.notes.text = format!(
+        "Imported from rtklibexplorer/GNSS_IMU data/drive_0708 (BSD-3-Clause). t_s = GPST seconds of GPS week \
+         {week0}. IMU: imu_1934_gpst.csv (g, deg/s converted), to_vehicle = R(0,-6.79,5.35) R(180,0,180) \
+         (aerospace ZYX, deg), IMU stamps lag ~0.125 s. GNSS and truth: gnss_1934_sf.pos (RTKLIB RTK \
+         solution, 4 Hz); truth heading = velocity course above 1 m/s. No wheel speed, no magnetometer."
+    );
+    Ok(d)
+}
