@@ -6,4 +6,5 @@ pub mod charact;
 pub mod drive;
 pub mod error;
 pub mod geo;
+pub mod plot;
 pub mod sim;

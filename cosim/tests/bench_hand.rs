@@ -55,7 +55,7 @@ fn close(a: Option<f64>, b: f64, rel: f64) {
 fn dr_hold_velocity_matches_hand_computation() {
     let d = drive();
     let f = estimators::by_names("dr-hold-velocity").unwrap();
-    let r = bench::run(&d, &f[0]).unwrap();
+    let r = bench::run(&d, f[0].as_ref()).unwrap();
     assert_eq!(r.outages.keys().collect::<Vec<_>>(), vec!["30", "60"]);
     for (l, end) in [("30", 45.0), ("60", 75.0)] {
         let st = &r.outages[l];

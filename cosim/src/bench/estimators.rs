@@ -8,6 +8,7 @@
 
 use nalgebra::Vector3;
 
+use super::ecu_adapter::EcuFactory;
 use super::{Nav, NavEstimate, NavFactory, Sample};
 use crate::drive::{DriveToml, GnssSample};
 use crate::error::{CosimError, Result};
@@ -189,30 +190,34 @@ impl NavFactory for SimpleFactory {
     }
 }
 
-/// Every estimator the benchmark knows, in report order.
-pub fn all() -> Vec<SimpleFactory> {
-    vec![
-        SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) },
-        SimpleFactory { name: "odo-gyro-dr", make: |_| Box::new(OdoGyroDr::default()) },
-    ]
+/// Every estimator the benchmark knows, in report order: the two cosim baselines, then every estimator of
+/// the `ecu` core with its default configuration.
+pub fn all() -> Vec<Box<dyn NavFactory>> {
+    let mut v: Vec<Box<dyn NavFactory>> = vec![
+        Box::new(SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) }),
+        Box::new(SimpleFactory { name: "odo-gyro-dr", make: |_| Box::new(OdoGyroDr::default()) }),
+    ];
+    for kind in ecu::EstimatorKind::ALL {
+        if let Ok(f) = EcuFactory::new(kind, ecu::EstimatorConfig::default()) {
+            v.push(Box::new(f));
+        }
+    }
+    v
 }
 
 /// Looks estimators up by name (comma-separated list, or `all`).
-pub fn by_names(list: &str) -> Result<Vec<SimpleFactory>> {
-    let known = all();
+pub fn by_names(list: &str) -> Result<Vec<Box<dyn NavFactory>>> {
     if list.trim() == "all" {
-        return Ok(known);
+        return Ok(all());
     }
-    let names: Vec<String> = known.iter().map(|f| f.name.to_string()).collect();
-    list.split(',')
-        .map(str::trim)
-        .filter(|n| !n.is_empty())
-        .map(|n| {
-            known
-                .iter()
-                .find(|f| f.name == n)
-                .copied()
-                .ok_or_else(|| CosimError::UnknownEstimator(n.to_string(), names.join(", ")))
-        })
-        .collect()
+    let names: Vec<String> = all().iter().map(|f| f.name().to_string()).collect();
+    let mut out = Vec::new();
+    for n in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let f = all()
+            .into_iter()
+            .find(|f| f.name() == n)
+            .ok_or_else(|| CosimError::UnknownEstimator(n.to_string(), names.join(", ")))?;
+        out.push(f);
+    }
+    Ok(out)
 }

@@ -1,0 +1,201 @@
+//! `cosim`: simulate drives, import real drives into the generic CSV drive format, and run the outage
+//! benchmark of any estimators on any drives. `cosim` or `cosim eval` with no arguments simulates the
+//! embedded default drive in memory, runs every estimator and prints the table.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use rayon::prelude::*;
+
+use cosim::bench::{self, BenchReport, NavFactory, estimators, report};
+use cosim::drive::{Drive, csv_io, import_comma, import_rtk};
+use cosim::plot;
+use cosim::sim::{Profile, SimConfig, Window, simulate};
+
+#[derive(Parser, Debug)]
+#[command(name = "cosim", version, about = "Drives, sensor simulator and the GNSS-outage benchmark")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Option<Cmd>,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+enum ProfileName {
+    Thesis,
+    Default,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+enum Source {
+    Comma2k19,
+    Rtklibexplorer,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Simulate a motion profile into a generic CSV drive (with truth.csv).
+    Simulate {
+        #[arg(long, value_enum, default_value = "thesis")]
+        profile: ProfileName,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        out: PathBuf,
+        /// GNSS outage to simulate in the data itself, START:END in s (repeatable).
+        #[arg(long, value_parser = parse_window)]
+        outage: Vec<Window>,
+    },
+    /// Import a real drive into a generic CSV drive folder.
+    Import {
+        #[arg(long, value_enum)]
+        from: Source,
+        #[arg(long)]
+        src: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Run the outage benchmark.
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args, Debug, Default)]
+struct EvalArgs {
+    /// A generic CSV drive folder, or `sim:thesis[:SEED]` / `sim:default[:SEED]` simulated in memory
+    /// (repeatable; default: the embedded default drive `sim:default:1`).
+    #[arg(long)]
+    drive: Vec<String>,
+    /// Estimator names, comma separated, or `all`.
+    #[arg(long, default_value = "all")]
+    estimator: String,
+    /// Write the JSON (one object, or an array when several drives/estimators).
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Write the Markdown tables.
+    #[arg(long)]
+    md: Option<PathBuf>,
+    /// Write the plots (PNG and SVG) into this folder.
+    #[arg(long)]
+    plots: Option<PathBuf>,
+    /// Estimator shown in the plots (default: the first).
+    #[arg(long)]
+    plot_estimator: Option<String>,
+}
+
+fn parse_window(s: &str) -> std::result::Result<Window, String> {
+    let (a, b) = s.split_once(':').ok_or("expected START:END")?;
+    let start_s: f64 = a.parse().map_err(|_| "bad START")?;
+    let end_s: f64 = b.parse().map_err(|_| "bad END")?;
+    if end_s <= start_s {
+        return Err("END must be after START".into());
+    }
+    Ok(Window { start_s, end_s })
+}
+
+fn profile(p: ProfileName) -> Profile {
+    match p {
+        ProfileName::Thesis => Profile::thesis(),
+        ProfileName::Default => Profile::default_drive(),
+    }
+}
+
+fn load_drive(spec: &str) -> Result<Drive> {
+    if let Some(rest) = spec.strip_prefix("sim:") {
+        let mut it = rest.split(':');
+        let p = match it.next() {
+            Some("thesis") => Profile::thesis(),
+            Some("default") => Profile::default_drive(),
+            other => bail!("unknown simulated profile {other:?} (thesis, default)"),
+        };
+        let seed = match it.next() {
+            Some(s) => s.parse().with_context(|| format!("bad seed in {spec}"))?,
+            None => 1,
+        };
+        return Ok(simulate(&p, &SimConfig::default(), seed));
+    }
+    csv_io::read_drive(Path::new(spec)).with_context(|| format!("reading drive {spec}"))
+}
+
+fn eval(a: &EvalArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let specs = if a.drive.is_empty() { vec!["sim:default:1".to_string()] } else { a.drive.clone() };
+    let drives: Vec<Drive> = specs.iter().map(|s| load_drive(s)).collect::<Result<_>>()?;
+    let factories: Vec<Box<dyn NavFactory>> = estimators::by_names(&a.estimator)?;
+    let plot_name = a.plot_estimator.clone().unwrap_or_else(|| factories[0].name().to_string());
+    let jobs: Vec<(usize, usize)> =
+        (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
+    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} drive x estimator runs {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let streams: Vec<Vec<bench::Sample>> = drives.par_iter().map(bench::input_stream).collect();
+    let results: Vec<(usize, usize, BenchReport, Option<bench::Tracks>)> = jobs
+        .par_iter()
+        .map(|&(d, f)| {
+            let (r, tracks) = bench::run_with_stream(&drives[d], &streams[d], factories[f].as_ref())?;
+            bar.inc(1);
+            let keep = a.plots.is_some() && factories[f].name() == plot_name;
+            Ok((d, f, r, keep.then_some(tracks)))
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let reports: Vec<BenchReport> = results.iter().map(|(_, _, r, _)| r.clone()).collect();
+    let md = report::markdown(&reports);
+    println!("{md}");
+    eprintln!(
+        "{} drive(s) x {} estimator(s) in {:.1} s",
+        drives.len(),
+        factories.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    if let Some(p) = &a.json {
+        let text = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])?
+        } else {
+            serde_json::to_string_pretty(&reports)?
+        };
+        std::fs::write(p, text + "\n").with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &a.md {
+        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir)?;
+        for (d, f, _, tracks) in &results {
+            if let Some(t) = tracks {
+                let files = plot::plot_all(&drives[*d], factories[*f].name(), t, dir)?;
+                for f in files {
+                    eprintln!("wrote {}", f.display());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.cmd {
+        None => eval(&EvalArgs { estimator: "all".into(), ..EvalArgs::default() }),
+        Some(Cmd::Eval(a)) => eval(&a),
+        Some(Cmd::Simulate { profile: p, seed, out, outage }) => {
+            let mut cfg = SimConfig::default();
+            cfg.gnss.outages = outage;
+            let d = simulate(&profile(p), &cfg, seed);
+            csv_io::write_drive(&d, &out)?;
+            eprintln!("wrote {} ({} IMU, {} GNSS, {} truth samples)", out.display(), d.imu.len(), d.gnss.len(), d.truth.len());
+            Ok(())
+        }
+        Some(Cmd::Import { from, src, out }) => {
+            let d = match from {
+                Source::Comma2k19 => import_comma::import(&src)?,
+                Source::Rtklibexplorer => import_rtk::import(&src)?,
+            };
+            csv_io::write_drive(&d, &out)?;
+            eprintln!("wrote {} ({} IMU, {} GNSS, {} truth samples)", out.display(), d.imu.len(), d.gnss.len(), d.truth.len());
+            Ok(())
+        }
+    }
+}
