@@ -66,8 +66,8 @@ struct EvalArgs {
     /// (repeatable; default: the embedded default drive `sim:default:1`).
     #[arg(long)]
     drive: Vec<String>,
-    /// Estimator names, comma separated, or `all`.
-    #[arg(long, default_value = "all")]
+    /// Estimator names, comma separated; `all`; or `default` = all but the slow particle filter `pf`.
+    #[arg(long, default_value = "default")]
     estimator: String,
     /// Write the JSON (one object, or an array when several drives/estimators).
     #[arg(long)]
@@ -122,6 +122,9 @@ fn eval(a: &EvalArgs) -> Result<()> {
     let specs = if a.drive.is_empty() { vec!["sim:default:1".to_string()] } else { a.drive.clone() };
     let drives: Vec<Drive> = specs.iter().map(|s| load_drive(s)).collect::<Result<_>>()?;
     let factories: Vec<Box<dyn NavFactory>> = estimators::by_names(&a.estimator)?;
+    if a.estimator.trim() == "default" {
+        eprintln!("note: the default set leaves out {:?} (slow); `--estimator all` includes it", estimators::SLOW);
+    }
     let plot_name = a.plot_estimator.clone().unwrap_or_else(|| factories[0].name().to_string());
     let jobs: Vec<(usize, usize)> =
         (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
@@ -178,7 +181,7 @@ fn eval(a: &EvalArgs) -> Result<()> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
-        None => eval(&EvalArgs { estimator: "all".into(), ..EvalArgs::default() }),
+        None => eval(&EvalArgs { estimator: "default".into(), ..EvalArgs::default() }),
         Some(Cmd::Eval(a)) => eval(&a),
         Some(Cmd::Simulate { profile: p, seed, out, outage }) => {
             let mut cfg = SimConfig::default();

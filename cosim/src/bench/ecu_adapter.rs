@@ -92,6 +92,7 @@ impl Nav for EcuNav {
             pos_sigma_ned_m: e.std.pos_ned_m.map(Vector3::from),
             vel_sigma_ned_mps: e.std.vel_ned_mps.map(Vector3::from),
             heading_sigma_deg: e.std.heading_rad.map(f64::to_degrees),
+            distance_m: Some(e.distance_m + e.speed_mps * dt),
         })
     }
 }

@@ -52,6 +52,7 @@ impl Nav for DrHoldVelocity {
             pos_sigma_ned_m: None,
             vel_sigma_ned_mps: None,
             heading_sigma_deg: None,
+            distance_m: None,
         })
     }
 }
@@ -170,6 +171,7 @@ impl Nav for OdoGyroDr {
             pos_sigma_ned_m: None,
             vel_sigma_ned_mps: None,
             heading_sigma_deg: None,
+            distance_m: None,
         })
     }
 }
@@ -205,10 +207,16 @@ pub fn all() -> Vec<Box<dyn NavFactory>> {
     v
 }
 
-/// Looks estimators up by name (comma-separated list, or `all`).
+/// Estimators left out of the `default` set: the particle filter costs ~150 CPU-seconds on the
+/// 10-minute default drive (1000 particles, every window replayed from the start), 30 times the rest.
+pub const SLOW: [&str; 1] = ["pf"];
+
+/// Looks estimators up by name: a comma-separated list, `all`, or `default` (all but [`SLOW`]).
 pub fn by_names(list: &str) -> Result<Vec<Box<dyn NavFactory>>> {
-    if list.trim() == "all" {
-        return Ok(all());
+    match list.trim() {
+        "all" => return Ok(all()),
+        "default" => return Ok(all().into_iter().filter(|f| !SLOW.contains(&f.name())).collect()),
+        _ => {}
     }
     let names: Vec<String> = all().iter().map(|f| f.name().to_string()).collect();
     let mut out = Vec::new();

@@ -12,6 +12,9 @@
 //! Epochs where the estimator gives no estimate are skipped; a metric with no epoch is `None` (JSON null).
 //! Whole drive without outage: horizontal position RMSE; distance travelled by the estimate and by the
 //! truth over the epochs that have an estimate, and the signed error `100 (d_est - d_true) / d_true` %.
+//! The estimate's distance is its own integrated distance when it reports one (the thesis's distance
+//! estimate, Eq. 5.3), else the horizontal path length of its positions at the truth epochs (which counts
+//! the GNSS noise in the position jumps).
 
 use nalgebra::Vector3;
 
@@ -166,6 +169,7 @@ pub fn drive_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>]) -> DriveMetr
     let (mut s2, mut n) = (0.0, 0usize);
     let (mut d_est, mut d_true) = (0.0, 0.0);
     let mut prev: Option<([f64; 2], usize)> = None;
+    let mut own: Option<(f64, f64)> = None;
     for (i, e) in track.iter().enumerate() {
         let Some(e) = e else { continue };
         let (p, _) = ctx.est_h(e);
@@ -176,6 +180,12 @@ pub fn drive_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>]) -> DriveMetr
             d_true += norm2(ctx.pos_h[i], ctx.pos_h[pi]);
         }
         prev = Some((p, i));
+        if let Some(dm) = e.distance_m {
+            own = Some((own.map_or(dm, |o| o.0), dm));
+        }
+    }
+    if let Some((first, last)) = own {
+        d_est = last - first;
     }
     DriveMetrics {
         pos_rmse_m: rms(s2, n),

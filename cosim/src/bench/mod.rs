@@ -65,6 +65,9 @@ pub struct NavEstimate {
     pub pos_sigma_ned_m: Option<Vector3<f64>>,
     pub vel_sigma_ned_mps: Option<Vector3<f64>>,
     pub heading_sigma_deg: Option<f64>,
+    /// Distance travelled since the start as the estimator integrates it (m), when it does (the thesis's
+    /// distance estimate); otherwise the benchmark measures the path of the positions.
+    pub distance_m: Option<f64>,
 }
 
 /// A navigation estimator under test: samples in (time ordered), estimates out. `estimate(t)` may
