@@ -78,7 +78,7 @@ struct EvalArgs {
     /// Write the plots (PNG and SVG) into this folder.
     #[arg(long)]
     plots: Option<PathBuf>,
-    /// Estimator shown in the plots (default: the first).
+    /// Estimators shown in the plots, comma separated (default: the first).
     #[arg(long)]
     plot_estimator: Option<String>,
 }
@@ -125,7 +125,10 @@ fn eval(a: &EvalArgs) -> Result<()> {
     if a.estimator.trim() == "default" {
         eprintln!("note: the default set leaves out {:?} (slow); `--estimator all` includes it", estimators::SLOW);
     }
-    let plot_name = a.plot_estimator.clone().unwrap_or_else(|| factories[0].name().to_string());
+    let plot_names: Vec<String> = match &a.plot_estimator {
+        Some(l) => l.split(',').map(|s| s.trim().to_string()).collect(),
+        None => factories.first().map(|f| f.name().to_string()).into_iter().collect(),
+    };
     let jobs: Vec<(usize, usize)> =
         (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
     let bar = indicatif::ProgressBar::new(jobs.len() as u64);
@@ -139,7 +142,7 @@ fn eval(a: &EvalArgs) -> Result<()> {
         .map(|&(d, f)| {
             let (r, tracks) = bench::run_with_stream(&drives[d], &streams[d], factories[f].as_ref())?;
             bar.inc(1);
-            let keep = a.plots.is_some() && factories[f].name() == plot_name;
+            let keep = a.plots.is_some() && plot_names.iter().any(|n| n == factories[f].name());
             Ok((d, f, r, keep.then_some(tracks)))
         })
         .collect::<Result<_>>()?;

@@ -149,12 +149,12 @@ fn error_series(ctx: &TruthCtx, tr: &Track, t0_ns: i64) -> ErrSeries {
         if let Some(sp) = e.pos_sigma_ned_m {
             s.pos3.push((t, 3.0 * sp.x.hypot(sp.y)));
         }
-        if vt[0].hypot(vt[1]) > 2.0 {
-            if let (Some(ht), Some(he)) = (ctx.heading_deg[i], est_heading_deg(e)) {
-                s.head.push((t, geo::wrap_deg_180(he - ht)));
-                if let Some(sh) = e.heading_sigma_deg {
-                    s.head3.push((t, 3.0 * sh));
-                }
+        if vt[0].hypot(vt[1]) > 2.0
+            && let (Some(ht), Some(he)) = (ctx.heading_deg[i], est_heading_deg(e))
+        {
+            s.head.push((t, geo::wrap_deg_180(he - ht)));
+            if let Some(sh) = e.heading_sigma_deg {
+                s.head3.push((t, 3.0 * sh));
             }
         }
     }

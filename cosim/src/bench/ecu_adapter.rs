@@ -6,6 +6,7 @@
 //! - magnetometer: uT -> T;
 //! - GNSS: degrees -> radians; fix code of the generic CSV (0 none, 1 single, 2 differential/float,
 //!   4 RTK fixed) -> `GnssFix`; an unknown fix (empty column) is taken as a 3-D fix.
+//!
 //! Output: the estimator's geodetic position (or its NED position at its reference), extrapolated with
 //! its velocity from its time of validity to the asked truth epoch (at most one IMU period).
 

@@ -9,7 +9,9 @@
 //! - heading RMSE (deg) over the epochs with truth speed > 2 m/s; the truth heading is the truth's
 //!   `heading_deg` or else the course of its velocity; the estimate's is its heading or else its course;
 //!   differences wrapped to [-180, 180).
+//!
 //! Epochs where the estimator gives no estimate are skipped; a metric with no epoch is `None` (JSON null).
+//!
 //! Whole drive without outage: horizontal position RMSE; distance travelled by the estimate and by the
 //! truth over the epochs that have an estimate, and the signed error `100 (d_est - d_true) / d_true` %.
 //! The estimate's distance is its own integrated distance when it reports one (the thesis's distance
@@ -145,11 +147,11 @@ pub fn window_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>], o: &Outage)
         n_v += 1;
         max_dv = Some(max_dv.map_or(dv, |m| m.max(dv)));
         end = Some((i, Some(norm2(p_e, ctx.pos_h[i]))));
-        if hyp(v_t) > 2.0 {
-            if let (Some(ht), Some(he)) = (ctx.heading_deg[i], est_heading_deg(&e)) {
-                s_head += geo::wrap_deg_180(he - ht).powi(2);
-                n_head += 1;
-            }
+        if hyp(v_t) > 2.0
+            && let (Some(ht), Some(he)) = (ctx.heading_deg[i], est_heading_deg(&e))
+        {
+            s_head += geo::wrap_deg_180(he - ht).powi(2);
+            n_head += 1;
         }
     }
     let end_error_m = end.and_then(|(_, e)| e);
