@@ -197,3 +197,22 @@ fn comma2k19_import() {
     assert!((ratio - 0.991).abs() < 0.006, "{ratio}");
     round_trip(&d, "comma");
 }
+
+/// The benchmark's windows on the rtklibexplorer drive travel the median distances the note reports for
+/// the reference implementation (244, 499 and 659 m for 30, 60 and 90 s): the window selection and the
+/// distance in the window agree with the note's own measurement.
+#[test]
+fn rtklibexplorer_windows_match_the_note() {
+    let Some(src) = shared("rtklibexplorer-drive0708") else { return };
+    let d = import_rtk::import(&src).unwrap();
+    let f = cosim::bench::estimators::by_names("dr-hold-velocity").unwrap();
+    let stream = cosim::bench::input_stream(&d);
+    let (r, tracks) = cosim::bench::run_with_stream(&d, &stream, f[0].as_ref()).unwrap();
+    for (l, want) in [(30u32, 244.0), (60, 499.0), (90, 659.0)] {
+        let dist: Vec<Option<f64>> =
+            tracks.per_window.iter().filter(|(o, _)| o.length_s == l).map(|(_, m)| Some(m.distance_true_m)).collect();
+        let med = cosim::bench::Stat::of(dist).median.unwrap();
+        eprintln!("L {l}: {} windows, median distance {med:.1} m (note: {want} m)", r.outages[&l.to_string()].windows);
+        assert!((med / want - 1.0).abs() < 0.02, "L {l}: median window distance {med} m vs the note's {want} m");
+    }
+}
