@@ -36,8 +36,8 @@ fn check(name: &str, cfg: &TriadErrors, seed: u64) {
     let rate = 100.0;
     let n = 3 * 3600 * 100; // 3 hours
     let rec = record(cfg, rate, n, seed);
-    for axis in 0..3 {
-        let pts = oadev_octave(&rec[axis], rate).unwrap();
+    for (axis, y) in rec.iter().enumerate() {
+        let pts = oadev_octave(y, rate).unwrap();
         let (nn, kk) = (cfg.white_psd[axis], cfg.random_walk[axis]);
         let sigma_gm = 1.075 * cfg.bias_instability[axis];
         let t_gm = cfg.bias_instability_tau_s[axis];
