@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use rayon::prelude::*;
 
 use cosim::bench::{self, BenchReport, NavFactory, estimators, report};
-use cosim::drive::{Drive, csv_io, import_comma, import_rtk};
+use cosim::drive::{Drive, csv_io, import_comma, import_rtk, recorded};
 use cosim::plot;
 use cosim::sim::{Profile, SimConfig, Window, simulate};
 
@@ -58,11 +58,21 @@ enum Cmd {
     },
     /// Run the outage benchmark.
     Eval(EvalArgs),
+    /// Write a drive (generic CSV folder, recorded drive or `sim:...`) as a recorded drive: candump -L log
+    /// encoded with the sensor DBC, truth.csv, drive.toml.
+    Record {
+        #[arg(long)]
+        drive: String,
+        #[arg(long, default_value = "dbc/data/navecu_sensors.dbc")]
+        dbc: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 #[derive(clap::Args, Debug, Default)]
 struct EvalArgs {
-    /// A generic CSV drive folder, or `sim:thesis[:SEED]` / `sim:default[:SEED]` simulated in memory
+    /// A generic CSV drive folder, a recorded drive folder (with sensors.log), or `sim:thesis[:SEED]` / `sim:default[:SEED]` simulated in memory
     /// (repeatable; default: the embedded default drive `sim:default:1`).
     #[arg(long)]
     drive: Vec<String>,
@@ -114,7 +124,11 @@ fn load_drive(spec: &str) -> Result<Drive> {
         };
         return Ok(simulate(&p, &SimConfig::default(), seed));
     }
-    csv_io::read_drive(Path::new(spec)).with_context(|| format!("reading drive {spec}"))
+    let p = Path::new(spec);
+    if p.join("sensors.log").exists() {
+        return recorded::read_recorded(p).with_context(|| format!("reading recorded drive {spec}"));
+    }
+    csv_io::read_drive(p).with_context(|| format!("reading drive {spec}"))
 }
 
 fn eval(a: &EvalArgs) -> Result<()> {
@@ -192,6 +206,13 @@ fn main() -> Result<()> {
             let d = simulate(&profile(p), &cfg, seed);
             csv_io::write_drive(&d, &out)?;
             eprintln!("wrote {} ({} IMU, {} GNSS, {} truth samples)", out.display(), d.imu.len(), d.gnss.len(), d.truth.len());
+            Ok(())
+        }
+        Some(Cmd::Record { drive, dbc, out }) => {
+            let d = load_drive(&drive)?;
+            let dbc = std::path::absolute(&dbc).with_context(|| format!("DBC path {}", dbc.display()))?;
+            recorded::write_recorded(&d, &out, &dbc)?;
+            eprintln!("wrote recorded drive {}", out.display());
             Ok(())
         }
         Some(Cmd::Import { from, src, out }) => {

@@ -172,6 +172,11 @@ fn read_mag(path: &Path) -> Result<Vec<MagSample>> {
         .collect()
 }
 
+/// Reads a truth CSV (the generic drive's truth.csv columns).
+pub fn read_truth_file(path: &Path) -> Result<Vec<TruthSample>> {
+    read_truth(path)
+}
+
 fn read_truth(path: &Path) -> Result<Vec<TruthSample>> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "lat_deg", "lon_deg", "alt_m"])?;
@@ -317,23 +322,28 @@ pub fn write_drive(d: &Drive, dir: &Path) -> Result<()> {
         )?;
     }
     if !d.truth.is_empty() {
-        write_lines(
-            &dir.join("truth.csv"),
-            "t_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vu_mps,roll_deg,pitch_deg,heading_deg",
-            d.truth.iter().map(|s| {
-                format!(
-                    "{},{},{},{},{},{},{},{}",
-                    ns_to_s_text(s.t_ns),
-                    s.lat_deg,
-                    s.lon_deg,
-                    s.alt_m,
-                    vel_fields(s.vel_ned_mps),
-                    opt_text(s.roll_deg),
-                    opt_text(s.pitch_deg),
-                    opt_text(s.heading_deg)
-                )
-            }),
-        )?;
+        write_truth(&d.truth, &dir.join("truth.csv"))?;
     }
     Ok(())
+}
+
+/// Writes a truth CSV (the generic drive's truth.csv columns).
+pub fn write_truth(truth: &[TruthSample], path: &Path) -> Result<()> {
+    write_lines(
+        path,
+        "t_s,lat_deg,lon_deg,alt_m,vn_mps,ve_mps,vu_mps,roll_deg,pitch_deg,heading_deg",
+        truth.iter().map(|s| {
+            format!(
+                "{},{},{},{},{},{},{},{}",
+                ns_to_s_text(s.t_ns),
+                s.lat_deg,
+                s.lon_deg,
+                s.alt_m,
+                vel_fields(s.vel_ned_mps),
+                opt_text(s.roll_deg),
+                opt_text(s.pitch_deg),
+                opt_text(s.heading_deg)
+            )
+        }),
+    )
 }

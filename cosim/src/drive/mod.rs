@@ -7,6 +7,7 @@
 pub mod csv_io;
 pub mod import_comma;
 pub mod import_rtk;
+pub mod recorded;
 
 use nalgebra::Matrix3;
 use serde::{Deserialize, Serialize};
