@@ -10,6 +10,7 @@ pub mod error;
 pub mod health;
 pub mod inputs;
 pub mod output;
+pub mod persist;
 pub mod pipeline;
 pub mod service;
 pub mod transport;

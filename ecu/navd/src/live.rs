@@ -4,6 +4,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use navd::config::{Config, TransportConfig};
+use navd::persist::{self, PersistedState};
 use navd::pipeline::{Epoch, Pipeline};
 use navd::service::{Options, RunReport, run as run_service};
 use navd::transport::any::AnyTransport;
@@ -47,6 +48,22 @@ pub async fn run(config: &Path) -> Result<()> {
     let cfg = Config::load(config)?;
     let rate = cfg.output.as_ref().map_or(10.0, |o| o.rate_hz);
     let mut pipe = Pipeline::new(&cfg, rate)?;
+    // Restore the lifetime distance; a missing file is a first start, a corrupt one is reported and the
+    // service starts from defaults (the bad file is kept aside for diagnosis).
+    if let Some(p) = &cfg.persist {
+        match persist::load(&p.path) {
+            Ok(Some(s)) => {
+                pipe.total_distance_base_m = s.total_distance_m;
+                tracing::info!(path = %p.path.display(), total_distance_m = s.total_distance_m, "state restored");
+            }
+            Ok(None) => tracing::info!(path = %p.path.display(), "no saved state: starting from defaults"),
+            Err(e) => {
+                let aside = p.path.with_extension("corrupt");
+                let _ = std::fs::rename(&p.path, &aside);
+                tracing::error!(error = %e, moved_to = %aside.display(), "saved state unusable: starting from defaults");
+            }
+        }
+    }
     let mut inputs = Vec::with_capacity(cfg.bus.len());
     let mut output = None;
     for (i, b) in cfg.bus.iter().enumerate() {
@@ -63,7 +80,28 @@ pub async fn run(config: &Path) -> Result<()> {
     }
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
     let mut last_mode = None;
+    let persist_cfg = cfg.persist.clone();
+    let mut last_save_ns: Option<i64> = None;
+    let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
+        let state = PersistedState {
+            version: 1,
+            total_distance_m: e.total_distance_m,
+            accel_bias_frd_mps2: e.estimate.accel_bias_frd_mps2,
+            gyro_bias_frd_radps: e.estimate.gyro_bias_frd_radps,
+            accel_scale_x: e.estimate.accel_scale_x,
+            saved_at_ns: e.t_ns,
+        };
+        if let Some(p) = &persist_cfg {
+            let due = last_save_ns.is_none_or(|t| e.t_ns - t >= (p.interval_s * 1e9) as i64);
+            if due {
+                match persist::save(&p.path, &state) {
+                    Ok(()) => last_save_ns = Some(e.t_ns),
+                    Err(err) => tracing::error!(path = %p.path.display(), error = %err, "saving state failed"),
+                }
+            }
+        }
+        last_state = Some(state);
         for (k, changed) in e.health_changed.iter().enumerate() {
             if *changed {
                 tracing::warn!(input = navd::health::INPUT_NAMES[k], health = ?e.health[k], t_ns = e.t_ns, "input health changed");
@@ -82,6 +120,12 @@ pub async fn run(config: &Path) -> Result<()> {
     // Output keeps going while inputs are silent, judged on the host's clock (the frames' clock live).
     let opts = Options { tick: Some((std::time::Duration::from_secs_f64(1.0 / rate), now_ns)), ..Options::default() };
     let report: RunReport = run_service(&mut pipe, inputs, output, shutdown_signal(), on_epoch, opts, on_error).await?;
+    if let (Some(p), Some(s)) = (&cfg.persist, last_state) {
+        match persist::save(&p.path, &s) {
+            Ok(()) => tracing::info!(path = %p.path.display(), total_distance_m = s.total_distance_m, "state saved"),
+            Err(err) => tracing::error!(path = %p.path.display(), error = %err, "saving state at shutdown failed"),
+        }
+    }
     let c = pipe.counters;
     tracing::info!(
         stopped = ?report.stopped,

@@ -52,6 +52,21 @@ fn default_rate() -> f64 {
     10.0
 }
 
+/// `[persist]`: where the lifetime distance and learned calibration are kept.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PersistConfig {
+    /// The state file (e.g. /var/lib/navd/state.json); its directory must exist and be writable.
+    pub path: PathBuf,
+    /// Seconds between saves while running (it is also saved at shutdown).
+    #[serde(default = "default_persist_interval")]
+    pub interval_s: f64,
+}
+
+fn default_persist_interval() -> f64 {
+    10.0
+}
+
 /// One `[[bus]]`.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -76,6 +91,9 @@ pub struct Config {
     /// Output frames.
     #[serde(default)]
     pub output: Option<OutputConfig>,
+    /// Persisted state.
+    #[serde(default)]
+    pub persist: Option<PersistConfig>,
     /// Which estimator runs.
     #[serde(default = "default_kind")]
     pub estimator: ecu::estimators::EstimatorKind,
@@ -138,6 +156,11 @@ impl Config {
             }
             if !(o.rate_hz > 0.0 && o.rate_hz <= 100.0) {
                 return Err(err("output.rate_hz".into(), "must be in (0, 100]"));
+            }
+        }
+        if let Some(p) = &self.persist {
+            if !(p.interval_s >= 0.01 && p.interval_s <= 3600.0) {
+                return Err(err("persist.interval_s".into(), "must be in [0.01, 3600]"));
             }
         }
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
