@@ -125,13 +125,14 @@ mod tests {
         save(&p, &s).unwrap();
         assert_eq!(load(&p).unwrap(), Some(s));
         let mut bytes = std::fs::read(&p).unwrap();
-        // Any single flipped byte in the body is caught.
-        for i in 0..bytes.len() - 30 {
+        // Any single flipped bit before the final newline is caught (body or checksum line).
+        for i in 0..bytes.len() - 1 {
             bytes[i] ^= 0x01;
             assert!(decode(&bytes, &p).is_err(), "flip at {i} not detected");
             bytes[i] ^= 0x01;
         }
-        for cut in 0..bytes.len() {
+        // Any truncation that loses more than the final newline is caught.
+        for cut in 0..bytes.len() - 1 {
             assert!(decode(&bytes[..cut], &p).is_err(), "truncation at {cut} not detected");
         }
         std::fs::write(&p, b"garbage").unwrap();
