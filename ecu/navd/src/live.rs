@@ -79,6 +79,19 @@ pub async fn run(config: &Path) -> Result<()> {
         inputs.push((i, t));
     }
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
+    let notifier = std::sync::Arc::new(navd::notify::Notifier::from_env());
+    notifier.notify(&format!("READY=1\nSTATUS=running, estimator {}", pipe.estimator().name()));
+    // The watchdog is fed from the runtime: a stalled event loop stops feeding it and systemd restarts us.
+    let watchdog = navd::notify::Notifier::watchdog_interval().map(|period| {
+        let n = notifier.clone();
+        tokio::spawn(async move {
+            let mut i = tokio::time::interval(period);
+            loop {
+                i.tick().await;
+                n.notify("WATCHDOG=1");
+            }
+        })
+    });
     let mut last_mode = None;
     let persist_cfg = cfg.persist.clone();
     let mut last_save_ns: Option<i64> = None;
@@ -120,6 +133,10 @@ pub async fn run(config: &Path) -> Result<()> {
     // Output keeps going while inputs are silent, judged on the host's clock (the frames' clock live).
     let opts = Options { tick: Some((std::time::Duration::from_secs_f64(1.0 / rate), now_ns)), ..Options::default() };
     let report: RunReport = run_service(&mut pipe, inputs, output, shutdown_signal(), on_epoch, opts, on_error).await?;
+    notifier.notify("STOPPING=1");
+    if let Some(w) = watchdog {
+        w.abort();
+    }
     if let (Some(p), Some(s)) = (&cfg.persist, last_state) {
         match persist::save(&p.path, &s) {
             Ok(()) => tracing::info!(path = %p.path.display(), total_distance_m = s.total_distance_m, "state saved"),
