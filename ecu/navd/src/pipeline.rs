@@ -70,6 +70,8 @@ pub struct Counters {
     pub decode_errors: u64,
     /// Remote and error frames.
     pub not_data: u64,
+    /// Frames shorter than their DBC length (decoded zero-padded, as cantools does; counted).
+    pub short_frames: u64,
     /// Samples produced, by kind: IMU, wheels, vehicle speed, GNSS, magnetometer, yaw rate.
     pub samples: [u64; 6],
     /// Samples the estimator rejected, by [`Rejection::ALL`] order.
@@ -193,6 +195,9 @@ impl Pipeline {
             }
             Some(Ok(m)) => m,
         };
+        if frame.data().len() < db.messages[msg].size {
+            self.counters.short_frames += 1;
+        }
         let (est, counters, health) = (&mut self.estimator, &mut self.counters, &mut self.health);
         let (gz, yr) = (&mut self.last_gyro_z, &mut self.last_yaw_rate);
         self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| {
