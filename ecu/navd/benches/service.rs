@@ -1,0 +1,151 @@
+//! Service benchmarks, as a bench binary (`cargo bench -p navd --bench service`):
+//! - frame-in to frame-out latency through the in-memory bus over the whole demo drive (p50/p99/max), next to
+//!   the pipeline's own time for the same frame called directly (the baseline, measured in the same run);
+//! - heap allocations per frame in steady state, counted by a global allocator wrapper;
+//! - peak RSS of `navd replay` (GNU time), next to `/bin/true` as the baseline.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use dbc::Frame;
+use dbc::candump::Reader;
+use navd::config::Config;
+use navd::pipeline::Pipeline;
+use navd::service::{Options, run};
+use navd::transport::Transport;
+use navd::transport::memory::MemoryBus;
+
+/// Counts every allocation; otherwise the system allocator.
+struct Counting;
+
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+// SAFETY: forwards every call unchanged to the system allocator; only a counter is added.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn here() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn demo() -> Vec<(i64, Frame)> {
+    let log = here().join("../../dbc/data/demo_drive.log");
+    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
+    let mut v = Vec::new();
+    while let Some(rec) = r.next_record() {
+        let rec = rec.unwrap();
+        v.push((rec.t_ns, rec.frame));
+    }
+    v
+}
+
+fn pct(v: &mut [Duration], p: f64) -> Duration {
+    v.sort();
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+fn main() {
+    let cfg = Config::load(&here().join("config/demo.toml")).unwrap();
+    let frames = demo();
+
+    // Which input frames complete an output epoch (offline), and the pipeline's own time for each of them.
+    let mut p = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut triggers = Vec::new();
+    let mut direct = Vec::new();
+    for (i, (t, f)) in frames.iter().enumerate() {
+        let mut fired = false;
+        let t0 = Instant::now();
+        p.on_frame(0, *t, f, &mut |_| fired = true);
+        let dt = t0.elapsed();
+        if fired {
+            triggers.push(i);
+            direct.push(dt);
+        }
+    }
+
+    // Allocations per frame in steady state: a second pass over the drive with a warmed-up pipeline.
+    let mut p2 = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut sink = 0u64;
+    for (t, f) in &frames {
+        p2.on_frame(0, *t, f, &mut |e| sink += e.frames.len() as u64);
+    }
+    let lap = frames.last().unwrap().0 - frames[0].0 + 10_000_000;
+    let before = ALLOCS.load(Ordering::Relaxed);
+    for (t, f) in &frames {
+        p2.on_frame(0, t + lap, f, &mut |e| sink += e.frames.len() as u64);
+    }
+    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    println!("steady state: {allocs} heap allocations over {} frames = {:.4} per frame (goal 0)", frames.len(), allocs as f64 / frames.len() as f64);
+
+    // Through the in-memory bus: the feeder sends frames; after each epoch-completing frame it waits for that
+    // epoch's six output frames and records the time from send to the sixth.
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let mut bus_lat = rt.block_on(async {
+        let (mut feeder, navd_in) = MemoryBus::pair(16);
+        let (navd_out, mut out) = MemoryBus::pair(64);
+        let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
+        let svc = tokio::spawn(async move {
+            run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| {}, Options::default(), |_, _| {}).await
+        });
+        let mut lat = Vec::with_capacity(triggers.len());
+        let mut next = 0;
+        for (i, (t, f)) in frames.iter().enumerate() {
+            let t0 = Instant::now();
+            feeder.send_at(*t, f).await.unwrap();
+            if next < triggers.len() && triggers[next] == i {
+                for _ in 0..6 {
+                    out.recv().await.unwrap().unwrap();
+                }
+                lat.push(t0.elapsed());
+                next += 1;
+            }
+        }
+        drop(feeder);
+        let _ = svc.await;
+        lat
+    });
+    let n = bus_lat.len();
+    let (b50, b99) = (pct(&mut bus_lat, 0.5), pct(&mut bus_lat, 0.99));
+    let bmax = *bus_lat.last().unwrap();
+    let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
+    let dmax = *direct.last().unwrap();
+    println!("frame-in to frame-out through the in-memory bus ({n} epochs): p50 {b50:?}, p99 {b99:?}, max {bmax:?}");
+    println!(
+        "baseline, the pipeline called directly for the same frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}; RATIO bus/direct p50 {:.1}x",
+        b50.as_secs_f64() / d50.as_secs_f64()
+    );
+
+    // Peak RSS of `navd replay` of the embedded demo drive, and of /bin/true as the floor.
+    let navd = env!("CARGO_MANIFEST_DIR").to_owned() + "/../../target/release/navd";
+    let exe = std::env::var("NAVD_BIN").unwrap_or(navd);
+    let rss = |args: &[&str]| -> Option<u64> {
+        let o = std::process::Command::new("/usr/bin/time").args(["-f", "%M"]).args(args).output().ok()?;
+        String::from_utf8_lossy(&o.stderr).lines().last()?.trim().parse().ok()
+    };
+    match (rss(&[&exe, "replay"]), rss(&["/bin/true"])) {
+        (Some(a), Some(b)) => println!("peak RSS: navd replay {a} KiB ({:.1} MB; goal < 10 MB), /bin/true {b} KiB", a as f64 / 1024.0),
+        _ => println!("SKIPPED: peak RSS (needs GNU time at /usr/bin/time and a release navd at {exe}; set NAVD_BIN)"),
+    }
+    std::hint::black_box(sink);
+}
