@@ -68,6 +68,57 @@ enum Cmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The thesis's Tables 6.2/6.3 on the simulated thesis profile, every estimator (docs/thesis-table.md).
+    ThesisTable(ThesisTableArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct ThesisTableArgs {
+    /// First seed of the simulated thesis drive.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Number of seeds (the table shows medians over them).
+    #[arg(long, default_value_t = 5)]
+    seeds: usize,
+    /// Seeds for the slow particle filter `pf` (the first ones of the seeds).
+    #[arg(long, default_value_t = 5)]
+    pf_seeds: usize,
+    /// Estimator names, comma separated, or `all` (= every estimator plus the `ukf-tr-rot` variant).
+    #[arg(long, default_value = "all")]
+    estimator: String,
+    #[arg(long)]
+    md: Option<PathBuf>,
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+fn thesis_table(a: &ThesisTableArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let cfg = bench::thesis::TableConfig {
+        first_seed: a.seed,
+        seeds: a.seeds,
+        slow_seeds: a.pf_seeds,
+        slow: estimators::SLOW.iter().map(|s| s.to_string()).collect(),
+        windows: bench::thesis::WINDOWS.to_vec(),
+        estimators: {
+            let mut v = estimators::by_names(&a.estimator)?;
+            if a.estimator.trim() == "all" {
+                v.extend(bench::thesis::variants()?);
+            }
+            v
+        },
+    };
+    let t = bench::thesis::run(&cfg)?;
+    let md = bench::thesis::markdown(&t);
+    println!("{md}");
+    eprintln!("thesis table: {} seed(s) in {:.1} s", a.seeds, t0.elapsed().as_secs_f64());
+    if let Some(p) = &a.md {
+        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
+    }
+    if let Some(p) = &a.json {
+        std::fs::write(p, serde_json::to_string_pretty(&t)? + "\n").with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
 }
 
 #[derive(clap::Args, Debug, Default)]
@@ -200,6 +251,7 @@ fn main() -> Result<()> {
     match cli.cmd {
         None => eval(&EvalArgs { estimator: "default".into(), ..EvalArgs::default() }),
         Some(Cmd::Eval(a)) => eval(&a),
+        Some(Cmd::ThesisTable(a)) => thesis_table(&a),
         Some(Cmd::Simulate { profile: p, seed, out, outage }) => {
             let mut cfg = SimConfig::default();
             cfg.gnss.outages = outage;

@@ -19,6 +19,7 @@ pub mod ecu_adapter;
 pub mod estimators;
 pub mod metrics;
 pub mod report;
+pub mod thesis;
 
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
