@@ -14,6 +14,7 @@ pub mod error;
 pub mod estimate;
 pub mod estimator;
 pub mod estimators;
+pub mod fusion;
 pub mod geodesy;
 pub mod prestage;
 pub mod rng;

@@ -46,11 +46,13 @@ pub enum EstimatorKind {
     Pf,
     /// GNSS-only hold-last-velocity baseline.
     DrHold,
+    /// The production error-state EKF of [`crate::fusion`] (issue 5).
+    FusionEkf,
 }
 
 impl EstimatorKind {
     /// Every kind.
-    pub const ALL: [EstimatorKind; 8] = [
+    pub const ALL: [EstimatorKind; 9] = [
         EstimatorKind::Lkf,
         EstimatorKind::Kgca,
         EstimatorKind::Ikf,
@@ -59,6 +61,7 @@ impl EstimatorKind {
         EstimatorKind::Ukf,
         EstimatorKind::Pf,
         EstimatorKind::DrHold,
+        EstimatorKind::FusionEkf,
     ];
     /// The name (as in config files and on the command line).
     pub fn as_str(&self) -> &'static str {
@@ -71,6 +74,7 @@ impl EstimatorKind {
             EstimatorKind::Ukf => "ukf",
             EstimatorKind::Pf => "pf",
             EstimatorKind::DrHold => "dr-hold",
+            EstimatorKind::FusionEkf => "fusion-ekf",
         }
     }
 }
@@ -154,6 +158,9 @@ pub struct EstimatorConfig {
     pub pf: pf::PfConfig,
     /// dr-hold baseline.
     pub dr_hold: dr_hold::DrHoldConfig,
+    /// The production fusion filter.
+    #[serde(default)]
+    pub fusion: crate::fusion::FusionConfig,
 }
 
 impl EstimatorConfig {
@@ -168,7 +175,8 @@ impl EstimatorConfig {
         self.aekf.validate()?;
         self.ukf.validate()?;
         self.pf.validate()?;
-        self.dr_hold.validate()
+        self.dr_hold.validate()?;
+        self.fusion.validate()
     }
 }
 
@@ -189,6 +197,7 @@ pub fn build(kind: EstimatorKind, cfg: &EstimatorConfig) -> Result<Box<dyn Estim
             c,
         )),
         EstimatorKind::DrHold => Box::new(dr_hold::DrHold::new(cfg.dr_hold, c)),
+        EstimatorKind::FusionEkf => Box::new(crate::fusion::FusionEkf::new(cfg.fusion, c)),
     };
     Ok(if cfg.prestage == PreStageConfig::None { inner } else { Box::new(PreStaged::new(inner, &cfg.prestage)?) })
 }

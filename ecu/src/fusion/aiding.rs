@@ -1,0 +1,394 @@
+//! Measurement models and the one gated, adaptive Kalman update they all go through.
+//!
+//! Every model gives the innovation `y = z - h(x_hat)` and the Jacobian `H = dh/d(dx)` with the error
+//! convention of [`super::state`] (true minus estimated, `C_nb = (I + [phi x]) C_nb_hat`):
+//! - GNSS position of the antenna `p + C_nb l_b`: `H_pos = I`, `H_phi = -[(C_nb l_b) x]`;
+//! - GNSS horizontal velocity `v + C_nb (w x l_b)`: `H_vel = I` (N, E rows);
+//! - vehicle-frame velocity `v_v = C_vb C_nb^T v` (wheels, NHC, ZUPT): `H_vel = C_vb C_nb^T`,
+//!   `H_phi = C_vb C_nb^T [v x]`, `H_mount = [v_v x]` (pitch, yaw columns), and for the odometer
+//!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
+//! - ZARU `z = w_meas = C_nb^T w_ie + b_g`: `H_bg = I`;
+//! - CAN yaw rate `z = (C_vb (w_meas - b_g))_z + o` with its own offset state o: `H_bg = -(C_vb)_z`, `H_o = 1`;
+//! - magnetometer heading (IMU yaw): `H_phi,D = 1`.
+//!
+//! Gating: `NIS = y^T S^-1 y` above the chi-square quantile of `integrity.gate_probability` with
+//! m degrees of freedom = rejected and counted. Adaptive R: per kind, a scale s on R follows the
+//! normalised NIS, `s <- clamp(s (1 - a) + a s NIS / m)`. Covariance update in Joseph form.
+
+use super::FusionEkf;
+use super::earth;
+use super::state::{ATT, BG, MNT, Mn, N, ODO, POS, VEL, Vn, YRB, skew};
+use crate::estimator::Rejection;
+use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
+use crate::sample::{GnssFix, GnssSample};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+
+/// Measurement kinds (counter index).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeasKind {
+    /// GNSS position.
+    GnssPos = 0,
+    /// GNSS velocity.
+    GnssVel = 1,
+    /// Odometer speed.
+    Wheel = 2,
+    /// Non-holonomic constraints.
+    Nhc = 3,
+    /// Zero velocity.
+    Zupt = 4,
+    /// Zero angular rate.
+    Zaru = 5,
+    /// Magnetometer heading.
+    Mag = 6,
+    /// CAN yaw rate.
+    YawRate = 7,
+}
+
+impl MeasKind {
+    /// Number of kinds.
+    pub const COUNT: usize = 8;
+    /// Every kind in counter order.
+    pub const ALL: [MeasKind; 8] = [
+        MeasKind::GnssPos,
+        MeasKind::GnssVel,
+        MeasKind::Wheel,
+        MeasKind::Nhc,
+        MeasKind::Zupt,
+        MeasKind::Zaru,
+        MeasKind::Mag,
+        MeasKind::YawRate,
+    ];
+    /// Short name.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MeasKind::GnssPos => "gnss-pos",
+            MeasKind::GnssVel => "gnss-vel",
+            MeasKind::Wheel => "wheel",
+            MeasKind::Nhc => "nhc",
+            MeasKind::Zupt => "zupt",
+            MeasKind::Zaru => "zaru",
+            MeasKind::Mag => "mag",
+            MeasKind::YawRate => "yaw-rate",
+        }
+    }
+}
+
+/// Counters of one measurement kind.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MeasStats {
+    /// Updates applied.
+    pub accepted: u64,
+    /// Updates rejected by the chi-square gate.
+    pub gated: u64,
+    /// Updates (accepted or gated) whose NIS was within the two-sided 95 % chi-square interval.
+    pub nis_in_95: u64,
+    /// Sum of the NIS of all tested updates.
+    pub nis_sum: f64,
+    /// Innovation covariance not invertible.
+    pub failures: u64,
+}
+
+impl MeasStats {
+    /// Number of tested updates.
+    pub fn tested(&self) -> u64 {
+        self.accepted + self.gated
+    }
+}
+
+/// Two-sided 95 % chi-square interval for m = 1, 2, 3 (scipy.stats.chi2.ppf(0.025 / 0.975, m)).
+const CHI2_95: [(f64, f64); 3] = [(0.000_982, 5.024), (0.050_64, 7.378), (0.215_8, 9.348)];
+
+impl FusionEkf {
+    /// The gated, adaptive Kalman update with Joseph covariance form. Returns true when applied.
+    pub(super) fn update<const M: usize>(
+        &mut self,
+        kind: MeasKind,
+        y: SVector<f64, M>,
+        h: SMatrix<f64, M, N>,
+        r_diag: SVector<f64, M>,
+    ) -> bool {
+        let k_ix = kind as usize;
+        let scale = if self.cfg.integrity.adaptive_r { self.adapt[k_ix] } else { 1.0 };
+        let r = SMatrix::<f64, M, M>::from_diagonal(&(r_diag * scale));
+        let pht = self.p * h.transpose();
+        let s = h * pht + r;
+        let st = &mut self.stats.meas[k_ix];
+        let Some(s_inv) = s.try_inverse() else {
+            st.failures += 1;
+            self.guard.counts.count(Rejection::NumericalFailure);
+            return false;
+        };
+        let nis = (y.transpose() * s_inv * y)[(0, 0)];
+        if !nis.is_finite() {
+            st.failures += 1;
+            return false;
+        }
+        st.nis_sum += nis;
+        if let Some(&(lo, hi)) = CHI2_95.get(M - 1) {
+            if nis >= lo && nis <= hi {
+                st.nis_in_95 += 1;
+            }
+        }
+        if nis > earth::chi2_quantile(M, self.cfg.integrity.gate_probability) {
+            st.gated += 1;
+            return false;
+        }
+        st.accepted += 1;
+        let k = pht * s_inv;
+        let dx: Vn = k * y;
+        let ikh = Mn::identity() - k * h;
+        self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
+        self.p = 0.5 * (self.p + self.p.transpose());
+        self.nom.inject(&dx);
+        if self.cfg.integrity.adaptive_r {
+            let ic = &self.cfg.integrity;
+            let a = ic.adaptive_rate;
+            self.adapt[k_ix] = (scale * (1.0 - a) + a * scale * nis / M as f64).clamp(ic.adaptive_min, ic.adaptive_max);
+        }
+        true
+    }
+
+    /// Horizontal 1-sigma of a fix: the receiver's accuracy, else by fix type, times HDOP when given.
+    pub(super) fn gnss_pos_std(&self, g: &GnssSample) -> f64 {
+        let c = &self.cfg.gnss;
+        let by_fix = match g.fix {
+            GnssFix::Fix2d => c.pos_std_by_fix_m[0],
+            GnssFix::Fix3d | GnssFix::None => c.pos_std_by_fix_m[1],
+            GnssFix::Dgnss => c.pos_std_by_fix_m[2],
+            GnssFix::RtkFloat => c.pos_std_by_fix_m[3],
+            GnssFix::RtkFixed => c.pos_std_by_fix_m[4],
+        };
+        let s = match (g.h_acc_m, g.hdop) {
+            (Some(a), _) => a / core::f64::consts::SQRT_2,
+            (None, Some(h)) => by_fix * h.max(0.5),
+            (None, None) => by_fix,
+        };
+        s.max(c.pos_std_floor_m)
+    }
+
+    /// GNSS position (antenna, lever arm) and horizontal velocity, with glitch detection and reset.
+    pub(super) fn gnss_update(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        // GNSS time of validity vs the filter's (last IMU) time
+        let dt = ((g.t_ns - self.last_imu_ns()) as f64 * 1e-9).clamp(-0.05, 0.05);
+        // fix - estimate in NED at the estimate (exact ECEF difference)
+        let est = Geodetic { lat_rad: self.nom.lat_rad, lon_rad: self.nom.lon_rad, alt_m: self.nom.alt_m };
+        let fix = Geodetic { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m };
+        let d_ned = ecef_to_ned_rotation(est.lat_rad, est.lon_rad) * (geodetic_to_ecef(&fix) - geodetic_to_ecef(&est));
+        let y = d_ned - lever_n - self.nom.vel_ned * dt;
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, POS).copy_from(&Matrix3::identity());
+        h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&(-skew(&lever_n)));
+        let sh = self.gnss_pos_std(g);
+        let sv = sh * self.cfg.gnss.vertical_factor;
+        let r = Vector3::new(sh * sh, sh * sh, sv * sv);
+        let pos_ok = self.update(MeasKind::GnssPos, y, h, r);
+        if pos_ok {
+            self.gnss_gated_run = 0;
+            self.last_gnss_update_ns = Some(g.t_ns);
+        } else {
+            self.gnss_gated_run += 1;
+        }
+        if let Some(v) = vel {
+            let w_b = self.last_gyro - self.nom.gyro_bias;
+            let v_lever = c_nb * w_b.cross(&Vector3::from(self.cfg.gnss.lever_arm_m));
+            let pred = self.nom.vel_ned + v_lever;
+            let yv = SVector::<f64, 2>::new(v.x - pred.x, v.y - pred.y);
+            let mut hv = SMatrix::<f64, 2, N>::zeros();
+            hv[(0, VEL)] = 1.0;
+            hv[(1, VEL + 1)] = 1.0;
+            let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(0.02);
+            let accepted = self.update(MeasKind::GnssVel, yv, hv, SVector::<f64, 2>::repeat(s * s));
+            if self.cfg.integrity.adaptive_q && accepted {
+                let k = MeasKind::GnssVel as usize;
+                self.accel_q_scale = self.adapt[k].sqrt().clamp(1.0, 5.0);
+            }
+        }
+        if self.gnss_gated_run >= self.cfg.gnss.glitch_reset_count {
+            self.glitch_reset(g, vel);
+        }
+    }
+
+    fn last_imu_ns(&self) -> i64 {
+        self.guard.last_ns(crate::sample::Stream::Imu).unwrap_or(self.t_ns)
+    }
+
+    /// Reset position (and velocity, when known) to the GNSS and their covariance to the measurement's,
+    /// dropping their correlations with the rest of the state.
+    fn glitch_reset(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        self.nom.lat_rad = g.lat_rad;
+        self.nom.lon_rad = g.lon_rad;
+        self.nom.alt_m = g.alt_m;
+        let mut dx = Vn::zeros();
+        dx.fixed_rows_mut::<3>(POS).copy_from(&(-lever_n));
+        self.nom.inject(&dx);
+        let sh = self.gnss_pos_std(g);
+        let sv = if vel.is_some() { self.cfg.gnss.vel_std_mps } else { 2.0 };
+        if let Some(v) = vel {
+            self.nom.vel_ned = Vector3::new(v.x, v.y, self.nom.vel_ned.z);
+        }
+        for i in 0..6 {
+            for j in 0..N {
+                self.p[(i, j)] = 0.0;
+                self.p[(j, i)] = 0.0;
+            }
+        }
+        for k in 0..3 {
+            self.p[(POS + k, POS + k)] = sh * sh;
+            self.p[(VEL + k, VEL + k)] = (2.0 * sv).powi(2);
+        }
+        self.p[(POS + 2, POS + 2)] *= self.cfg.gnss.vertical_factor.powi(2);
+        self.gnss_gated_run = 0;
+        self.stats.glitch_resets += 1;
+        self.last_gnss_update_ns = Some(g.t_ns);
+        self.degraded_until_ns = g.t_ns + (self.cfg.integrity.degraded_hold_s * 1e9) as i64;
+    }
+
+    /// Vehicle-frame velocity and its Jacobians (vel, phi, mount) at the current state.
+    fn vehicle_velocity(&self) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>, Matrix3<f64>) {
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let c_vb = self.nom.c_bv().transpose();
+        let a = c_vb * c_nb.transpose();
+        let v_v = a * self.nom.vel_ned;
+        (v_v, a, a * skew(&self.nom.vel_ned), skew(&v_v))
+    }
+
+    /// A wheel or vehicle speed sample: averaged over `wheels.update_period_s`, then one odometer update.
+    pub(super) fn on_speed(&mut self, t_ns: i64, speed_mps: f64, still: bool) {
+        self.wheel_speed_mps = Some((t_ns, speed_mps, still));
+        if !self.cfg.wheels.enabled {
+            return;
+        }
+        self.wheel_acc.push(t_ns, speed_mps);
+        let Some(z) = self.wheel_acc.take(t_ns, self.cfg.wheels.update_period_s) else { return };
+        if !self.aligned || self.still {
+            return;
+        }
+        let (v_v, a, a_phi, s_v) = self.vehicle_velocity();
+        let sf = 1.0 + self.nom.odo_scale;
+        let y = SVector::<f64, 1>::new(z - sf * v_v.x);
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        for j in 0..3 {
+            h[(0, VEL + j)] = sf * a[(0, j)];
+            h[(0, ATT + j)] = sf * a_phi[(0, j)];
+        }
+        h[(0, ODO)] = v_v.x;
+        if self.cfg.mounting.estimate {
+            h[(0, MNT)] = sf * s_v[(0, 1)];
+            h[(0, MNT + 1)] = sf * s_v[(0, 2)];
+        }
+        let s = self.cfg.wheels.speed_std_mps;
+        self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s));
+    }
+
+    /// The IMU-rate scheduled aiding: ZUPT/ZARU when still, else NHC; CAN yaw rate.
+    pub(super) fn apply_periodic_aiding(&mut self, t_ns: i64) {
+        let due = |last: i64, period_s: f64| last == i64::MIN || (t_ns - last) as f64 * 1e-9 + 1e-9 >= period_s;
+        if self.still && self.cfg.zupt.enabled {
+            if due(self.zupt_last_ns, self.cfg.zupt.update_period_s) {
+                self.zupt_last_ns = t_ns;
+                self.zupt();
+            }
+        } else if self.cfg.nhc.enabled && due(self.nhc_last_ns, self.cfg.nhc.update_period_s) {
+            self.nhc_last_ns = t_ns;
+            self.nhc();
+        }
+        if self.cfg.yaw_rate.enabled {
+            if let Some(z) = self.yaw_acc.take(t_ns, self.cfg.yaw_rate.update_period_s) {
+                if let Some(gz) = self.gyro_z_acc.take(t_ns, 0.0) {
+                    self.yaw_rate_update(z, gz);
+                }
+            }
+        }
+    }
+
+    fn nhc(&mut self) {
+        let (v_v, a, a_phi, s_v) = self.vehicle_velocity();
+        if v_v.x.abs() < self.cfg.nhc.min_speed_mps {
+            return;
+        }
+        let y = SVector::<f64, 2>::new(-v_v.y, -v_v.z);
+        let mut h = SMatrix::<f64, 2, N>::zeros();
+        for (row, ax) in [(0usize, 1usize), (1, 2)] {
+            for j in 0..3 {
+                h[(row, VEL + j)] = a[(ax, j)];
+                h[(row, ATT + j)] = a_phi[(ax, j)];
+            }
+            if self.cfg.mounting.estimate {
+                h[(row, MNT)] = s_v[(ax, 1)];
+                h[(row, MNT + 1)] = s_v[(ax, 2)];
+            }
+        }
+        let n = &self.cfg.nhc;
+        let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();
+        let sl = n.lateral_std_mps + n.lateral_std_per_yaw_rate_mps_per_radps * wz;
+        let r = SVector::<f64, 2>::new(sl * sl, n.vertical_std_mps * n.vertical_std_mps);
+        self.update(MeasKind::Nhc, y, h, r);
+    }
+
+    fn zupt(&mut self) {
+        let v = self.nom.vel_ned;
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
+        let s = self.cfg.zupt.vel_std_mps;
+        self.update(MeasKind::Zupt, -v, h, Vector3::repeat(s * s));
+        // zero angular rate: the mean gyro over the detector window is Earth rate + bias
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let pred = c_nb.transpose() * earth::omega_ie_ned(self.nom.lat_rad) + self.nom.gyro_bias;
+        let y = self.gyr_mean - pred;
+        let mut hb = SMatrix::<f64, 3, N>::zeros();
+        hb.fixed_view_mut::<3, 3>(0, BG).copy_from(&Matrix3::identity());
+        let sr = self.cfg.zupt.rate_std_radps;
+        self.update(MeasKind::Zaru, y, hb, Vector3::repeat(sr * sr));
+    }
+
+    fn yaw_rate_update(&mut self, can_yaw_rate_radps: f64, gyro_z_mean_radps: f64) {
+        if !self.aligned {
+            return;
+        }
+        let c_vb = self.nom.c_bv().transpose();
+        // the IMU rate about the vehicle z axis: mean gyro z plus the x/y cross terms of the last sample
+        let mut w = self.last_gyro - self.nom.gyro_bias;
+        w.z = gyro_z_mean_radps - self.nom.gyro_bias.z;
+        let pred = (c_vb * w).z + self.nom.yaw_rate_offset_radps;
+        let y = SVector::<f64, 1>::new(can_yaw_rate_radps - pred);
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        for j in 0..3 {
+            h[(0, BG + j)] = -c_vb[(2, j)];
+        }
+        h[(0, YRB)] = 1.0;
+        let s = self.cfg.yaw_rate.std_radps;
+        self.update(MeasKind::YawRate, y, h, SVector::<f64, 1>::new(s * s));
+    }
+
+    /// Magnetometer: tilt-compensated heading + declination; before alignment it is kept for a
+    /// still magnetometer alignment, after it one heading update per `mag.update_period_s`.
+    pub(super) fn on_mag(&mut self, t_ns: i64, mag_frd: &Vector3<f64>) {
+        if !self.cfg.mag.enabled {
+            return;
+        }
+        let (roll, pitch, yaw) = if self.aligned {
+            self.nom.q_nb.euler_angles()
+        } else {
+            let (r, p) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+            (r, p, 0.0)
+        };
+        let heading_imu = crate::attitude::tilt_compensated_heading(mag_frd, roll, pitch) + self.cfg.mag.declination_deg.to_radians();
+        if !self.aligned {
+            self.mag_heading_pending = Some(heading_imu + self.nom.mount_yaw_rad);
+            return;
+        }
+        if self.mag_last_ns != i64::MIN && ((t_ns - self.mag_last_ns) as f64) * 1e-9 < self.cfg.mag.update_period_s {
+            return;
+        }
+        self.mag_last_ns = t_ns;
+        let y = SVector::<f64, 1>::new(crate::estimate::wrap_pi(heading_imu - yaw));
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        h[(0, ATT + 2)] = 1.0;
+        let s = self.cfg.mag.heading_std_deg.to_radians();
+        self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s));
+    }
+}

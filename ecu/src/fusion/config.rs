@@ -1,0 +1,373 @@
+//! Configuration of the production fusion filter (`[fusion]` in the estimator TOML).
+//!
+//! Every key names its unit. Noise terms follow IEEE Std 952: white noise as a continuous-time density
+//! (velocity random walk of the accelerometer `N_a` in m/s^2/sqrt(Hz) = m/s/sqrt(s), angle random walk of
+//! the gyro `N_g` in rad/s/sqrt(Hz) = rad/sqrt(s)); bias instability as a first-order Gauss-Markov process
+//! with its steady-state 1-sigma and correlation time.
+
+use crate::error::{Result, ensure};
+use serde::{Deserialize, Serialize};
+
+/// IMU noise model (IEEE 952 terms) of the IMU after the configured mounting.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImuNoiseConfig {
+    /// Accelerometer white noise (velocity random walk), m/s^2/sqrt(Hz). Includes model error.
+    pub accel_vrw_mps2_per_sqrt_hz: f64,
+    /// Gyro white noise (angle random walk), rad/s/sqrt(Hz).
+    pub gyro_arw_radps_per_sqrt_hz: f64,
+    /// Accelerometer bias, Gauss-Markov steady-state 1-sigma, m/s^2.
+    pub accel_bias_gm_std_mps2: f64,
+    /// Accelerometer bias correlation time, s.
+    pub accel_bias_gm_tau_s: f64,
+    /// Gyro bias, Gauss-Markov steady-state 1-sigma, rad/s.
+    pub gyro_bias_gm_std_radps: f64,
+    /// Gyro bias correlation time, s.
+    pub gyro_bias_gm_tau_s: f64,
+}
+
+impl Default for ImuNoiseConfig {
+    fn default() -> Self {
+        Self {
+            accel_vrw_mps2_per_sqrt_hz: 0.005,
+            gyro_arw_radps_per_sqrt_hz: 2.0e-4,
+            accel_bias_gm_std_mps2: 0.02,
+            accel_bias_gm_tau_s: 600.0,
+            gyro_bias_gm_std_radps: 1.0e-3,
+            gyro_bias_gm_tau_s: 600.0,
+        }
+    }
+}
+
+/// IMU-to-vehicle residual misalignment (after the drive's `to_vehicle`): pitch and yaw.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MountingConfig {
+    /// Estimate the residual pitch/yaw online (from NHC and the odometer).
+    pub estimate: bool,
+    /// Configured residual pitch of the vehicle frame relative to the IMU frame, deg.
+    pub pitch_deg: f64,
+    /// Configured residual yaw, deg.
+    pub yaw_deg: f64,
+    /// Initial 1-sigma of the estimated residual, deg.
+    pub initial_std_deg: f64,
+    /// A still IMU whose specific force differs from g by more than this is reported, m/s^2.
+    pub still_accel_tolerance_mps2: f64,
+    /// A still IMU tilted by more than this (|roll| or |pitch|) is reported, deg.
+    pub still_tilt_warning_deg: f64,
+}
+
+impl Default for MountingConfig {
+    fn default() -> Self {
+        Self {
+            estimate: true,
+            pitch_deg: 0.0,
+            yaw_deg: 0.0,
+            initial_std_deg: 3.0,
+            still_accel_tolerance_mps2: 0.5,
+            still_tilt_warning_deg: 20.0,
+        }
+    }
+}
+
+/// GNSS aiding.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GnssConfig {
+    /// Antenna position from the IMU, vehicle FRD, m.
+    pub lever_arm_m: [f64; 3],
+    /// Use the receiver's horizontal velocity when present.
+    pub use_velocity: bool,
+    /// Horizontal position 1-sigma by fix type when the receiver gives no accuracy, m:
+    /// [2-D, 3-D, DGNSS, RTK float, RTK fixed].
+    pub pos_std_by_fix_m: [f64; 5],
+    /// Floor of the horizontal position 1-sigma, m (applied to reported accuracies too).
+    pub pos_std_floor_m: f64,
+    /// Vertical 1-sigma = this times the horizontal one.
+    pub vertical_factor: f64,
+    /// Horizontal velocity 1-sigma when the receiver gives none, m/s.
+    pub vel_std_mps: f64,
+    /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
+    pub outage_s: f64,
+    /// This many consecutive gated GNSS positions = glitch or divergence: reset to GNSS.
+    pub glitch_reset_count: u32,
+}
+
+impl Default for GnssConfig {
+    fn default() -> Self {
+        Self {
+            lever_arm_m: [0.0; 3],
+            use_velocity: true,
+            pos_std_by_fix_m: [10.0, 2.5, 1.0, 0.5, 0.05],
+            pos_std_floor_m: 0.03,
+            vertical_factor: 2.0,
+            vel_std_mps: 0.15,
+            outage_s: 1.5,
+            glitch_reset_count: 5,
+        }
+    }
+}
+
+/// Which wheels make the odometer speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum WheelMean {
+    /// Mean of the two rear wheels.
+    Rear,
+    /// Mean of all four wheels.
+    #[default]
+    All,
+}
+
+/// Wheel-speed (odometer) aiding.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WheelConfig {
+    /// Use wheel or vehicle speed.
+    pub enabled: bool,
+    /// Which wheels to average.
+    pub mean: WheelMean,
+    /// 1-sigma of one odometer speed update (at `update_period_s`), m/s.
+    pub speed_std_mps: f64,
+    /// Initial 1-sigma of the odometer scale factor (measured = (1 + k) true), dimensionless.
+    pub scale_initial_std: f64,
+    /// Averaging period of the wheel speeds before one update, s.
+    pub update_period_s: f64,
+    /// All wheels below this = still (for ZUPT), m/s.
+    pub still_speed_mps: f64,
+}
+
+impl Default for WheelConfig {
+    fn default() -> Self {
+        Self { enabled: true, mean: WheelMean::All, speed_std_mps: 0.05, scale_initial_std: 0.03, update_period_s: 0.1, still_speed_mps: 0.05 }
+    }
+}
+
+/// Non-holonomic constraints: no lateral and no vertical velocity of the vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NhcConfig {
+    /// Apply the constraints.
+    pub enabled: bool,
+    /// Lateral velocity 1-sigma, m/s.
+    pub lateral_std_mps: f64,
+    /// Vertical velocity 1-sigma, m/s.
+    pub vertical_std_mps: f64,
+    /// Added lateral 1-sigma per rad/s of yaw rate (IMU not on the rear axle, side slip), m/s per rad/s.
+    pub lateral_std_per_yaw_rate_mps_per_radps: f64,
+    /// Update period, s.
+    pub update_period_s: f64,
+    /// Below this estimated speed the constraints are not applied, m/s.
+    pub min_speed_mps: f64,
+}
+
+impl Default for NhcConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            lateral_std_mps: 0.1,
+            vertical_std_mps: 0.1,
+            lateral_std_per_yaw_rate_mps_per_radps: 2.0,
+            update_period_s: 0.1,
+            min_speed_mps: 0.5,
+        }
+    }
+}
+
+/// Zero-velocity and zero-angular-rate updates when still.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZuptConfig {
+    /// Apply ZUPT and ZARU.
+    pub enabled: bool,
+    /// Time constant of the IMU mean/variance detector, s.
+    pub detector_tau_s: f64,
+    /// Accelerometer 1-sigma (over the detector window) below which the IMU is quiet, m/s^2.
+    pub accel_std_max_mps2: f64,
+    /// Gyro 1-sigma below which the IMU is quiet, rad/s.
+    pub gyro_std_max_radps: f64,
+    /// ZUPT velocity 1-sigma, m/s.
+    pub vel_std_mps: f64,
+    /// ZARU angular-rate 1-sigma, rad/s.
+    pub rate_std_radps: f64,
+    /// Update period, s.
+    pub update_period_s: f64,
+}
+
+impl Default for ZuptConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            detector_tau_s: 0.5,
+            accel_std_max_mps2: 0.2,
+            gyro_std_max_radps: 0.06,
+            vel_std_mps: 0.02,
+            rate_std_radps: 0.005,
+            update_period_s: 0.1,
+        }
+    }
+}
+
+/// Magnetometer heading.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MagConfig {
+    /// Use the magnetometer heading (off by default: an uncalibrated magnetometer in a car is biased by
+    /// tens of degrees; calibrate it first).
+    pub enabled: bool,
+    /// Magnetic declination (true = magnetic + declination), deg, east positive.
+    pub declination_deg: f64,
+    /// Heading 1-sigma, deg.
+    pub heading_std_deg: f64,
+    /// Update period, s.
+    pub update_period_s: f64,
+}
+
+impl Default for MagConfig {
+    fn default() -> Self {
+        Self { enabled: false, declination_deg: 0.0, heading_std_deg: 5.0, update_period_s: 1.0 }
+    }
+}
+
+/// Vehicle yaw rate (CAN) as an extra rate sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct YawRateConfig {
+    /// Use it.
+    pub enabled: bool,
+    /// 1-sigma of one update, rad/s.
+    pub std_radps: f64,
+    /// Initial 1-sigma of the sensor's offset (estimated as a state), rad/s.
+    pub offset_initial_std_radps: f64,
+    /// Update period, s.
+    pub update_period_s: f64,
+}
+
+impl Default for YawRateConfig {
+    fn default() -> Self {
+        Self { enabled: true, std_radps: 0.005, offset_initial_std_radps: 0.02, update_period_s: 0.1 }
+    }
+}
+
+/// Alignment.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AlignConfig {
+    /// GNSS speed above which the course sets the heading, m/s.
+    pub course_min_speed_mps: f64,
+    /// Time constant of the accelerometer low-pass used for roll/pitch, s.
+    pub level_tau_s: f64,
+    /// Initial roll/pitch 1-sigma, deg.
+    pub tilt_std_deg: f64,
+    /// Initial heading 1-sigma, deg.
+    pub heading_std_deg: f64,
+    /// Heading 1-sigma above which the heading counts as lost (re-alignment from the course), deg.
+    pub realign_heading_std_deg: f64,
+}
+
+impl Default for AlignConfig {
+    fn default() -> Self {
+        Self { course_min_speed_mps: 3.0, level_tau_s: 1.0, tilt_std_deg: 2.0, heading_std_deg: 5.0, realign_heading_std_deg: 30.0 }
+    }
+}
+
+/// Integrity: gating and adaptive noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegrityConfig {
+    /// Chi-square gate probability for every measurement (e.g. 0.999).
+    pub gate_probability: f64,
+    /// Innovation-based adaptive R (per measurement type, a scale on R from the normalised NIS).
+    pub adaptive_r: bool,
+    /// Adaptive Q: scale the accelerometer white noise from the GNSS velocity NIS.
+    pub adaptive_q: bool,
+    /// Forgetting factor of the adaptive scales per update (0..1).
+    pub adaptive_rate: f64,
+    /// Bounds of the adaptive scales.
+    pub adaptive_min: f64,
+    /// Upper bound.
+    pub adaptive_max: f64,
+    /// Mode stays `degraded` this long after a glitch reset, s.
+    pub degraded_hold_s: f64,
+}
+
+impl Default for IntegrityConfig {
+    fn default() -> Self {
+        Self {
+            gate_probability: 0.9999,
+            adaptive_r: true,
+            adaptive_q: false,
+            adaptive_rate: 0.02,
+            adaptive_min: 0.5,
+            adaptive_max: 25.0,
+            degraded_hold_s: 5.0,
+        }
+    }
+}
+
+/// The whole fusion configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct FusionConfig {
+    /// IMU noise.
+    pub imu: ImuNoiseConfig,
+    /// Mounting.
+    pub mounting: MountingConfig,
+    /// GNSS.
+    pub gnss: GnssConfig,
+    /// Wheels.
+    pub wheels: WheelConfig,
+    /// NHC.
+    pub nhc: NhcConfig,
+    /// ZUPT/ZARU.
+    pub zupt: ZuptConfig,
+    /// Magnetometer.
+    pub mag: MagConfig,
+    /// CAN yaw rate.
+    pub yaw_rate: YawRateConfig,
+    /// Alignment.
+    pub align: AlignConfig,
+    /// Integrity.
+    pub integrity: IntegrityConfig,
+}
+
+fn pos(x: f64) -> bool {
+    x.is_finite() && x > 0.0
+}
+
+impl FusionConfig {
+    /// Validate every value.
+    pub fn validate(&self) -> Result<()> {
+        let i = &self.imu;
+        ensure(pos(i.accel_vrw_mps2_per_sqrt_hz) && pos(i.gyro_arw_radps_per_sqrt_hz), "fusion.imu.*_per_sqrt_hz", "must be > 0")?;
+        ensure(pos(i.accel_bias_gm_std_mps2) && pos(i.gyro_bias_gm_std_radps), "fusion.imu.*_gm_std", "must be > 0")?;
+        ensure(pos(i.accel_bias_gm_tau_s) && pos(i.gyro_bias_gm_tau_s), "fusion.imu.*_gm_tau_s", "must be > 0")?;
+        let m = &self.mounting;
+        ensure(m.pitch_deg.abs() <= 45.0 && m.yaw_deg.abs() <= 45.0, "fusion.mounting.pitch_deg/yaw_deg", "must be within +-45 deg (put large rotations in to_vehicle)")?;
+        ensure(pos(m.initial_std_deg) && pos(m.still_accel_tolerance_mps2) && pos(m.still_tilt_warning_deg), "fusion.mounting.*", "must be > 0")?;
+        let g = &self.gnss;
+        ensure(g.lever_arm_m.iter().all(|x| x.is_finite() && x.abs() <= 20.0), "fusion.gnss.lever_arm_m", "must be finite, within 20 m")?;
+        ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
+        ensure(pos(g.vertical_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
+        ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
+        let w = &self.wheels;
+        ensure(pos(w.speed_std_mps) && pos(w.scale_initial_std) && pos(w.update_period_s) && pos(w.still_speed_mps), "fusion.wheels.*", "must be > 0")?;
+        let n = &self.nhc;
+        ensure(pos(n.lateral_std_mps) && pos(n.vertical_std_mps) && pos(n.update_period_s), "fusion.nhc.*", "must be > 0")?;
+        ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;
+        let z = &self.zupt;
+        ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;
+        ensure(pos(z.vel_std_mps) && pos(z.rate_std_radps) && pos(z.update_period_s), "fusion.zupt.*", "must be > 0")?;
+        ensure(self.mag.declination_deg.abs() <= 180.0 && pos(self.mag.heading_std_deg) && pos(self.mag.update_period_s), "fusion.mag.*", "declination within +-180, std and period > 0")?;
+        ensure(pos(self.yaw_rate.std_radps) && pos(self.yaw_rate.offset_initial_std_radps) && pos(self.yaw_rate.update_period_s), "fusion.yaw_rate.*", "must be > 0")?;
+        let a = &self.align;
+        ensure(a.course_min_speed_mps >= 0.5, "fusion.align.course_min_speed_mps", "must be >= 0.5")?;
+        ensure(pos(a.level_tau_s) && pos(a.tilt_std_deg) && pos(a.heading_std_deg), "fusion.align.*", "must be > 0")?;
+        ensure(a.realign_heading_std_deg > a.heading_std_deg, "fusion.align.realign_heading_std_deg", "must exceed heading_std_deg")?;
+        let t = &self.integrity;
+        ensure(t.gate_probability > 0.5 && t.gate_probability < 1.0, "fusion.integrity.gate_probability", "must be in (0.5, 1)")?;
+        ensure(t.adaptive_rate > 0.0 && t.adaptive_rate < 1.0, "fusion.integrity.adaptive_rate", "must be in (0, 1)")?;
+        ensure(pos(t.adaptive_min) && t.adaptive_min <= 1.0 && t.adaptive_max >= 1.0, "fusion.integrity.adaptive_min/max", "need 0 < min <= 1 <= max")?;
+        ensure(t.degraded_hold_s >= 0.0, "fusion.integrity.degraded_hold_s", "must be >= 0")
+    }
+}

@@ -1,0 +1,484 @@
+//! The production fusion filter (issue 5): a loosely coupled error-state EKF with 3-D strapdown
+//! mechanisation at IMU rate in the local-level NED frame (WGS-84 f64 geodesy, Earth rotation and
+//! transport rate), aided by GNSS position/velocity (lever arm), wheel speeds with an odometer scale
+//! state, non-holonomic constraints, ZUPT/ZARU when still, magnetometer heading and CAN yaw rate.
+//!
+//! - [`config`]: the `[fusion]` TOML section (units in every key, IEEE 952 noise terms).
+//! - [`state`]: error-state layout (named offsets), nominal state, mechanisation, F and Q.
+//! - [`aiding`]: the measurement models and the one gated, adaptive update.
+//! - [`earth`]: radii, gravity, Earth and transport rates, chi-square quantiles.
+//!
+//! Sans-IO and deterministic: samples in, [`Estimate`] out; fixed-size nalgebra, no allocation per step.
+//! Mode: `Aligning` until the heading is known; `GnssAided` while GNSS updates are accepted;
+//! `DeadReckoning { since_ns }` after `gnss.outage_s` without one; `Degraded` for
+//! `integrity.degraded_hold_s` after a glitch reset or an IMU time gap.
+//! The UKF variant on the same model is NOT implemented.
+
+pub mod aiding;
+pub mod config;
+pub mod earth;
+pub mod state;
+
+pub use config::FusionConfig;
+
+use crate::estimate::{Estimate, EstimateStd, Mode, wrap_2pi};
+use crate::estimator::{Estimator, InputGuard, Rejection, RejectionCounts};
+use crate::estimators::CommonConfig;
+use crate::geodesy::{Geodetic, LocalNed};
+use crate::sample::{GnssSample, ImuSample, Sample};
+use aiding::{MeasKind, MeasStats};
+use nalgebra::{UnitQuaternion, Vector3};
+use state::{ATT, BA, BG, MNT, Mn, N, Nominal, ODO, POS, VEL, Vn, YRB};
+
+/// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FusionStats {
+    /// Per measurement kind (indexed by [`MeasKind`]).
+    pub meas: [MeasStats; MeasKind::COUNT],
+    /// Heading (re-)alignments from the GNSS course or the magnetometer (the first one included).
+    pub alignments: u64,
+    /// Resets to GNSS after `glitch_reset_count` consecutive gated GNSS positions.
+    pub glitch_resets: u64,
+    /// Still periods whose specific force was far from [0, 0, -g] (bad mounting or a faulty IMU).
+    pub still_accel_anomalies: u64,
+    /// IMU steps taken while still (ZUPT active).
+    pub still_steps: u64,
+}
+
+/// Running sums for the mean over an update period.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Acc {
+    sum: f64,
+    n: u32,
+    t0_ns: Option<i64>,
+}
+
+impl Acc {
+    fn push(&mut self, t_ns: i64, x: f64) {
+        if self.t0_ns.is_none() {
+            self.t0_ns = Some(t_ns);
+        }
+        self.sum += x;
+        self.n += 1;
+    }
+    /// Mean, when the period has elapsed (then the accumulator restarts).
+    fn take(&mut self, t_ns: i64, period_s: f64) -> Option<f64> {
+        let t0 = self.t0_ns?;
+        if ((t_ns - t0) as f64) * 1e-9 + 1e-9 < period_s || self.n == 0 {
+            return None;
+        }
+        let m = self.sum / f64::from(self.n);
+        *self = Acc::default();
+        Some(m)
+    }
+}
+
+/// The error-state EKF.
+#[derive(Debug, Clone)]
+pub struct FusionEkf {
+    cfg: FusionConfig,
+    common: CommonConfig,
+    guard: InputGuard,
+    nom: Nominal,
+    p: Mn,
+    aligned: bool,
+    t_ns: i64,
+    reference: Option<LocalNed>,
+    last_fix: Option<GnssSample>,
+    last_gnss_update_ns: Option<i64>,
+    degraded_until_ns: i64,
+    gnss_gated_run: u32,
+    // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
+    acc_mean: Vector3<f64>,
+    acc_var: Vector3<f64>,
+    gyr_mean: Vector3<f64>,
+    gyr_var: Vector3<f64>,
+    detector_ready: bool,
+    last_gyro: Vector3<f64>,
+    wheel_speed_mps: Option<(i64, f64, bool)>,
+    still: bool,
+    was_still: bool,
+    wheel_acc: Acc,
+    yaw_acc: Acc,
+    gyro_z_acc: Acc,
+    nhc_last_ns: i64,
+    zupt_last_ns: i64,
+    mag_last_ns: i64,
+    mag_heading_pending: Option<f64>,
+    distance_m: f64,
+    distance_std_m: f64,
+    adapt: [f64; MeasKind::COUNT],
+    accel_q_scale: f64,
+    stats: FusionStats,
+}
+
+fn deg(x: f64) -> f64 {
+    x.to_radians()
+}
+
+impl FusionEkf {
+    /// A filter with its configuration (validate first: [`FusionConfig::validate`]).
+    pub fn new(cfg: FusionConfig, common: CommonConfig) -> Self {
+        let nom = Nominal {
+            lat_rad: 0.0,
+            lon_rad: 0.0,
+            alt_m: 0.0,
+            vel_ned: Vector3::zeros(),
+            q_nb: UnitQuaternion::identity(),
+            accel_bias: Vector3::zeros(),
+            gyro_bias: Vector3::zeros(),
+            odo_scale: 0.0,
+            mount_pitch_rad: deg(cfg.mounting.pitch_deg),
+            mount_yaw_rad: deg(cfg.mounting.yaw_deg),
+            yaw_rate_offset_radps: 0.0,
+        };
+        Self {
+            cfg,
+            common,
+            guard: InputGuard::new(common.max_imu_gap_s),
+            nom,
+            p: Mn::identity(),
+            aligned: false,
+            t_ns: 0,
+            reference: None,
+            last_fix: None,
+            last_gnss_update_ns: None,
+            degraded_until_ns: i64::MIN,
+            gnss_gated_run: 0,
+            acc_mean: Vector3::zeros(),
+            acc_var: Vector3::zeros(),
+            gyr_mean: Vector3::zeros(),
+            gyr_var: Vector3::zeros(),
+            detector_ready: false,
+            last_gyro: Vector3::zeros(),
+            wheel_speed_mps: None,
+            still: false,
+            was_still: false,
+            wheel_acc: Acc::default(),
+            yaw_acc: Acc::default(),
+            gyro_z_acc: Acc::default(),
+            nhc_last_ns: i64::MIN,
+            zupt_last_ns: i64::MIN,
+            mag_last_ns: i64::MIN,
+            mag_heading_pending: None,
+            distance_m: 0.0,
+            distance_std_m: 0.0,
+            adapt: [1.0; MeasKind::COUNT],
+            accel_q_scale: 1.0,
+            stats: FusionStats::default(),
+        }
+    }
+
+    /// Counters of the measurement updates and integrity events.
+    pub fn stats(&self) -> &FusionStats {
+        &self.stats
+    }
+
+    /// The nominal state (for tests and diagnostics).
+    pub fn nominal(&self) -> &Nominal {
+        &self.nom
+    }
+
+    /// The error-state covariance.
+    pub fn covariance(&self) -> &Mn {
+        &self.p
+    }
+
+    /// True once the heading is initialised.
+    pub fn is_aligned(&self) -> bool {
+        self.aligned
+    }
+
+    /// True when the still detector fires (wheels and IMU).
+    pub fn is_still(&self) -> bool {
+        self.still
+    }
+
+    fn initial_covariance(&self, pos_std: f64, vel_std: f64, heading_std_rad: f64) -> Mn {
+        let c = &self.cfg;
+        let mut d = Vn::zeros();
+        let tilt = deg(c.align.tilt_std_deg);
+        let mnt = if c.mounting.estimate { deg(c.mounting.initial_std_deg) } else { 1e-6 };
+        let odo = if c.wheels.enabled { c.wheels.scale_initial_std } else { 1e-6 };
+        for k in 0..3 {
+            d[POS + k] = pos_std * pos_std;
+            d[VEL + k] = vel_std * vel_std;
+            d[BA + k] = c.imu.accel_bias_gm_std_mps2.powi(2);
+            d[BG + k] = c.imu.gyro_bias_gm_std_radps.powi(2);
+        }
+        d[POS + 2] *= c.gnss.vertical_factor.powi(2);
+        d[ATT] = tilt * tilt;
+        d[ATT + 1] = tilt * tilt;
+        d[ATT + 2] = heading_std_rad * heading_std_rad;
+        d[ODO] = odo * odo;
+        d[MNT] = mnt * mnt;
+        d[MNT + 1] = mnt * mnt;
+        d[YRB] = c.yaw_rate.offset_initial_std_radps.powi(2);
+        Mn::from_diagonal(&d)
+    }
+
+    /// Initialise the attitude (roll/pitch from the low-passed accelerometer, heading of the vehicle
+    /// given), the velocity and the position (antenna fix minus the rotated lever arm).
+    fn align(&mut self, fix: &GnssSample, vel_ned: Vector3<f64>, vehicle_heading_rad: f64, heading_std_rad: f64) {
+        let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+        let yaw_imu = vehicle_heading_rad - self.nom.mount_yaw_rad;
+        self.nom.q_nb = UnitQuaternion::from_euler_angles(roll, pitch, yaw_imu);
+        self.nom.lat_rad = fix.lat_rad;
+        self.nom.lon_rad = fix.lon_rad;
+        self.nom.alt_m = fix.alt_m;
+        let lever = self.nom.q_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        let mut dx = Vn::zeros();
+        dx.fixed_rows_mut::<3>(POS).copy_from(&(-lever));
+        self.nom.inject(&dx);
+        self.nom.vel_ned = vel_ned;
+        let pos_std = self.gnss_pos_std(fix);
+        self.p = self.initial_covariance(pos_std, 1.0, heading_std_rad);
+        self.aligned = true;
+        self.stats.alignments += 1;
+        self.last_gnss_update_ns = Some(fix.t_ns);
+    }
+
+    fn on_imu(&mut self, s: &ImuSample, dt_ns: Option<i64>) {
+        let f = Vector3::from(s.accel_frd_mps2);
+        let w = Vector3::from(s.gyro_frd_radps);
+        self.last_gyro = w;
+        self.t_ns = s.t_ns;
+        let dt = dt_ns.map_or(0.0, |d| d as f64 * 1e-9);
+        self.update_detector(&f, &w, dt);
+        self.gyro_z_acc.push(s.t_ns, w.z);
+        if !self.aligned || dt <= 0.0 {
+            return;
+        }
+        let f_n = self.nom.propagate(dt, &f, &w);
+        let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
+        let phi = Mn::identity() + fc * dt;
+        let q = state::process_noise_diag(&self.cfg, self.accel_q_scale, dt);
+        self.p = phi * self.p * phi.transpose();
+        for k in 0..N {
+            self.p[(k, k)] += q[k];
+        }
+        let vh = self.nom.vel_ned.xy().norm();
+        if !self.still {
+            self.distance_m += vh * dt;
+            self.distance_std_m += self.speed_std() * dt;
+        } else {
+            self.stats.still_steps += 1;
+        }
+        self.apply_periodic_aiding(s.t_ns);
+    }
+
+    fn update_detector(&mut self, f: &Vector3<f64>, w: &Vector3<f64>, dt: f64) {
+        if !self.detector_ready {
+            self.acc_mean = *f;
+            self.gyr_mean = *w;
+            self.acc_var = Vector3::repeat(1.0);
+            self.gyr_var = Vector3::repeat(1.0);
+            self.detector_ready = true;
+            return;
+        }
+        let a = (dt / self.cfg.zupt.detector_tau_s).clamp(0.0, 1.0);
+        let al = (dt / self.cfg.align.level_tau_s).clamp(0.0, 1.0);
+        let da = f - self.acc_mean;
+        let dg = w - self.gyr_mean;
+        self.acc_var += (da.component_mul(&da) - self.acc_var) * a;
+        self.gyr_var += (dg.component_mul(&dg) - self.gyr_var) * a;
+        self.acc_mean += da * al;
+        self.gyr_mean += dg * a;
+        let quiet = self.acc_var.sum().sqrt() < self.cfg.zupt.accel_std_max_mps2
+            && self.gyr_var.sum().sqrt() < self.cfg.zupt.gyro_std_max_radps;
+        let wheels_still = match self.wheel_speed_mps {
+            Some((t, _, still)) if self.cfg.wheels.enabled && (self.t_ns - t) < 500_000_000 => still,
+            _ => true,
+        };
+        let slow = !self.aligned || self.nom.vel_ned.norm() < 1.0;
+        self.was_still = self.still;
+        self.still = quiet && wheels_still && slow;
+        if self.still && !self.was_still {
+            let g = earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m);
+            let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+            let lim = deg(self.cfg.mounting.still_tilt_warning_deg);
+            if (self.acc_mean.norm() - g).abs() > self.cfg.mounting.still_accel_tolerance_mps2 || roll.abs() > lim || pitch.abs() > lim {
+                self.stats.still_accel_anomalies += 1;
+            }
+        }
+    }
+
+    fn on_gnss(&mut self, g: &GnssSample) -> Result<(), Rejection> {
+        if g.fix == crate::sample::GnssFix::None {
+            return Err(self.guard.reject(Rejection::NoFix));
+        }
+        let geo = Geodetic { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m };
+        if self.reference.is_none() {
+            self.reference = Some(LocalNed::new(geo));
+        }
+        let prev = self.last_fix.replace(*g);
+        let vel = match (g.vel_ned_mps, prev) {
+            (Some(v), _) if self.cfg.gnss.use_velocity => Some(Vector3::new(v[0], v[1], 0.0)),
+            (_, Some(p)) if g.t_ns > p.t_ns && g.t_ns - p.t_ns <= 2_000_000_000 => {
+                let ned = LocalNed::new(Geodetic { lat_rad: p.lat_rad, lon_rad: p.lon_rad, alt_m: p.alt_m });
+                let d = ned.geodetic_to_ned(&geo) / ((g.t_ns - p.t_ns) as f64 * 1e-9);
+                Some(Vector3::new(d.x, d.y, 0.0))
+            }
+            _ => None,
+        };
+        if !self.aligned {
+            self.try_align(g, vel);
+            return Ok(());
+        }
+        self.t_ns = self.t_ns.max(g.t_ns);
+        self.gnss_update(g, vel);
+        self.maybe_realign(g, vel);
+        Ok(())
+    }
+
+    fn try_align(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+        if let Some(v) = vel {
+            if v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+                let course = v.y.atan2(v.x);
+                self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
+                return;
+            }
+        }
+        if self.still {
+            if let Some(h) = self.mag_heading_pending {
+                self.align(g, Vector3::zeros(), h, deg(self.cfg.mag.heading_std_deg));
+            }
+        }
+    }
+
+    fn maybe_realign(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+        let Some(v) = vel else { return };
+        let lost = self.p[(ATT + 2, ATT + 2)].sqrt() > deg(self.cfg.align.realign_heading_std_deg);
+        if lost && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+            let course = v.y.atan2(v.x);
+            self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
+        }
+    }
+
+    fn speed_std(&self) -> f64 {
+        let v = self.nom.vel_ned;
+        let n = v.xy().norm();
+        if n < 1e-3 {
+            return self.p[(VEL, VEL)].max(self.p[(VEL + 1, VEL + 1)]).sqrt();
+        }
+        let u = Vector3::new(v.x / n, v.y / n, 0.0);
+        let pv = self.p.fixed_view::<3, 3>(VEL, VEL);
+        (u.transpose() * pv * u)[(0, 0)].max(0.0).sqrt()
+    }
+
+    fn vehicle_heading_rad(&self) -> f64 {
+        let c_nv = self.nom.q_nb.to_rotation_matrix().into_inner() * self.nom.c_bv();
+        wrap_2pi(c_nv[(1, 0)].atan2(c_nv[(0, 0)]))
+    }
+
+    fn mode(&self) -> Mode {
+        if !self.aligned {
+            return Mode::Aligning;
+        }
+        if self.t_ns < self.degraded_until_ns {
+            return Mode::Degraded;
+        }
+        match self.last_gnss_update_ns {
+            Some(t) if (self.t_ns - t) as f64 * 1e-9 <= self.cfg.gnss.outage_s => Mode::GnssAided,
+            Some(t) => Mode::DeadReckoning { since_ns: t },
+            None => Mode::DeadReckoning { since_ns: self.t_ns },
+        }
+    }
+
+    fn on_time_gap(&mut self, t_ns: i64) {
+        if !self.aligned {
+            return;
+        }
+        // the guard has already moved its clock; the gap is the time since our last IMU step
+        let gap = ((t_ns - self.t_ns) as f64 * 1e-9).max(0.0);
+        let qa = (self.common.gap_accel_std_mps2 * gap).powi(2);
+        let qy = (self.common.gap_yaw_rate_std_radps * gap).powi(2);
+        for k in 0..3 {
+            self.p[(VEL + k, VEL + k)] += qa;
+            self.p[(POS + k, POS + k)] += qa * gap * gap / 3.0;
+        }
+        self.p[(ATT + 2, ATT + 2)] += qy;
+        self.t_ns = t_ns;
+        self.degraded_until_ns = t_ns + (self.cfg.integrity.degraded_hold_s * 1e9) as i64;
+    }
+}
+
+impl Estimator for FusionEkf {
+    fn name(&self) -> &'static str {
+        "fusion-ekf"
+    }
+
+    fn process(&mut self, s: &Sample) -> Result<(), Rejection> {
+        let dt = match self.guard.admit(s) {
+            Ok(dt) => dt,
+            Err(Rejection::TimeGap) => {
+                self.on_time_gap(s.t_ns());
+                return Err(Rejection::TimeGap);
+            }
+            Err(e) => return Err(e),
+        };
+        match s {
+            Sample::Imu(i) => {
+                self.on_imu(i, dt);
+                Ok(())
+            }
+            Sample::Gnss(g) => self.on_gnss(g),
+            Sample::WheelSpeed(w) => {
+                let v = match self.cfg.wheels.mean {
+                    config::WheelMean::Rear => 0.5 * (w.wheels_mps[2] + w.wheels_mps[3]),
+                    config::WheelMean::All => 0.25 * w.wheels_mps.iter().sum::<f64>(),
+                };
+                let still = w.wheels_mps.iter().all(|x| x.abs() < self.cfg.wheels.still_speed_mps);
+                self.on_speed(w.t_ns, v, still);
+                Ok(())
+            }
+            Sample::VehicleSpeed(v) => {
+                self.on_speed(v.t_ns, v.speed_mps, v.speed_mps.abs() < self.cfg.wheels.still_speed_mps);
+                Ok(())
+            }
+            Sample::Mag(m) => {
+                self.on_mag(m.t_ns, &Vector3::from(m.mag_frd_t));
+                Ok(())
+            }
+            Sample::YawRate(y) => {
+                self.yaw_acc.push(y.t_ns, y.yaw_rate_radps);
+                Ok(())
+            }
+        }
+    }
+
+    fn estimate(&self) -> Estimate {
+        let geo = Geodetic { lat_rad: self.nom.lat_rad, lon_rad: self.nom.lon_rad, alt_m: self.nom.alt_m };
+        let pos_ned = self.reference.map(|r| {
+            let p = r.geodetic_to_ned(&geo);
+            [p.x, p.y, p.z]
+        });
+        let d = |k: usize| self.p[(k, k)].max(0.0).sqrt();
+        let v = self.nom.vel_ned;
+        Estimate {
+            t_ns: self.t_ns,
+            mode: self.mode(),
+            pos_ned_m: if self.aligned { pos_ned } else { None },
+            ref_geodetic: self.reference.map(|r| [r.origin.lat_rad, r.origin.lon_rad, r.origin.alt_m]),
+            lat_lon_alt: self.aligned.then_some([geo.lat_rad, geo.lon_rad, geo.alt_m]),
+            vel_ned_mps: [v.x, v.y, v.z],
+            speed_mps: v.xy().norm(),
+            heading_rad: self.vehicle_heading_rad(),
+            distance_m: self.distance_m,
+            accel_bias_frd_mps2: [self.nom.accel_bias.x, self.nom.accel_bias.y, self.nom.accel_bias.z],
+            gyro_bias_frd_radps: [self.nom.gyro_bias.x, self.nom.gyro_bias.y, self.nom.gyro_bias.z],
+            accel_scale_x: None,
+            std: EstimateStd {
+                speed_mps: self.speed_std(),
+                distance_m: self.distance_std_m,
+                vel_ned_mps: Some([d(VEL), d(VEL + 1), d(VEL + 2)]),
+                heading_rad: Some((self.p[(ATT + 2, ATT + 2)] + self.p[(MNT + 1, MNT + 1)]).max(0.0).sqrt()),
+                pos_ned_m: Some([d(POS), d(POS + 1), d(POS + 2)]),
+            },
+        }
+    }
+
+    fn rejections(&self) -> &RejectionCounts {
+        &self.guard.counts
+    }
+}

@@ -1,0 +1,171 @@
+//! Error-state layout, the nominal navigation state, and the strapdown mechanisation with its error
+//! dynamics (local-level NED frame, WGS-84, Earth rotation and transport rate).
+//!
+//! Error convention: every error is TRUE minus ESTIMATED (so the correction is `x_hat += dx`); the
+//! attitude error phi (NED, rad) is defined by `C_nb = (I + [phi x]) C_nb_hat`. With
+//! `f = f_meas - b_a`, `w = w_meas - b_g` (IEEE 952: measured = true + bias) the linearised dynamics are
+//! - `d(dp)/dt = dv` (NED, m),
+//! - `d(dv)/dt = -[f^n x] phi - C_nb_hat db_a - [(2 w_ie + w_en) x] dv - C_nb_hat n_a`,
+//! - `d(phi)/dt = -[w_in x] phi - C_nb_hat db_g - C_nb_hat n_g`,
+//! - `d(db)/dt = -db / tau + w_b` (first-order Gauss-Markov, variance 2 sigma^2 / tau),
+//! - odometer scale k, mounting pitch/yaw and the CAN yaw-rate offset: random constants (tiny random walk).
+
+use super::config::FusionConfig;
+use super::earth;
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Error-state dimension.
+pub const N: usize = 19;
+/// Position error, NED, m.
+pub const POS: usize = 0;
+/// Velocity error, NED, m/s.
+pub const VEL: usize = 3;
+/// Attitude error phi, NED, rad.
+pub const ATT: usize = 6;
+/// Accelerometer bias error, IMU frame, m/s^2.
+pub const BA: usize = 9;
+/// Gyro bias error, IMU frame, rad/s.
+pub const BG: usize = 12;
+/// Odometer scale-factor error (wheel = (1 + k) v_forward).
+pub const ODO: usize = 15;
+/// Mounting residual pitch (MNT) and yaw (MNT + 1), rad.
+pub const MNT: usize = 16;
+/// Offset of the vehicle's (CAN) yaw-rate sensor, rad/s (measured = true + offset).
+pub const YRB: usize = 18;
+
+/// Error-state vector.
+pub type Vn = SVector<f64, N>;
+/// Error-state covariance.
+pub type Mn = SMatrix<f64, N, N>;
+
+/// Skew-symmetric matrix: `skew(a) b = a x b`.
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+/// The nominal (full) navigation state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nominal {
+    /// Geodetic latitude, rad.
+    pub lat_rad: f64,
+    /// Longitude, rad.
+    pub lon_rad: f64,
+    /// Ellipsoidal height, m.
+    pub alt_m: f64,
+    /// Velocity, NED, m/s.
+    pub vel_ned: Vector3<f64>,
+    /// Attitude, rotation IMU (FRD) -> NED.
+    pub q_nb: UnitQuaternion<f64>,
+    /// Accelerometer bias, IMU frame, m/s^2.
+    pub accel_bias: Vector3<f64>,
+    /// Gyro bias, IMU frame, rad/s.
+    pub gyro_bias: Vector3<f64>,
+    /// Odometer scale-factor error k (wheel = (1 + k) true).
+    pub odo_scale: f64,
+    /// Residual mounting pitch and yaw of the vehicle frame relative to the IMU frame, rad.
+    pub mount_pitch_rad: f64,
+    /// See `mount_pitch_rad`.
+    pub mount_yaw_rad: f64,
+    /// Offset of the CAN yaw-rate sensor, rad/s.
+    pub yaw_rate_offset_radps: f64,
+}
+
+impl Nominal {
+    /// Rotation vehicle -> IMU: `C_bv = R_z(yaw) R_y(pitch)`; for small angles `C_vb ~ I - [mu x]` with
+    /// `mu = [0, pitch, yaw]`.
+    pub fn c_bv(&self) -> Matrix3<f64> {
+        let r = UnitQuaternion::from_euler_angles(0.0, self.mount_pitch_rad, self.mount_yaw_rad);
+        r.to_rotation_matrix().into_inner()
+    }
+
+    /// Move the nominal state by an error-state estimate (the "injection"), then the error is zero.
+    pub fn inject(&mut self, dx: &Vn) {
+        let (rm, rn) = earth::radii(self.lat_rad);
+        self.lat_rad += dx[POS] / (rm + self.alt_m);
+        self.lon_rad += dx[POS + 1] / ((rn + self.alt_m) * self.lat_rad.cos());
+        self.alt_m -= dx[POS + 2];
+        self.vel_ned += dx.fixed_rows::<3>(VEL);
+        let phi: Vector3<f64> = dx.fixed_rows::<3>(ATT).into_owned();
+        self.q_nb = UnitQuaternion::from_scaled_axis(phi) * self.q_nb;
+        self.accel_bias += dx.fixed_rows::<3>(BA);
+        self.gyro_bias += dx.fixed_rows::<3>(BG);
+        self.odo_scale += dx[ODO];
+        self.mount_pitch_rad += dx[MNT];
+        self.mount_yaw_rad += dx[MNT + 1];
+        self.yaw_rate_offset_radps += dx[YRB];
+    }
+
+    /// One strapdown step over `dt_s` with the (bias-corrected inside) IMU sample; returns the specific
+    /// force in NED (for the error dynamics).
+    pub fn propagate(&mut self, dt_s: f64, accel_meas: &Vector3<f64>, gyro_meas: &Vector3<f64>) -> Vector3<f64> {
+        let f_b = accel_meas - self.accel_bias;
+        let w_b = gyro_meas - self.gyro_bias;
+        let w_ie = earth::omega_ie_ned(self.lat_rad);
+        let w_en = earth::omega_en_ned(self.lat_rad, self.alt_m, &self.vel_ned);
+        let c_old = self.q_nb;
+        // attitude: C_nb(t+dt) = exp(-[w_in x] dt) C_nb(t) exp([w_ib x] dt)
+        self.q_nb = UnitQuaternion::from_scaled_axis(-(w_ie + w_en) * dt_s) * self.q_nb * UnitQuaternion::from_scaled_axis(w_b * dt_s);
+        // specific force rotated with the mid-interval attitude
+        let c_mid = c_old.slerp(&self.q_nb, 0.5);
+        let f_n = c_mid * f_b;
+        let g_n = Vector3::new(0.0, 0.0, earth::gravity_mps2(self.lat_rad, self.alt_m));
+        let a_n = f_n + g_n - (2.0 * w_ie + w_en).cross(&self.vel_ned);
+        let v_old = self.vel_ned;
+        self.vel_ned += a_n * dt_s;
+        let v_mid = 0.5 * (v_old + self.vel_ned);
+        let (rm, rn) = earth::radii(self.lat_rad);
+        self.lat_rad += v_mid.x * dt_s / (rm + self.alt_m);
+        self.lon_rad += v_mid.y * dt_s / ((rn + self.alt_m) * self.lat_rad.cos());
+        self.alt_m -= v_mid.z * dt_s;
+        f_n
+    }
+}
+
+/// Continuous-time error dynamics F (see the module doc).
+pub fn error_dynamics(nom: &Nominal, f_n: &Vector3<f64>, cfg: &FusionConfig) -> Mn {
+    let c = nom.q_nb.to_rotation_matrix().into_inner();
+    let w_ie = earth::omega_ie_ned(nom.lat_rad);
+    let w_en = earth::omega_en_ned(nom.lat_rad, nom.alt_m, &nom.vel_ned);
+    let mut f = Mn::zeros();
+    f.fixed_view_mut::<3, 3>(POS, VEL).copy_from(&Matrix3::identity());
+    f.fixed_view_mut::<3, 3>(VEL, VEL).copy_from(&(-skew(&(2.0 * w_ie + w_en))));
+    f.fixed_view_mut::<3, 3>(VEL, ATT).copy_from(&(-skew(f_n)));
+    f.fixed_view_mut::<3, 3>(VEL, BA).copy_from(&(-c));
+    f.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&(-skew(&(w_ie + w_en))));
+    f.fixed_view_mut::<3, 3>(ATT, BG).copy_from(&(-c));
+    let ta = -1.0 / cfg.imu.accel_bias_gm_tau_s;
+    let tg = -1.0 / cfg.imu.gyro_bias_gm_tau_s;
+    for i in 0..3 {
+        f[(BA + i, BA + i)] = ta;
+        f[(BG + i, BG + i)] = tg;
+    }
+    f
+}
+
+/// Random-walk densities of the odometer scale (1/sqrt(s)) and of the mounting angles (rad/sqrt(s)).
+const ODO_RW: f64 = 1.0e-5;
+const MNT_RW: f64 = 1.0e-5;
+/// Random walk of the CAN yaw-rate offset, rad/s/sqrt(s).
+const YRB_RW: f64 = 1.0e-5;
+
+/// Discrete process noise over `dt_s` (first order): `Q_d = G Q_c G^T dt`; the white noises are
+/// isotropic, so the rotation by C_nb drops out.
+pub fn process_noise_diag(cfg: &FusionConfig, accel_scale: f64, dt_s: f64) -> Vn {
+    let i = &cfg.imu;
+    let mut q = Vn::zeros();
+    let qa = (i.accel_vrw_mps2_per_sqrt_hz * accel_scale).powi(2) * dt_s;
+    let qg = i.gyro_arw_radps_per_sqrt_hz.powi(2) * dt_s;
+    let qba = 2.0 * i.accel_bias_gm_std_mps2.powi(2) / i.accel_bias_gm_tau_s * dt_s;
+    let qbg = 2.0 * i.gyro_bias_gm_std_radps.powi(2) / i.gyro_bias_gm_tau_s * dt_s;
+    for k in 0..3 {
+        q[VEL + k] = qa;
+        q[ATT + k] = qg;
+        q[BA + k] = qba;
+        q[BG + k] = qbg;
+    }
+    q[ODO] = ODO_RW * ODO_RW * dt_s;
+    q[MNT] = MNT_RW * MNT_RW * dt_s;
+    q[MNT + 1] = MNT_RW * MNT_RW * dt_s;
+    q[YRB] = YRB_RW * YRB_RW * dt_s;
+    q
+}

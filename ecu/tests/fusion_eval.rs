@@ -1,0 +1,239 @@
+//! The fusion filter's outage benchmark driver with per-vehicle configuration and the ablation (cosim's
+//! `eval` runs every estimator with its default configuration only). Ignored by default: it needs the
+//! drives imported by `cosim import` (never into the repo). Run:
+//!
+//! ```text
+//! cosim import --from rtklibexplorer --src ../shared/drives/rtklibexplorer-drive0708 --out /tmp/fusion-rtk
+//! cosim import --from comma2k19 --src ../shared/drives/comma2k19-rav4-seg40 --out /tmp/fusion-comma
+//! FUSION_DRIVES=/tmp/fusion-rtk,/tmp/fusion-comma FUSION_JSON=docs/fusion/benchmark.json \
+//!   FUSION_MD=docs/fusion/benchmark.md cargo test --release -p ecu --test fusion_eval -- --ignored --nocapture
+//! ```
+//! Per-vehicle configuration: `docs/fusion/configs/<drive name>.toml` (an `EstimatorConfig` TOML), when present.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod fusion_drive;
+
+use ecu::fusion::FusionEkf;
+use ecu::fusion::aiding::MeasKind;
+use ecu::{Estimator, EstimatorConfig, EstimatorKind, build};
+use fusion_drive::{Drive, load, median_max, no_outage_metrics, replay, window_metrics, windows};
+use serde_json::{Value, json};
+use std::path::Path;
+
+#[derive(Clone)]
+struct Variant {
+    name: String,
+    kind: EstimatorKind,
+    cfg: EstimatorConfig,
+}
+
+fn make(v: &Variant) -> Box<dyn Estimator> {
+    build(v.kind, &v.cfg).expect("config builds")
+}
+
+fn variants(base: &EstimatorConfig) -> Vec<Variant> {
+    let f = |name: &str, m: &dyn Fn(&mut EstimatorConfig)| {
+        let mut c = *base;
+        m(&mut c);
+        Variant { name: name.into(), kind: EstimatorKind::FusionEkf, cfg: c }
+    };
+    let mut v = vec![
+        f("fusion-ekf", &|_| {}),
+        f("fusion-ekf/no-wheels", &|c| c.fusion.wheels.enabled = false),
+        f("fusion-ekf/no-nhc", &|c| c.fusion.nhc.enabled = false),
+        f("fusion-ekf/no-zupt", &|c| c.fusion.zupt.enabled = false),
+        f("fusion-ekf/no-adaptive-r", &|c| c.fusion.integrity.adaptive_r = false),
+        f("fusion-ekf/no-mounting-est", &|c| c.fusion.mounting.estimate = false),
+        f("fusion-ekf/no-yaw-rate", &|c| c.fusion.yaw_rate.enabled = false),
+    ];
+    for k in [EstimatorKind::Ekf, EstimatorKind::Aekf, EstimatorKind::Ukf, EstimatorKind::DrHold] {
+        v.push(Variant { name: k.as_str().into(), kind: k, cfg: *base });
+    }
+    v
+}
+
+fn stat(v: &[f64]) -> Value {
+    let (m, x) = median_max(v);
+    json!({"median": m, "max": x})
+}
+
+fn run_variant(d: &Drive, v: &Variant) -> Value {
+    let ws = windows(d);
+    let mut full = make(v);
+    let track = replay(full.as_mut(), d, None, None);
+    let no = no_outage_metrics(d, &track);
+    // NIS shares of the fusion filter on the no-outage run
+    let mut nis = json!(null);
+    if v.kind == EstimatorKind::FusionEkf {
+        let mut f = FusionEkf::new(v.cfg.fusion, v.cfg.common);
+        let _ = replay(&mut f, d, None, None);
+        let mut m = serde_json::Map::new();
+        for k in MeasKind::ALL {
+            let s = f.stats().meas[k as usize];
+            if s.tested() > 0 {
+                m.insert(
+                    k.as_str().into(),
+                    json!({"tested": s.tested(), "gated": s.gated, "nis_in_95_share": s.nis_in_95 as f64 / s.tested() as f64, "mean_nis": s.nis_sum / s.tested() as f64}),
+                );
+            }
+        }
+        m.insert("glitch_resets".into(), json!(f.stats().glitch_resets));
+        m.insert("alignments".into(), json!(f.stats().alignments));
+        m.insert("still_steps".into(), json!(f.stats().still_steps));
+        m.insert("odo_scale".into(), json!(f.nominal().odo_scale));
+        m.insert("mount_pitch_deg".into(), json!(f.nominal().mount_pitch_rad.to_degrees()));
+        m.insert("mount_yaw_deg".into(), json!(f.nominal().mount_yaw_rad.to_degrees()));
+        nis = Value::Object(m);
+    }
+    let per: Vec<_> = std::thread::scope(|sc| {
+        let hs: Vec<_> = ws
+            .chunks(ws.len().div_ceil(2).max(1))
+            .map(|chunk| {
+                sc.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|w| {
+                            let mut e = make(v);
+                            let tr = replay(e.as_mut(), d, Some(*w), Some(w.end_ns));
+                            (*w, window_metrics(d, &tr, w))
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        hs.into_iter().flat_map(|h| h.join().unwrap()).collect()
+    });
+    let mut outages = serde_json::Map::new();
+    for l in [30u32, 60, 90] {
+        let m: Vec<_> = per.iter().filter(|(w, _)| w.length_s == l).map(|(_, m)| *m).collect();
+        if m.is_empty() {
+            continue;
+        }
+        let col = |f: fn(&fusion_drive::WindowMetrics) -> f64| m.iter().map(f).collect::<Vec<_>>();
+        outages.insert(
+            l.to_string(),
+            json!({
+                "windows": m.len(),
+                "vel_rmse_speed_kmh": stat(&col(|x| x.speed_rmse_kmh)),
+                "vel_rmse_vector_kmh": stat(&col(|x| x.vel_rmse_kmh)),
+                "max_dv_kmh": stat(&col(|x| x.max_dv_kmh)),
+                "end_error_m": stat(&col(|x| x.end_error_m)),
+                "end_error_pct": stat(&col(|x| x.end_error_pct)),
+                "heading_rmse_deg": stat(&col(|x| x.heading_rmse_deg)),
+            }),
+        );
+    }
+    json!({
+        "drive": d.name, "estimator": v.name,
+        "no_outage": {"pos_rmse_m": no.pos_rmse_m, "distance_m": no.distance_m, "distance_true_m": no.distance_true_m,
+                      "distance_error_pct": no.distance_error_pct, "nees_pos_2dof_in_95_share": no.nees_pos_share_95,
+                      "nees_vel_2dof_in_95_share": no.nees_vel_share_95},
+        "outages": outages, "fusion_stats": nis,
+    })
+}
+
+fn f2(v: &Value) -> String {
+    match v.as_f64() {
+        Some(x) if x.abs() >= 100.0 => format!("{x:.0}"),
+        Some(x) if x.abs() >= 10.0 => format!("{x:.1}"),
+        Some(x) => format!("{x:.2}"),
+        None => "-".into(),
+    }
+}
+
+fn markdown(all: &[Value]) -> String {
+    let mut s = String::new();
+    let mut drive = String::new();
+    for r in all {
+        if r["drive"].as_str() != Some(&drive) {
+            drive = r["drive"].as_str().unwrap_or("").to_string();
+            s += &format!("\n### {drive}\n\nmedian / max over the windows\n\n| estimator | L s | n | speed RMSE km/h | vector vel RMSE km/h | max dV km/h | end error m | end error % | heading RMSE deg |\n|---|---|---|---|---|---|---|---|---|\n");
+        }
+        for (l, o) in r["outages"].as_object().unwrap() {
+            let mm = |k: &str| format!("{} / {}", f2(&o[k]["median"]), f2(&o[k]["max"]));
+            s += &format!(
+                "| {} | {l} | {} | {} | {} | {} | {} | {} | {} |\n",
+                r["estimator"].as_str().unwrap(),
+                o["windows"],
+                mm("vel_rmse_speed_kmh"),
+                mm("vel_rmse_vector_kmh"),
+                mm("max_dv_kmh"),
+                mm("end_error_m"),
+                mm("end_error_pct"),
+                mm("heading_rmse_deg")
+            );
+        }
+    }
+    s += "\n### No outage\n\n| drive | estimator | pos RMSE m | distance m | true m | distance error % | pos NEES in 95 % | vel NEES in 95 % |\n|---|---|---|---|---|---|---|---|\n";
+    for r in all {
+        let n = &r["no_outage"];
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {:.3} | {} | {} |\n",
+            r["drive"].as_str().unwrap(),
+            r["estimator"].as_str().unwrap(),
+            f2(&n["pos_rmse_m"]),
+            f2(&n["distance_m"]),
+            f2(&n["distance_true_m"]),
+            n["distance_error_pct"].as_f64().unwrap_or(f64::NAN),
+            f2(&n["nees_pos_2dof_in_95_share"]),
+            f2(&n["nees_vel_2dof_in_95_share"])
+        );
+    }
+    s += "\n### Fusion filter: measurement NIS (no-outage run)\n\n| drive | estimator | kind | tested | gated | NIS in two-sided 95 % | mean NIS |\n|---|---|---|---|---|---|---|\n";
+    for r in all {
+        if let Some(o) = r["fusion_stats"].as_object() {
+            for (k, v) in o {
+                if v.is_object() {
+                    s += &format!(
+                        "| {} | {} | {k} | {} | {} | {} | {} |\n",
+                        r["drive"].as_str().unwrap(),
+                        r["estimator"].as_str().unwrap(),
+                        v["tested"],
+                        v["gated"],
+                        f2(&v["nis_in_95_share"]),
+                        f2(&v["mean_nis"])
+                    );
+                }
+            }
+        }
+    }
+    s
+}
+
+#[test]
+#[ignore = "needs drives imported by `cosim import` (see the module doc)"]
+fn fusion_outage_benchmark() {
+    let Ok(list) = std::env::var("FUSION_DRIVES") else {
+        eprintln!("SKIPPED: set FUSION_DRIVES=dir1,dir2 (generic CSV drives from `cosim import`)");
+        return;
+    };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let only = std::env::var("FUSION_ONLY").ok();
+    let mut all = Vec::new();
+    for dir in list.split(',').filter(|s| !s.is_empty()) {
+        let d = load(Path::new(dir));
+        let cfg_path = root.join("docs/fusion/configs").join(format!("{}.toml", d.name));
+        let base: EstimatorConfig = match std::fs::read_to_string(&cfg_path) {
+            Ok(t) => toml::from_str(&t).expect("per-vehicle config parses"),
+            Err(_) => EstimatorConfig::default(),
+        };
+        eprintln!("{}: config {}", d.name, if cfg_path.exists() { cfg_path.display().to_string() } else { "default".into() });
+        for v in variants(&base) {
+            if only.as_deref().is_some_and(|o| !o.split(',').any(|x| x == v.name)) {
+                continue;
+            }
+            let r = run_variant(&d, &v);
+            eprintln!("{} {} done", d.name, v.name);
+            all.push(r);
+        }
+    }
+    let md = markdown(&all);
+    println!("{md}");
+    if let Ok(p) = std::env::var("FUSION_JSON") {
+        std::fs::write(p, serde_json::to_string_pretty(&all).unwrap() + "\n").unwrap();
+    }
+    if let Ok(p) = std::env::var("FUSION_MD") {
+        std::fs::write(p, md).unwrap();
+    }
+    assert!(!all.is_empty());
+}
