@@ -1,0 +1,168 @@
+//! Behaviour of the fusion filter on the deterministic synthetic drive (`fusion_synth`): outage accuracy,
+//! odometer scale and CAN yaw-rate offset learning, mounting yaw estimation, ZUPT at the final stop,
+//! glitch detection and reset, the still-IMU anomaly report, modes, and the configuration.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod fusion_synth;
+
+use ecu::fusion::aiding::MeasKind;
+use ecu::fusion::{FusionConfig, FusionEkf};
+use ecu::geodesy::{Geodetic, LocalNed};
+use ecu::{Estimator, EstimatorConfig, ImuSample, Mode, Sample};
+use fusion_synth::{SynthOptions, SynthTruth, generate};
+use nalgebra::Vector3;
+
+struct Run {
+    f: FusionEkf,
+    /// (truth, estimate) at each truth epoch after alignment
+    pairs: Vec<(SynthTruth, ecu::Estimate)>,
+}
+
+fn run(o: &SynthOptions, cfg: FusionConfig) -> Run {
+    let (samples, truth) = generate(o);
+    let mut f = FusionEkf::new(cfg, EstimatorConfig::default().common);
+    let mut k = 0;
+    let mut pairs = Vec::new();
+    for tr in &truth {
+        while k < samples.len() && samples[k].t_ns() <= tr.t_ns {
+            let _ = f.process(&samples[k]);
+            k += 1;
+        }
+        let e = f.estimate();
+        if e.lat_lon_alt.is_some() {
+            pairs.push((*tr, e));
+        }
+    }
+    Run { f, pairs }
+}
+
+fn horiz_err(tr: &SynthTruth, e: &ecu::Estimate) -> (f64, f64) {
+    let ned = LocalNed::new(Geodetic { lat_rad: tr.lat_rad, lon_rad: tr.lon_rad, alt_m: 50.0 });
+    let [la, lo, h] = e.lat_lon_alt.unwrap();
+    let p = ned.geodetic_to_ned(&Geodetic { lat_rad: la, lon_rad: lo, alt_m: h });
+    let dv = Vector3::from(e.vel_ned_mps) - tr.vel_ned;
+    (p.xy().norm(), dv.xy().norm())
+}
+
+fn secs(t_ns: i64) -> f64 {
+    (t_ns - 1_000_000_000) as f64 * 1e-9
+}
+
+#[test]
+fn outage_accuracy_and_self_calibration() {
+    let o = SynthOptions { outage_s: Some((60.0, 90.0)), ..SynthOptions::default() };
+    let r = run(&o, FusionConfig::default());
+    let inside: Vec<_> = r.pairs.iter().filter(|(t, _)| (60.0..=90.0).contains(&secs(t.t_ns))).collect();
+    assert!(inside.len() > 250);
+    let vel_rmse = (inside.iter().map(|(t, e)| horiz_err(t, e).1.powi(2)).sum::<f64>() / inside.len() as f64).sqrt();
+    let (end_t, end_e) = inside.last().unwrap();
+    let (end_pos, _) = horiz_err(end_t, end_e);
+    eprintln!("synthetic 30 s outage: vel RMSE {:.3} km/h, end error {end_pos:.2} m", vel_rmse * 3.6);
+    assert!(vel_rmse * 3.6 < 1.0, "vel RMSE {vel_rmse} m/s");
+    assert!(end_pos < 5.0, "end error {end_pos} m");
+    // modes: dead reckoning inside the outage, aided before and after
+    assert!(matches!(inside[200].1.mode, Mode::DeadReckoning { .. }));
+    assert_eq!(r.pairs.iter().find(|(t, _)| secs(t.t_ns) > 100.0).unwrap().1.mode, Mode::GnssAided);
+    // odometer scale (-0.9 %) and CAN yaw-rate offset (0.004 rad/s) learnt
+    let n = r.f.nominal();
+    eprintln!("odo scale {:.5}, yaw-rate offset {:.5}, gyro bias z {:.2e}", n.odo_scale, n.yaw_rate_offset_radps, n.gyro_bias.z);
+    assert!((n.odo_scale + 0.009).abs() < 0.002, "odo scale {}", n.odo_scale);
+    assert!((n.yaw_rate_offset_radps - 0.004).abs() < 0.0015, "yaw-rate offset {}", n.yaw_rate_offset_radps);
+    // distance within 0.3 %
+    let (t_last, e_last) = r.pairs.last().unwrap();
+    let (t0, e0) = r.pairs.first().unwrap();
+    let true_d = t_last.distance_m - t0.distance_m;
+    let est_d = e_last.distance_m - e0.distance_m;
+    eprintln!("distance {est_d:.2} m vs {true_d:.2} m");
+    assert!(((est_d - true_d) / true_d).abs() < 0.003);
+    // the stop at the end: still detected, ZUPT applied, speed held at zero
+    assert!(r.f.stats().meas[MeasKind::Zupt as usize].accepted > 20);
+    assert!(r.f.stats().meas[MeasKind::Zaru as usize].accepted > 20);
+    assert!(e_last.speed_mps < 0.05, "speed at the stop {}", e_last.speed_mps);
+    assert_eq!(r.f.stats().still_accel_anomalies, 0);
+    assert!(r.f.rejections().total() == 0);
+}
+
+#[test]
+fn nees_within_bounds_on_synthetic_drive() {
+    let r = run(&SynthOptions::default(), FusionConfig::default());
+    let mut inb = 0;
+    for (t, e) in &r.pairs {
+        let (p, _) = horiz_err(t, e);
+        let s = e.std.pos_ned_m.unwrap();
+        let nees = p * p / (0.5 * (s[0] * s[0] + s[1] * s[1]));
+        inb += usize::from(nees <= 5.991);
+    }
+    let share = inb as f64 / r.pairs.len() as f64;
+    eprintln!("horizontal position NEES (2 dof) within 95 %: {share:.3}");
+    assert!(share > 0.8, "share {share}");
+    for k in [MeasKind::GnssPos, MeasKind::GnssVel, MeasKind::Wheel, MeasKind::Nhc] {
+        let s = r.f.stats().meas[k as usize];
+        let mean = s.nis_sum / s.tested() as f64;
+        eprintln!("{}: tested {} gated {} mean NIS {mean:.2} in-95 {:.3}", k.as_str(), s.tested(), s.gated, s.nis_in_95 as f64 / s.tested() as f64);
+        assert!(s.tested() > 50 && (s.gated as f64) < 0.02 * s.tested() as f64);
+    }
+}
+
+#[test]
+fn mounting_yaw_is_estimated() {
+    let mis = 2.0_f64.to_radians();
+    let o = SynthOptions { imu_yaw_misalignment_rad: mis, ..SynthOptions::default() };
+    let r = run(&o, FusionConfig::default());
+    let est = r.f.nominal().mount_yaw_rad;
+    eprintln!("mount yaw estimate {:.3} deg (the IMU is yawed by {:.1} deg)", est.to_degrees(), mis.to_degrees());
+    assert!((est + mis).abs() < 0.6_f64.to_radians(), "mount yaw {est}");
+    // the vehicle heading output is the vehicle's, not the IMU's
+    let (t, e) = r.pairs.iter().find(|(t, _)| secs(t.t_ns) > 110.0).unwrap();
+    assert!(ecu::estimate::wrap_pi(e.heading_rad - t.heading_rad).abs() < 1.0_f64.to_radians());
+}
+
+#[test]
+fn gnss_glitch_is_gated_then_reset() {
+    let o = SynthOptions { glitch: Some((100.0, 112.0, 40.0)), ..SynthOptions::default() };
+    let r = run(&o, FusionConfig::default());
+    let st = r.f.stats();
+    assert!(st.meas[MeasKind::GnssPos as usize].gated >= 5, "gated {}", st.meas[MeasKind::GnssPos as usize].gated);
+    assert!(st.glitch_resets >= 1);
+    assert!(r.pairs.iter().any(|(_, e)| e.mode == Mode::Degraded));
+    // long after the glitch the position is back within a few metres
+    let (t, e) = r.pairs.iter().find(|(t, _)| secs(t.t_ns) > 130.0).unwrap();
+    let (p, _) = horiz_err(t, e);
+    assert!(p < 3.0, "position error after the glitch {p} m");
+}
+
+#[test]
+fn still_imu_far_from_gravity_is_reported() {
+    let mut f = FusionEkf::new(FusionConfig::default(), EstimatorConfig::default().common);
+    for k in 0..600i64 {
+        let s = Sample::Imu(ImuSample { t_ns: k * 10_000_000, accel_frd_mps2: [0.0, 0.0, -6.0], gyro_frd_radps: [0.0; 3] });
+        f.process(&s).unwrap();
+    }
+    assert!(f.is_still());
+    assert_eq!(f.stats().still_accel_anomalies, 1);
+    assert_eq!(f.estimate().mode, Mode::Aligning);
+}
+
+#[test]
+fn config_toml_units_and_validation() {
+    let text = r#"
+[fusion.imu]
+accel_vrw_mps2_per_sqrt_hz = 0.01
+[fusion.gnss]
+lever_arm_m = [0.5, 0.0, -1.2]
+[fusion.wheels]
+mean = "rear"
+"#;
+    let cfg: EstimatorConfig = toml::from_str(text).unwrap();
+    assert_eq!(cfg.fusion.gnss.lever_arm_m, [0.5, 0.0, -1.2]);
+    assert_eq!(cfg.fusion.wheels.mean, ecu::fusion::config::WheelMean::Rear);
+    cfg.validate().unwrap();
+    assert!(toml::from_str::<EstimatorConfig>("[fusion.imu]\naccel_noise = 1.0\n").is_err(), "unknown key refused");
+    let mut bad = cfg;
+    bad.fusion.integrity.gate_probability = 1.5;
+    assert!(bad.validate().is_err());
+    let mut bad = cfg;
+    bad.fusion.imu.gyro_arw_radps_per_sqrt_hz = -1.0;
+    assert!(ecu::build(ecu::EstimatorKind::FusionEkf, &{ bad }).is_err());
+    assert_eq!("fusion-ekf".parse::<ecu::EstimatorKind>().unwrap(), ecu::EstimatorKind::FusionEkf);
+}
