@@ -129,7 +129,7 @@ impl FusionEkf {
                 st.nis_in_95 += 1;
             }
         }
-        if nis > earth::chi2_quantile(M, self.cfg.integrity.gate_probability) {
+        if nis > self.gates[M.min(3) - 1] {
             st.gated += 1;
             return false;
         }

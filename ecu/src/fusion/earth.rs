@@ -36,25 +36,45 @@ pub fn omega_en_ned(lat_rad: f64, alt_m: f64, vel_ned: &Vector3<f64>) -> Vector3
     Vector3::new(vel_ned.y / (rn + alt_m), -vel_ned.x / (rm + alt_m), -vel_ned.y * lat_rad.tan() / (rn + alt_m))
 }
 
-/// Standard normal quantile for p in (0.5, 1) (Abramowitz & Stegun 26.2.23, |error| < 4.5e-4).
-fn normal_quantile(p: f64) -> f64 {
-    let t = (-2.0 * (1.0 - p).ln()).sqrt();
-    t - (2.515_517 + 0.802_853 * t + 0.010_328 * t * t) / (1.0 + 1.432_788 * t + 0.189_269 * t * t + 0.001_308 * t * t * t)
+/// Complementary error function (Numerical Recipes `erfcc`, relative error < 1.2e-7).
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let poly = -z * z - 1.265_512_23
+        + t * (1.000_023_68
+            + t * (0.374_091_96
+                + t * (0.096_784_18
+                    + t * (-0.186_288_06 + t * (0.278_868_07 + t * (-1.135_203_98 + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+    let r = t * poly.exp();
+    if x >= 0.0 { r } else { 2.0 - r }
 }
 
-/// Chi-square quantile with `dof` degrees of freedom at probability p: exact for 1 (z_{(1+p)/2}^2 up to
-/// the normal-quantile approximation) and 2 (-2 ln(1 - p)), Wilson-Hilferty above.
-pub fn chi2_quantile(dof: usize, p: f64) -> f64 {
-    match dof {
-        0 => 0.0,
-        1 => normal_quantile(0.5 + 0.5 * p).powi(2),
-        2 => -2.0 * (1.0 - p).ln(),
-        k => {
-            let k = k as f64;
-            let z = normal_quantile(p);
-            k * (1.0 - 2.0 / (9.0 * k) + z * (2.0 / (9.0 * k)).sqrt()).powi(3)
-        }
+/// Chi-square CDF for 1, 2 and 3 degrees of freedom (closed forms).
+pub fn chi2_cdf(dof: usize, x: f64) -> f64 {
+    if x <= 0.0 {
+        return 0.0;
     }
+    let erf = 1.0 - erfc((0.5 * x).sqrt());
+    match dof {
+        1 => erf,
+        2 => 1.0 - (-0.5 * x).exp(),
+        _ => erf - (2.0 * x / core::f64::consts::PI).sqrt() * (-0.5 * x).exp(),
+    }
+}
+
+/// Chi-square quantile for 1 to 3 degrees of freedom at probability p, by bisection on [`chi2_cdf`]
+/// (more degrees of freedom are not used by the filter and are clamped to 3).
+pub fn chi2_quantile(dof: usize, p: f64) -> f64 {
+    if dof == 0 {
+        return 0.0;
+    }
+    let k = dof.min(3);
+    let (mut lo, mut hi) = (0.0_f64, 400.0_f64);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if chi2_cdf(k, mid) < p { lo = mid } else { hi = mid }
+    }
+    0.5 * (lo + hi)
 }
 
 #[cfg(test)]
@@ -67,7 +87,7 @@ mod tests {
         let cases = [(1, 0.95, 3.841), (2, 0.95, 5.991), (3, 0.95, 7.815), (1, 0.999, 10.828), (3, 0.9999, 21.108)];
         for (k, p, want) in cases {
             let got = chi2_quantile(k, p);
-            assert!((got - want).abs() / want < 0.01, "chi2({k}, {p}) = {got}, want {want}");
+            assert!((got - want).abs() / want < 1e-3, "chi2({k}, {p}) = {got}, want {want}");
         }
     }
 

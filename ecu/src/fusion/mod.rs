@@ -109,6 +109,8 @@ pub struct FusionEkf {
     distance_std_m: f64,
     adapt: [f64; MeasKind::COUNT],
     accel_q_scale: f64,
+    /// Chi-square gates for 1, 2, 3 degrees of freedom at `integrity.gate_probability`.
+    gates: [f64; 3],
     stats: FusionStats,
 }
 
@@ -165,6 +167,7 @@ impl FusionEkf {
             distance_std_m: 0.0,
             adapt: [1.0; MeasKind::COUNT],
             accel_q_scale: 1.0,
+            gates: [1, 2, 3].map(|m| earth::chi2_quantile(m, cfg.integrity.gate_probability)),
             stats: FusionStats::default(),
         }
     }
