@@ -127,7 +127,8 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
         "drive": d.name, "estimator": v.name,
         "no_outage": {"pos_rmse_m": no.pos_rmse_m, "distance_m": no.distance_m, "distance_true_m": no.distance_true_m,
                       "distance_error_pct": no.distance_error_pct, "nees_pos_2dof_in_95_share": no.nees_pos_share_95,
-                      "nees_vel_2dof_in_95_share": no.nees_vel_share_95},
+                      "nees_vel_2dof_in_95_share": no.nees_vel_share_95,
+                      "mean_speed_error_pct": no.mean_speed_error_pct},
         "outages": outages, "fusion_stats": nis,
     })
 }

@@ -200,12 +200,19 @@ impl FusionEkf {
             hv[(1, VEL + 1)] = 1.0;
             let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(0.02);
             let accepted = self.update(MeasKind::GnssVel, yv, hv, SVector::<f64, 2>::repeat(s * s));
+            // a filter that keeps refusing the GNSS velocity has diverged (or the receiver glitches)
+            if accepted {
+                self.gnss_vel_gated_run = 0;
+            } else {
+                self.gnss_vel_gated_run += 1;
+            }
             if self.cfg.integrity.adaptive_q && accepted {
                 let k = MeasKind::GnssVel as usize;
                 self.accel_q_scale = self.adapt[k].sqrt().clamp(1.0, 5.0);
             }
         }
-        if self.gnss_gated_run >= self.cfg.gnss.glitch_reset_count {
+        let n = self.cfg.gnss.glitch_reset_count;
+        if self.gnss_gated_run >= n || self.gnss_vel_gated_run >= 2 * n {
             self.glitch_reset(g, vel);
         }
     }
@@ -242,6 +249,7 @@ impl FusionEkf {
         }
         self.p[(POS + 2, POS + 2)] *= self.cfg.gnss.vertical_factor.powi(2);
         self.gnss_gated_run = 0;
+        self.gnss_vel_gated_run = 0;
         self.stats.glitch_resets += 1;
         self.last_gnss_update_ns = Some(g.t_ns);
         self.degraded_until_ns = g.t_ns + (self.cfg.integrity.degraded_hold_s * 1e9) as i64;

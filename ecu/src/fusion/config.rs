@@ -89,7 +89,8 @@ pub struct GnssConfig {
     pub vel_std_mps: f64,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
-    /// This many consecutive gated GNSS positions = glitch or divergence: reset to GNSS.
+    /// This many consecutive gated GNSS positions (or twice as many velocities) = glitch or divergence:
+    /// reset to GNSS.
     pub glitch_reset_count: u32,
 }
 

@@ -88,6 +88,7 @@ pub struct FusionEkf {
     last_gnss_update_ns: Option<i64>,
     degraded_until_ns: i64,
     gnss_gated_run: u32,
+    gnss_vel_gated_run: u32,
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
@@ -147,6 +148,7 @@ impl FusionEkf {
             last_gnss_update_ns: None,
             degraded_until_ns: i64::MIN,
             gnss_gated_run: 0,
+            gnss_vel_gated_run: 0,
             acc_mean: Vector3::zeros(),
             acc_var: Vector3::zeros(),
             gyr_mean: Vector3::zeros(),

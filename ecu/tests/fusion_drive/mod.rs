@@ -305,6 +305,8 @@ pub struct NoOutage {
     pub distance_error_pct: f64,
     pub nees_pos_share_95: f64,
     pub nees_vel_share_95: f64,
+    /// 100 (sum |v_est,h| / sum |v_true,h| - 1) over the truth epochs, %.
+    pub mean_speed_error_pct: f64,
 }
 
 pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
@@ -313,6 +315,7 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
     let mut last: Option<Vector3<f64>> = None;
     let mut d_first = None;
     let mut d_last = 0.0;
+    let (mut sum_se, mut sum_st) = (0.0, 0.0);
     for (i, e) in track.iter().enumerate() {
         let pt = frame.geodetic_to_ned(&d.truth[i].geo);
         if let Some(lp) = last {
@@ -326,6 +329,8 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
         d_first.get_or_insert(e.distance_m);
         d_last = e.distance_m;
         let dp = pe - pt;
+        sum_se += ve.xy().norm();
+        sum_st += truth_vel(d, i, &frame).xy().norm();
         s2 += dp.xy().norm_squared();
         n += 1;
         if let (Some(sp), Some(sv)) = (e.std.pos_ned_m, e.std.vel_ned_mps) {
@@ -346,6 +351,7 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
         distance_error_pct: 100.0 * (dist - dist_t) / dist_t,
         nees_pos_share_95: inp as f64 / nn.max(1) as f64,
         nees_vel_share_95: inv as f64 / nn.max(1) as f64,
+        mean_speed_error_pct: 100.0 * (sum_se / sum_st - 1.0),
     }
 }
 
