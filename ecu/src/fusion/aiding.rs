@@ -124,11 +124,10 @@ impl FusionEkf {
             return false;
         }
         st.nis_sum += nis;
-        if let Some(&(lo, hi)) = CHI2_95.get(M - 1) {
-            if nis >= lo && nis <= hi {
+        if let Some(&(lo, hi)) = CHI2_95.get(M - 1)
+            && nis >= lo && nis <= hi {
                 st.nis_in_95 += 1;
             }
-        }
         if nis > self.gates[M.min(3) - 1] {
             st.gated += 1;
             return false;
@@ -304,13 +303,11 @@ impl FusionEkf {
             self.nhc_last_ns = t_ns;
             self.nhc();
         }
-        if self.cfg.yaw_rate.enabled {
-            if let Some(z) = self.yaw_acc.take(t_ns, self.cfg.yaw_rate.update_period_s) {
-                if let Some(gz) = self.gyro_z_acc.take(t_ns, 0.0) {
+        if self.cfg.yaw_rate.enabled
+            && let Some(z) = self.yaw_acc.take(t_ns, self.cfg.yaw_rate.update_period_s)
+                && let Some(gz) = self.gyro_z_acc.take(t_ns, 0.0) {
                     self.yaw_rate_update(z, gz);
                 }
-            }
-        }
     }
 
     fn nhc(&mut self) {

@@ -337,18 +337,16 @@ impl FusionEkf {
     }
 
     fn try_align(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
-        if let Some(v) = vel {
-            if v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+        if let Some(v) = vel
+            && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
                 let course = v.y.atan2(v.x);
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
             }
-        }
-        if self.still {
-            if let Some(h) = self.mag_heading_pending {
+        if self.still
+            && let Some(h) = self.mag_heading_pending {
                 self.align(g, Vector3::zeros(), h, deg(self.cfg.mag.heading_std_deg));
             }
-        }
     }
 
     fn maybe_realign(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {

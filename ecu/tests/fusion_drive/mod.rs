@@ -43,7 +43,8 @@ fn s_to_ns(s: &str) -> Option<i64> {
     Some(if whole < 0 || a.starts_with('-') { whole * 1_000_000_000 - f } else { whole * 1_000_000_000 + f })
 }
 
-type Rows = Vec<(i64, HashMap<String, Option<f64>>)>;
+type Row = HashMap<String, Option<f64>>;
+type Rows = Vec<(i64, Row)>;
 
 fn read_csv(path: &Path) -> Option<Rows> {
     let text = std::fs::read_to_string(path).ok()?;
@@ -93,7 +94,7 @@ pub fn load(dir: &Path) -> Drive {
         stream.push(Sample::Imu(ImuSample { t_ns: t + off_ns, accel_frd_mps2: [a.x, a.y, a.z], gyro_frd_radps: [g.x, g.y, g.z] }));
     }
     // GNSS: nearest epoch to each whole second
-    let mut sel: Vec<(i64, (i64, HashMap<String, Option<f64>>))> = Vec::new();
+    let mut sel: Vec<(i64, (i64, Row))> = Vec::new();
     for (t, r) in read_csv(&dir.join("gnss.csv")).unwrap() {
         let sec = (t as f64 * 1e-9).round() as i64;
         let d = (t - sec * 1_000_000_000).abs();
@@ -318,11 +319,10 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
     let (mut sum_se, mut sum_st) = (0.0, 0.0);
     for (i, e) in track.iter().enumerate() {
         let pt = frame.geodetic_to_ned(&d.truth[i].geo);
-        if let Some(lp) = last {
-            if d_first.is_some() {
+        if let Some(lp) = last
+            && d_first.is_some() {
                 dist_t += (pt - lp).xy().norm();
             }
-        }
         last = Some(pt);
         let Some(e) = e else { continue };
         let (pe, ve) = est_pos_vel(e, d.truth[i].t_ns, &frame);

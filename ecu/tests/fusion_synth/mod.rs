@@ -112,11 +112,10 @@ pub fn generate(o: &SynthOptions) -> (Vec<Sample>, Vec<SynthTruth>) {
             if !in_outage {
                 let mut dn = 0.5 * rng.normal();
                 let de = 0.5 * rng.normal();
-                if let Some((a, b, jump)) = o.glitch {
-                    if t >= a && t < b {
+                if let Some((a, b, jump)) = o.glitch
+                    && t >= a && t < b {
                         dn += jump;
                     }
-                }
                 let vn = v + Vector3::new(0.05 * rng.normal(), 0.05 * rng.normal(), 0.0);
                 out.push(Sample::Gnss(GnssSample {
                     t_ns: t_ns + 3_000_000,
