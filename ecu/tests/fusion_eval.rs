@@ -62,6 +62,16 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
     let mut full = make(v);
     let track = replay(full.as_mut(), d, None, None);
     let no = no_outage_metrics(d, &track);
+    // optional diagnostic trace of the no-outage run: t_s, estimated and true horizontal speed, m/s
+    if let (Ok(p), true) = (std::env::var("FUSION_TRACE"), v.name == "fusion-ekf") {
+        let mut t = String::from("t_s,speed_est_mps,speed_true_mps\n");
+        for (tr, e) in d.truth.iter().zip(&track) {
+            if let (Some(e), Some(vt)) = (e, tr.vel_ned) {
+                t += &format!("{:.3},{:.4},{:.4}\n", tr.t_ns as f64 * 1e-9, e.speed_mps, vt.xy().norm());
+            }
+        }
+        std::fs::write(format!("{p}-{}.csv", d.name), t).unwrap();
+    }
     // NIS shares of the fusion filter on the no-outage run
     let mut nis = json!(null);
     if v.kind == EstimatorKind::FusionEkf {
