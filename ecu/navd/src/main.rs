@@ -73,7 +73,12 @@ fn main() -> Result<()> {
     match Cli::parse().cmd {
         Cmd::Run { config, log_json } => {
             let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
-            let b = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr);
+            use std::io::IsTerminal;
+            // Colours only on a terminal: journald and log files get plain text.
+            let b = tracing_subscriber::fmt()
+                .with_env_filter(filter)
+                .with_writer(std::io::stderr)
+                .with_ansi(std::io::stderr().is_terminal());
             if log_json { b.json().init() } else { b.init() }
             let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
             rt.block_on(live::run(&config))

@@ -93,6 +93,20 @@ async fn socketcan_sends_what_candump_records() {
     assert_eq!(recorded, frames, "candump recorded:\n{text}");
 }
 
+/// Waits until navd's log says it is running (its sockets are open), at most 60 s: a slow start (an
+/// emulated guest, a loaded host) must not make it miss the first frames.
+fn wait_running(stderr_file: &std::path::Path) {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs(60) {
+        if std::fs::read_to_string(stderr_file).is_ok_and(|l| l.contains("navd running")) {
+            std::thread::sleep(Duration::from_millis(200));
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("navd did not start within 60 s: {}", std::fs::read_to_string(stderr_file).unwrap_or_default());
+}
+
 fn sh(cmd: &str) -> std::process::Child {
     Command::new("sh").args(["-c", cmd]).spawn().expect("sh")
 }
@@ -131,7 +145,7 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
         .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    wait_running(&dir.join("navd.stderr"));
     let status = Command::new("canplayer").arg("-I").arg(repo().join("dbc/data/demo_drive.log")).arg("vcan0=can1").status().unwrap();
     assert!(status.success());
     std::thread::sleep(Duration::from_millis(500));
@@ -199,7 +213,7 @@ fn link_down_and_up_is_reported_and_survived() {
         .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    wait_running(&dir.join("navd.stderr"));
 
     // A sensor module: the demo drive's frames at their own pace, on and on; send errors while the link is
     // down are expected and ignored.
@@ -236,8 +250,9 @@ fn link_down_and_up_is_reported_and_survived() {
     let t_down = now();
     assert!(Command::new("ip").args(["link", "set", "vcan0", "down"]).status().unwrap().success());
     std::thread::sleep(Duration::from_secs(2));
-    let t_up = now();
     assert!(Command::new("ip").args(["link", "set", "vcan0", "up"]).status().unwrap().success());
+    // The interface is back once `ip` has returned (spawning `ip` itself is slow in an emulated guest).
+    let t_up = now();
     std::thread::sleep(Duration::from_secs(3));
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let send_errors = sender.join().unwrap();
@@ -263,11 +278,12 @@ fn link_down_and_up_is_reported_and_survived() {
         .collect();
     let ok_before = states.iter().filter(|(t, h)| *t < t_down && *h == 0.0).count();
     let stopped_during = states.iter().filter(|(t, h)| *t > t_down && *t < t_up && *h == 2.0).count();
+    let first_after_up = states.iter().find(|(t, _)| *t > t_up).map(|(t, _)| t - t_up);
     let back = states.iter().find(|(t, h)| *t > t_up && *h == 0.0).map(|(t, _)| t - t_up);
     assert!(ok_before > 5, "healthy before: {ok_before} ({states:?})");
     assert!(stopped_during >= 5, "status kept coming and said STOPPED while down: {stopped_during}");
     let back = back.expect("IMU healthy again after the link came back");
-    assert!(back < 1_000_000_000, "healthy again {:.3} s after up", back as f64 * 1e-9);
+    assert!(back < 1_000_000_000, "healthy again {:.3} s after up (first status frame after up at {first_after_up:?} ns)", back as f64 * 1e-9);
     assert!(log.contains("input transport error"), "the loss is logged: {log}");
     assert!(log.contains("input health changed") && log.contains("Stopped"), "{log}");
     eprintln!(
@@ -276,4 +292,60 @@ fn link_down_and_up_is_reported_and_survived() {
         (t_up - t_down) as f64 * 1e-9,
         back as f64 * 1e-9
     );
+}
+
+/// cangen at full rate for 10 s (random ids, lengths and data) plus malformed cansend frames (remote
+/// frames, 29-bit ids, CAN FD, lengths that do not fit the DBC): navd keeps running, counts them, stops
+/// cleanly, and its output keeps passing its CRC.
+#[test]
+#[ignore = "needs vcan: run tests/vcan/suite.sh"]
+fn cangen_flood_and_malformed_frames_are_survived_and_counted() {
+    let dir = std::env::temp_dir().join(format!("navd-vcan-flood-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
+    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
+    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
+    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
+    let cfg = format!(
+        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
+         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
+         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
+    );
+    std::fs::write(dir.join("live.toml"), cfg).unwrap();
+    let out_log = dir.join("out.log");
+    let mut dump_out = sh(&format!("exec candump -L vcan1 > {}", out_log.display()));
+    let mut navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(dir.join("live.toml"))
+        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    wait_running(&dir.join("navd.stderr"));
+    let mut player = Command::new("canplayer").arg("-I").arg(repo().join("dbc/data/demo_drive.log")).arg("vcan0=can1").spawn().unwrap();
+    let flood = Command::new("timeout").args(["10", "cangen", "vcan0", "-g", "0", "-I", "r", "-L", "r", "-D", "r", "-i"]).status().unwrap();
+    for f in ["110#01", "111#R", "12345678#DEADBEEF", "120##1000102030405060708090A0B0C0D0E0F", "7FF#", "121#FFFFFFFFFFFFFFFF"] {
+        let _ = Command::new("cansend").args(["vcan0", f]).status();
+    }
+    let _ = player.wait();
+    assert!(navd.try_wait().unwrap().is_none(), "navd died during the flood");
+    Command::new("kill").args(["-TERM", &navd.id().to_string()]).status().unwrap();
+    let st = navd.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill").args(["-INT", &dump_out.id().to_string()]).status().unwrap();
+    dump_out.wait().unwrap();
+    let log = std::fs::read_to_string(dir.join("navd.stderr")).unwrap();
+    assert!(st.success(), "navd exited with {st}: {log}");
+    // timeout(1) ends cangen with status 124 after 10 s: it ran the whole time.
+    assert_eq!(flood.code(), Some(124), "cangen did not run for 10 s");
+    let stopped = log.lines().find(|l| l.contains("navd stopped")).expect("final counters logged");
+    let field = |name: &str| -> u64 {
+        let at = stopped.find(&format!("{name}=")).unwrap_or_else(|| panic!("{name} in {stopped}")) + name.len() + 1;
+        stopped[at..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+    };
+    let (frames, unknown) = (field("frames"), field("unknown_id"));
+    assert!(frames > 10_000 && unknown > 5_000, "{stopped}");
+    let out = frames_of(&out_log);
+    assert!(out.len() > 50, "output went on: {} frames", out.len());
+    assert!(out.iter().all(|(_, f)| navd::output::check_crc(f)));
+    eprintln!("vcan ({}): flood: {frames} frames in, {unknown} unknown ids, {} output frames, all CRCs good", std::env::var("VCAN_KERNEL").unwrap_or_default(), out.len());
 }
