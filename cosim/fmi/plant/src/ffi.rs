@@ -58,10 +58,12 @@ struct Instance {
 impl Instance {
     fn log(&self, status: Fmi2Status, msg: &str) {
         if let Some(f) = self.logger {
-            let m = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+            // The message is the format string itself with '%' escaped, so no variadic argument is needed
+            // (importers that cannot format printf strings still read the whole text).
+            let m = CString::new(msg.replace('\0', " ").replace('%', "%%")).unwrap_or_default();
             let cat = c"logStatusError";
-            // SAFETY: the logger is the importer's callback; "%s" with one C string matches printf rules.
-            unsafe { f(self.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
+            // SAFETY: the logger is the importer's callback; the format has no conversion left.
+            unsafe { f(self.env, self.name.as_ptr(), status, cat.as_ptr(), m.as_ptr()) };
         }
     }
     fn fail(&mut self, status: Fmi2Status, msg: &str) -> Fmi2Status {

@@ -1,0 +1,131 @@
+//! A minimal reader of FMI 2.0 `modelDescription.xml`: fmiVersion, guid, the co-simulation
+//! modelIdentifier and the scalar variables (name, value reference, causality, base type). Attribute
+//! values are unescaped for the five XML entities; comments and processing instructions are skipped.
+
+/// Base type of a scalar variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+/// One `<ScalarVariable>`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarVariable {
+    pub name: String,
+    pub vr: u32,
+    pub causality: String,
+    pub base: BaseType,
+}
+
+/// The parts of modelDescription.xml the importer needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelDescription {
+    pub fmi_version: String,
+    pub guid: String,
+    pub cs_model_identifier: Option<String>,
+    pub variables: Vec<ScalarVariable>,
+}
+
+fn unescape(s: &str) -> String {
+    s.replace("&lt;", "<").replace("&gt;", ">").replace("&quot;", "\"").replace("&apos;", "'").replace("&amp;", "&")
+}
+
+/// Attributes of the start tag beginning at `tag` (text after '<' up to the matching '>').
+fn attr(tag: &str, name: &str) -> Option<String> {
+    let mut rest = tag;
+    while let Some(i) = rest.find(name) {
+        let before_ok = i == 0 || rest[..i].ends_with(|c: char| c.is_whitespace());
+        let after = rest[i + name.len()..].trim_start();
+        if before_ok && let Some(a) = after.strip_prefix('=') {
+            let a = a.trim_start();
+            let q = a.chars().next()?;
+            if q == '"' || q == '\'' {
+                let end = a[1..].find(q)?;
+                return Some(unescape(&a[1..1 + end]));
+            }
+        }
+        rest = &rest[i + name.len()..];
+    }
+    None
+}
+
+/// Start tags in document order: (element name, the tag text).
+fn tags(xml: &str) -> Vec<(&str, &str)> {
+    let mut out = Vec::new();
+    let mut rest = xml;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        if let Some(r) = rest.strip_prefix("!--") {
+            rest = r.find("-->").map_or("", |j| &r[j + 3..]);
+            continue;
+        }
+        let Some(end) = rest.find('>') else { break };
+        let tag = &rest[..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') || tag.starts_with('/') || tag.starts_with('!') {
+            continue;
+        }
+        let name_end = tag.find(|c: char| c.is_whitespace() || c == '/').unwrap_or(tag.len());
+        out.push((&tag[..name_end], tag));
+    }
+    out
+}
+
+/// Parses the text; Err(reason) on a missing required element or attribute.
+pub fn parse(xml: &str) -> Result<ModelDescription, String> {
+    let t = tags(xml);
+    let root = t.iter().find(|(n, _)| *n == "fmiModelDescription").ok_or("no <fmiModelDescription> element")?;
+    let fmi_version = attr(root.1, "fmiVersion").ok_or("fmiModelDescription has no fmiVersion")?;
+    let guid = attr(root.1, "guid").ok_or("fmiModelDescription has no guid")?;
+    let cs_model_identifier = t.iter().find(|(n, _)| *n == "CoSimulation").and_then(|(_, tag)| attr(tag, "modelIdentifier"));
+    let mut variables = Vec::new();
+    for (k, (n, tag)) in t.iter().enumerate() {
+        if *n != "ScalarVariable" {
+            continue;
+        }
+        let name = attr(tag, "name").ok_or("a ScalarVariable has no name")?;
+        let vr = attr(tag, "valueReference")
+            .and_then(|v| v.parse::<u32>().ok())
+            .ok_or_else(|| format!("ScalarVariable `{name}` has no valid valueReference"))?;
+        let causality = attr(tag, "causality").unwrap_or_else(|| "local".into());
+        let base = match t.get(k + 1).map(|(n, _)| *n) {
+            Some("Real") => BaseType::Real,
+            Some("Integer") => BaseType::Integer,
+            Some("Boolean") => BaseType::Boolean,
+            Some("String") => BaseType::String,
+            Some("Enumeration") => BaseType::Enumeration,
+            _ => return Err(format!("ScalarVariable `{name}` has no type element")),
+        };
+        variables.push(ScalarVariable { name, vr, causality, base });
+    }
+    Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn parses_variables_and_skips_comments() {
+        let x = r#"<?xml version="1.0"?><!-- <ScalarVariable name="no"> -->
+<fmiModelDescription fmiVersion="2.0" modelName="m" guid="{g}">
+<CoSimulation modelIdentifier="id"/>
+<ModelVariables>
+ <ScalarVariable name="a&amp;b" valueReference="3" causality="output"><Real/></ScalarVariable>
+ <ScalarVariable name="k" valueReference="0" causality="parameter"><Integer start="1"/></ScalarVariable>
+</ModelVariables></fmiModelDescription>"#;
+        let m = parse(x).unwrap();
+        assert_eq!(m.guid, "{g}");
+        assert_eq!(m.cs_model_identifier.as_deref(), Some("id"));
+        assert_eq!(m.variables.len(), 2);
+        assert_eq!(m.variables[0].name, "a&b");
+        assert_eq!(m.variables[0].vr, 3);
+        assert_eq!(m.variables[1].base, BaseType::Integer);
+        assert!(parse("<foo/>").is_err());
+    }
+}

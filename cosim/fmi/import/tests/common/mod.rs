@@ -1,0 +1,29 @@
+//! Builds the project's plant FMU into a temporary folder for the tests (from the fmi-plant cdylib that
+//! cargo builds with the dev-dependency, and its generated modelDescription.xml).
+#![allow(clippy::unwrap_used, clippy::expect_used, dead_code)]
+
+use std::path::{Path, PathBuf};
+
+pub fn plant_so() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    for dir in [deps, deps.parent().unwrap()] {
+        let p = dir.join("libfmi_plant.so");
+        if p.exists() {
+            return p;
+        }
+    }
+    panic!("libfmi_plant.so not found near {}", exe.display());
+}
+
+pub fn build_plant_fmu(dir: &Path) -> PathBuf {
+    let fmu = dir.join("navecu_plant.fmu");
+    fmi_plant::package::pack_fmu(&fmu, fmi_plant::vars::MODEL_IDENTIFIER, &fmi_plant::xml::model_description(), &plant_so())
+        .unwrap();
+    fmu
+}
+
+pub fn config() -> fmi_import::master::MasterConfig {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("config/plant_200s.toml");
+    fmi_import::master::MasterConfig::from_file(&p).unwrap()
+}

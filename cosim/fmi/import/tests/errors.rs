@@ -1,0 +1,112 @@
+//! Every import failure is a clear error naming the file and, where relevant, the variable.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+mod common;
+
+use fmi_import::{FmiError, Fmu};
+use fmi_import::master::run_plant;
+use std::io::Write;
+
+fn zip_with(path: &std::path::Path, entries: &[(&str, &[u8])]) {
+    let mut z = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for (name, data) in entries {
+        z.start_file(*name, zip::write::SimpleFileOptions::default()).unwrap();
+        z.write_all(data).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+#[test]
+fn missing_fmu() {
+    let e = Fmu::load(std::path::Path::new("/nonexistent/plant.fmu")).unwrap_err();
+    assert!(matches!(e, FmiError::MissingFile { .. }));
+    assert!(e.to_string().contains("/nonexistent/plant.fmu"), "{e}");
+}
+
+#[test]
+fn corrupt_fmu() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("garbage.fmu");
+    std::fs::write(&p, b"this is not a zip").unwrap();
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(matches!(e, FmiError::Corrupt { .. }), "{e}");
+    assert!(e.to_string().contains("garbage.fmu") && e.to_string().contains("not a zip"), "{e}");
+
+    let p = dir.path().join("noxml.fmu");
+    zip_with(&p, &[("readme.txt", b"x")]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(e.to_string().contains("noxml.fmu") && e.to_string().contains("modelDescription.xml"), "{e}");
+
+    let p = dir.path().join("badxml.fmu");
+    zip_with(&p, &[("modelDescription.xml", b"<fmiModelDescription fmiVersion=\"2.0\">")]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(e.to_string().contains("badxml.fmu") && e.to_string().contains("guid"), "{e}");
+}
+
+#[test]
+fn absent_platform_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("nobin.fmu");
+    let xml = fmi_plant::xml::model_description();
+    zip_with(&p, &[("modelDescription.xml", xml.as_bytes()), ("binaries/win64/navecu_plant.dll", b"MZ")]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(matches!(e, FmiError::MissingBinary { .. }), "{e}");
+    let s = e.to_string();
+    assert!(s.contains("nobin.fmu") && s.contains("binaries/linux64/navecu_plant.so"), "{s}");
+
+    // a platform binary that is not a loadable library
+    let p = dir.path().join("badbin.fmu");
+    zip_with(&p, &[("modelDescription.xml", xml.as_bytes()), ("binaries/linux64/navecu_plant.so", b"nope")]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(matches!(e, FmiError::Library { .. }), "{e}");
+    assert!(e.to_string().contains("badbin.fmu"), "{e}");
+}
+
+#[test]
+fn missing_variable() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = Fmu::load(&common::build_plant_fmu(dir.path())).unwrap();
+    let mut cfg = common::config();
+    cfg.map.yaw_rate_radps = "yaw_rate_typo".into();
+    let e = run_plant(&fmu, &cfg).unwrap_err();
+    assert!(matches!(e, FmiError::MissingVariable { .. }), "{e}");
+    let s = e.to_string();
+    assert!(s.contains("navecu_plant.fmu") && s.contains("`yaw_rate_typo`"), "{s}");
+    // a parameter of the wrong type
+    let mut cfg = common::config();
+    cfg.parameters.insert("profile".into(), toml::Value::Float(1.0));
+    let e = run_plant(&fmu, &cfg).unwrap_err();
+    assert!(matches!(e, FmiError::WrongType { .. }) && e.to_string().contains("`profile`"), "{e}");
+}
+
+fn fault(kind: i64) -> FmiError {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = Fmu::load(&common::build_plant_fmu(dir.path())).unwrap();
+    let mut cfg = common::config();
+    cfg.duration_s = 10.0;
+    cfg.parameters.insert("fault_kind".into(), toml::Value::Integer(kind));
+    cfg.parameters.insert("fault_time_s".into(), toml::Value::Float(5.0));
+    run_plant(&fmu, &cfg).unwrap_err()
+}
+
+#[test]
+fn fmu_returns_discard_and_error() {
+    for (kind, status) in [(1, "fmi2Discard"), (2, "fmi2Error")] {
+        let e = fault(kind);
+        let s = e.to_string();
+        eprintln!("{s}");
+        assert!(matches!(e, FmiError::Status { function: "fmi2DoStep", .. }), "{s}");
+        assert!(s.contains("navecu_plant.fmu") && s.contains(status) && s.contains("fault injected"), "{s}");
+        assert!(s.contains("at t = 5 s"), "{s}");
+    }
+}
+
+#[test]
+fn invalid_parameter_is_reported_with_the_fmu_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = Fmu::load(&common::build_plant_fmu(dir.path())).unwrap();
+    let mut cfg = common::config();
+    cfg.parameters.insert("profile".into(), toml::Value::Integer(7));
+    let e = run_plant(&fmu, &cfg).unwrap_err();
+    let s = e.to_string();
+    assert!(s.contains("fmi2ExitInitializationMode") && s.contains("fmi2Error") && s.contains("profile = 7"), "{s}");
+}

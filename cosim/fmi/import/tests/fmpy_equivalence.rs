@@ -1,0 +1,38 @@
+//! The project's importer and FMPy (golden CSV from scripts/make_plant_reference.py) give the same plant
+//! outputs for the same FMU and communication points.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+mod common;
+
+use fmi_import::master::run_plant;
+
+#[test]
+fn master_outputs_equal_fmpy() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = fmi_import::Fmu::load(&common::build_plant_fmu(dir.path())).unwrap();
+    assert_eq!(fmu.binary_version(), "2.0");
+    let cfg = common::config();
+    let table = run_plant(&fmu, &cfg).unwrap();
+    assert_eq!(table.t_s.len(), 20_001);
+    let golden = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/plant_fmpy.csv")).unwrap();
+    let mut lines = golden.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (mut worst, mut worst_name, mut compared) = (0.0f64, String::new(), 0usize);
+    for (i, line) in lines.enumerate() {
+        let vals: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        let k = i * 10;
+        assert!((vals[0] - table.t_s[k]).abs() < 1e-9, "time row {i}");
+        for (name, v) in header.iter().zip(&vals).skip(1) {
+            let Some(c) = table.col(name) else { continue };
+            let ours = table.rows[k][c];
+            let d = (ours - v).abs() / v.abs().max(1.0);
+            if d > worst {
+                worst = d;
+                worst_name = format!("{name} at t = {}", vals[0]);
+            }
+            compared += 1;
+        }
+    }
+    eprintln!("compared {compared} values with FMPy: worst relative difference {worst:e} ({worst_name})");
+    assert!(compared > 2000 * 20);
+    assert!(worst <= 1e-12, "worst {worst} at {worst_name}");
+}
