@@ -212,7 +212,9 @@ pub fn noisy_drive(t: &PlantTable, cfg: &MasterConfig) -> Drive {
 /// Encodes the drive as CAN frames with the sensor DBC and decodes it back (recorded-drive path).
 pub fn through_dbc(d: &Drive, dbc: &Path, dir: &Path) -> Result<Drive> {
     let io = |e: cosim::error::CosimError| FmiError::Io { path: dir.to_path_buf(), reason: e.to_string() };
-    cosim::drive::recorded::write_recorded(d, dir, dbc).map_err(io)?;
+    // absolute: the recorded drive stores the DBC path, which cosim resolves from the drive folder
+    let dbc = std::fs::canonicalize(dbc).map_err(|e| FmiError::Io { path: dbc.to_path_buf(), reason: e.to_string() })?;
+    cosim::drive::recorded::write_recorded(d, dir, &dbc).map_err(io)?;
     cosim::drive::recorded::read_recorded(dir).map_err(io)
 }
 

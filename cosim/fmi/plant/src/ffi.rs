@@ -119,8 +119,10 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// # Safety
+/// FMI contract for `c`.
 #[unsafe(no_mangle)]
-pub extern "C" fn fmi2SetDebugLogging(c: *mut c_void, _on: c_int, _n: usize, _cats: *const *const c_char) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SetDebugLogging(c: *mut c_void, _on: c_int, _n: usize, _cats: *const *const c_char) -> Fmi2Status {
     // SAFETY: FMI contract for `c`.
     guard(|| if unsafe { inst(c) }.is_some() { OK } else { ERROR })
 }
@@ -240,7 +242,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Statu
             return i.fail(ERROR, "fmi2ExitInitializationMode: not in initialization mode");
         }
         let p = i.params;
-        if !(p.wheelbase_m > 0.0 && p.wheelbase_m.is_finite()) || !(p.track_m >= 0.0 && p.track_m.is_finite()) {
+        if !(p.wheelbase_m > 0.0 && p.wheelbase_m.is_finite() && p.track_m >= 0.0 && p.track_m.is_finite()) {
             return i.fail(ERROR, &format!("parameters: wheelbase_m {} / track_m {} invalid", p.wheelbase_m, p.track_m));
         }
         if !(0..N_PROFILES).contains(&p.profile) {

@@ -193,7 +193,7 @@ impl Plant {
 
     /// Advance by `h_s` seconds (sub-stepped at `MAX_SUBSTEP_S`).
     pub fn step(&mut self, h_s: f64) {
-        if !(h_s > 0.0) {
+        if h_s.is_nan() || h_s <= 0.0 {
             return;
         }
         let n = (h_s / MAX_SUBSTEP_S).ceil().max(1.0) as usize;

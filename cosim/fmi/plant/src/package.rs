@@ -31,9 +31,11 @@ pub fn pack_fmu(fmu_path: &Path, model_identifier: &str, xml: &str, so_path: &Pa
     Ok(())
 }
 
-/// The cdylib `lib<crate>.so` next to the running executable (cargo puts both in target/<profile>/).
+/// The cdylib `lib<crate>.so` built with the running executable: cargo writes it to
+/// target/<profile>/deps/ (and links it to target/<profile>/ only when the library is built directly).
 pub fn sibling_cdylib(lib_name: &str) -> Option<PathBuf> {
     let exe = std::env::current_exe().ok()?;
-    let p = exe.parent()?.join(format!("lib{lib_name}.so"));
-    p.exists().then_some(p)
+    let dir = exe.parent()?;
+    let name = format!("lib{lib_name}.so");
+    [dir.join(&name), dir.join("deps").join(&name)].into_iter().find(|p| p.exists())
 }
