@@ -103,6 +103,7 @@ fn thesis_table(a: &ThesisTableArgs) -> Result<()> {
         estimators: {
             let mut v = estimators::by_names(&a.estimator)?;
             if a.estimator.trim() == "all" {
+                v.retain(|f| !bench::thesis::NOT_IN_TABLE.contains(&f.name()));
                 v.extend(bench::thesis::variants()?);
             }
             v

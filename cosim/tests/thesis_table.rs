@@ -19,6 +19,7 @@ fn run_reduced(names: &str) -> ThesisTable {
         estimators: {
             let mut v = estimators::by_names(names).unwrap();
             if names == "all" {
+                v.retain(|f| !thesis::NOT_IN_TABLE.contains(&f.name()));
                 v.extend(thesis::variants().unwrap());
             }
             v
@@ -35,7 +36,8 @@ fn rmse(t: &ThesisTable, win: (u32, u32), est: &str) -> f64 {
 #[test]
 fn reduced_thesis_table_is_complete_and_meaningful() {
     let t = run_reduced("all");
-    let mut all_names: Vec<String> = estimators::all().iter().map(|f| f.name().to_string()).collect();
+    let mut all_names: Vec<String> =
+        estimators::all().iter().map(|f| f.name().to_string()).filter(|n| !thesis::NOT_IN_TABLE.contains(&n.as_str())).collect();
     all_names.push(thesis::UKF_TR_ROT.to_string());
     assert_eq!(t.rows.len(), 2);
     for r in &t.rows {

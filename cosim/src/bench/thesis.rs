@@ -104,6 +104,11 @@ impl<F: NavFactory> NavFactory for Named<F> {
 /// Name of the non-thesis UKF variant of the table.
 pub const UKF_TR_ROT: &str = "ukf-tr-rot";
 
+/// Estimators `all` leaves out of the thesis table: the production fusion filter (its own evaluation is
+/// docs/fusion.md) publishes no position until its heading is aligned, which on this profile happens only
+/// once the car moves at 82 s, so the still windows would have no estimate to score.
+pub const NOT_IN_TABLE: &[&str] = &["fusion-ekf"];
+
 /// Variants beyond the thesis shown as extra columns: `ukf-tr-rot` = the UKF with the options
 /// `ukf.model.transport_rate = true` and `ukf.model.velocity_model = "rotation"` (ecu/README.md), which
 /// separate the thesis model's two known weaknesses (centripetal acceleration integrated into v_y in
