@@ -107,6 +107,32 @@ fn wait_running(stderr_file: &std::path::Path) {
     panic!("navd did not start within 60 s: {}", std::fs::read_to_string(stderr_file).unwrap_or_default());
 }
 
+/// `dir/live.toml`: the demo inputs read from vcan0 through SocketCAN, the output frames written to vcan1.
+fn write_live_config(dir: &std::path::Path) {
+    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
+    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
+    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
+    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
+    let cfg = format!(
+        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
+         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
+         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
+    );
+    std::fs::write(dir.join("live.toml"), cfg).unwrap();
+}
+
+/// `navd run` on `dir/live.toml`, its log in `dir/navd.stderr`, once it is running.
+fn start_navd(dir: &std::path::Path) -> std::process::Child {
+    let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(dir.join("live.toml"))
+        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
+        .spawn()
+        .unwrap();
+    wait_running(&dir.join("navd.stderr"));
+    navd
+}
+
 fn sh(cmd: &str) -> std::process::Child {
     Command::new("sh").args(["-c", cmd]).spawn().expect("sh")
 }
@@ -195,25 +221,10 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
 fn link_down_and_up_is_reported_and_survived() {
     let dir = std::env::temp_dir().join(format!("navd-vcan-link-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
-    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
-    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
-    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
-    let cfg = format!(
-        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
-         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
-         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
-    );
-    std::fs::write(dir.join("live.toml"), cfg).unwrap();
+    write_live_config(&dir);
     let out_log = dir.join("out.log");
     let mut dump_out = sh(&format!("exec candump -L vcan1 > {}", out_log.display()));
-    let mut navd = Command::new(env!("CARGO_BIN_EXE_navd"))
-        .args(["run", "--config"])
-        .arg(dir.join("live.toml"))
-        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
-        .spawn()
-        .unwrap();
-    wait_running(&dir.join("navd.stderr"));
+    let mut navd = start_navd(&dir);
 
     // A sensor module: the demo drive's frames at their own pace, on and on; send errors while the link is
     // down are expected and ignored.
@@ -265,7 +276,7 @@ fn link_down_and_up_is_reported_and_survived() {
     assert!(st.success(), "navd exited with {st}: {log}");
 
     // NAV_STATUS over time, decoded with the repo's output DBC.
-    let db = dbc::load::load_file(&output_dbc).unwrap();
+    let db = dbc::load::load_file(repo().join("dbc/data/navecu_output.dbc")).unwrap();
     let status = db.message_index("NAV_STATUS").unwrap();
     let imu_sig = db.messages[status].signal_index("HEALTH_IMU").unwrap();
     let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
@@ -302,25 +313,10 @@ fn link_down_and_up_is_reported_and_survived() {
 fn cangen_flood_and_malformed_frames_are_survived_and_counted() {
     let dir = std::env::temp_dir().join(format!("navd-vcan-flood-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let sensors = repo().join("dbc/data/navecu_sensors.dbc");
-    let output_dbc = repo().join("dbc/data/navecu_output.dbc");
-    let demo = std::fs::read_to_string(repo().join("ecu/navd/config/demo.toml")).unwrap();
-    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
-    let cfg = format!(
-        "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan0\" }}\n\n\
-         [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"socketcan\", iface = \"vcan1\" }}\n\n\
-         [output]\nbus = \"out\"\nrate_hz = 10.0\n\n{body}"
-    );
-    std::fs::write(dir.join("live.toml"), cfg).unwrap();
+    write_live_config(&dir);
     let out_log = dir.join("out.log");
     let mut dump_out = sh(&format!("exec candump -L vcan1 > {}", out_log.display()));
-    let mut navd = Command::new(env!("CARGO_BIN_EXE_navd"))
-        .args(["run", "--config"])
-        .arg(dir.join("live.toml"))
-        .stderr(std::fs::File::create(dir.join("navd.stderr")).unwrap())
-        .spawn()
-        .unwrap();
-    wait_running(&dir.join("navd.stderr"));
+    let mut navd = start_navd(&dir);
     let mut player = Command::new("canplayer").arg("-I").arg(repo().join("dbc/data/demo_drive.log")).arg("vcan0=can1").spawn().unwrap();
     let flood = Command::new("timeout").args(["10", "cangen", "vcan0", "-g", "0", "-I", "r", "-L", "r", "-D", "r", "-i"]).status().unwrap();
     for f in ["110#01", "111#R", "12345678#DEADBEEF", "120##1000102030405060708090A0B0C0D0E0F", "7FF#", "121#FFFFFFFFFFFFFFFF"] {
