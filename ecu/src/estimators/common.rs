@@ -158,6 +158,20 @@ impl PlanarTrack {
             self.heading_ok = true;
         }
     }
+
+    /// The tracked position as local NED and as geodetic (lat rad, lon rad, height m), once a GNSS fix has
+    /// set it; `ned` is the GNSS front end's reference frame.
+    pub fn position(&self, ned: Option<&LocalNed>) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+        if !self.has_pos {
+            return (None, None);
+        }
+        let p = self.pos_ned_m;
+        let lla = ned.map(|n| {
+            let g = n.ned_to_geodetic(&p);
+            [g.lat_rad, g.lon_rad, g.alt_m]
+        });
+        (Some([p.x, p.y, p.z]), lla)
+    }
 }
 
 /// Mode from the last GNSS update time and the current time.

@@ -303,14 +303,7 @@ impl Estimator for Ekf {
         let v = self.nominal[VEL];
         let (sn, cs) = self.track.heading_rad.sin_cos();
         let ned = self.gnss.ned();
-        let pos = self.track.has_pos.then(|| [self.track.pos_ned_m.x, self.track.pos_ned_m.y, self.track.pos_ned_m.z]);
-        let lla = match (ned, self.track.has_pos) {
-            (Some(n), true) => {
-                let g = n.ned_to_geodetic(&self.track.pos_ned_m);
-                Some([g.lat_rad, g.lon_rad, g.alt_m])
-            }
-            _ => None,
-        };
+        let (pos, lla) = self.track.position(ned);
         let ps = self.track.pos_var.max(0.0).sqrt();
         Estimate {
             t_ns: self.now_ns,
