@@ -3,46 +3,33 @@
 
 use crate::model::{Outputs, Params};
 
-/// FMI causality of a variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    Output,
-}
-
-/// FMI base type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    Real,
-    Integer,
-}
-
-/// One scalar variable.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Var {
-    pub name: &'static str,
-    pub vr: u32,
-    pub kind: Kind,
-    pub causality: Causality,
-    /// Start value of a parameter.
-    pub start: Option<f64>,
-    pub unit: &'static str,
-    pub description: &'static str,
-}
+pub use fmi_export::vars::{Causality, Kind, Var, Variability};
+use fmi_export::ModelInfo;
 
 const fn param(name: &'static str, vr: u32, kind: Kind, start: f64, unit: &'static str, d: &'static str) -> Var {
-    Var { name, vr, kind, causality: Causality::Parameter, start: Some(start), unit, description: d }
+    Var::param(name, vr, kind, start, unit, d)
 }
 const fn out(name: &'static str, vr: u32, unit: &'static str, d: &'static str) -> Var {
-    Var { name, vr, kind: Kind::Real, causality: Causality::Output, start: None, unit, description: d }
+    Var::output(name, vr, Kind::Real, Variability::Continuous, unit, d)
 }
 
 pub const MODEL_NAME: &str = "navecu_plant";
 pub const MODEL_IDENTIFIER: &str = "navecu_plant";
-/// Changes whenever the table changes (checked by a test against `table_fingerprint`).
-pub const GUID: &str = "{6e1a0c52-8f0b-4b7e-9d3e-5c1a7b2e0001}";
+/// Changed whenever the table changes.
+pub const GUID: &str = "{6e1a0c52-8f0b-4b7e-9d3e-5c1a7b2e0002}";
 
-/// Every variable. Value references are unique per base type.
+/// What modelDescription.xml says besides the variables.
+pub const INFO: ModelInfo = ModelInfo {
+    model_name: MODEL_NAME,
+    model_identifier: MODEL_IDENTIFIER,
+    guid: GUID,
+    description: "Kinematic bicycle vehicle plant with ideal IMU (FRD), wheel and GNSS outputs",
+    generation_tool: "navecu fmi-plant",
+    stop_time_s: 200.0,
+    step_size_s: 0.01,
+};
+
+/// Every variable. Value references are unique across all variables (FMI 3.0).
 pub const VARS: &[Var] = &[
     param("wheelbase_m", 0, Kind::Real, 2.7, "m", "Wheelbase L"),
     param("track_m", 1, Kind::Real, 1.6, "m", "Track width W"),
@@ -50,8 +37,8 @@ pub const VARS: &[Var] = &[
     param("lon0_deg", 3, Kind::Real, 24.1, "deg", "Start longitude"),
     param("alt0_m", 4, Kind::Real, 10.0, "m", "Ellipsoidal height (constant)"),
     param("fault_time_s", 5, Kind::Real, -1.0, "s", "Test hook: fault_kind is raised by the first doStep ending after this time (negative = never)"),
-    param("profile", 0, Kind::Integer, 0.0, "", "Profile: 0 urban200, 1 circle"),
-    param("fault_kind", 1, Kind::Integer, 0.0, "", "Test hook: 0 none, 1 doStep returns fmi2Discard, 2 doStep returns fmi2Error"),
+    param("profile", 6, Kind::Integer, 0.0, "", "Profile: 0 urban200, 1 circle"),
+    param("fault_kind", 7, Kind::Integer, 0.0, "", "Test hook: 0 none, 1 doStep returns Discard, 2 doStep returns Error, 3 doStep panics (caught: Error)"),
     out("north_m", 10, "m", "True position north of the start"),
     out("east_m", 11, "m", "True position east of the start"),
     out("alt_m", 12, "m", "True ellipsoidal height"),
@@ -128,8 +115,8 @@ pub fn set_real_param(p: &mut Params, vr: u32, v: f64) -> bool {
 /// An Integer parameter by value reference.
 pub fn integer_param(p: &Params, vr: u32) -> Option<i32> {
     match vr {
-        0 => Some(p.profile),
-        1 => Some(p.fault_kind),
+        6 => Some(p.profile),
+        7 => Some(p.fault_kind),
         _ => None,
     }
 }
@@ -137,8 +124,8 @@ pub fn integer_param(p: &Params, vr: u32) -> Option<i32> {
 /// Sets an Integer parameter; false when `vr` is not an Integer parameter.
 pub fn set_integer_param(p: &mut Params, vr: u32, v: i32) -> bool {
     match vr {
-        0 => p.profile = v,
-        1 => p.fault_kind = v,
+        6 => p.profile = v,
+        7 => p.fault_kind = v,
         _ => return false,
     }
     true
@@ -181,14 +168,9 @@ mod tests {
                 (Causality::Parameter, Kind::Integer) => {
                     assert_eq!(integer_param(&p, v.vr).map(f64::from), v.start, "{}", v.name)
                 }
-                (Causality::Output, Kind::Integer) => panic!("no integer outputs"),
+                (Causality::Output, Kind::Integer) | (Causality::Input, _) => panic!("no integer outputs, no inputs"),
             }
         }
-        // value references unique per type
-        for (i, a) in VARS.iter().enumerate() {
-            for b in &VARS[i + 1..] {
-                assert!(!(a.kind == b.kind && a.vr == b.vr), "{} {}", a.name, b.name);
-            }
-        }
+        assert_eq!(fmi_export::vars::check_table(VARS), Ok(()));
     }
 }

@@ -18,8 +18,17 @@ pub fn plant_so() -> PathBuf {
 
 pub fn build_plant_fmu(dir: &Path) -> PathBuf {
     let fmu = dir.join("navecu_plant.fmu");
-    fmi_plant::package::pack_fmu(&fmu, fmi_plant::vars::MODEL_IDENTIFIER, &fmi_plant::xml::model_description(), &plant_so())
+    let id = fmi_plant::vars::MODEL_IDENTIFIER;
+    fmi_plant::package::pack_fmu(&fmu, fmi_plant::package::PLATFORM_FMI2, id, &fmi_plant::xml::model_description(), &plant_so())
         .unwrap();
+    fmu
+}
+
+pub fn build_plant_fmu3(dir: &Path) -> PathBuf {
+    let fmu = dir.join("navecu_plant_fmi3.fmu");
+    let id = fmi_plant::vars::MODEL_IDENTIFIER;
+    let xml = fmi_plant::xml::model_description_fmi3();
+    fmi_plant::package::pack_fmu(&fmu, fmi_plant::package::PLATFORM_FMI3, id, &xml, &plant_so()).unwrap();
     fmu
 }
 

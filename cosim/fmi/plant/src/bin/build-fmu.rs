@@ -1,8 +1,10 @@
-//! Builds `navecu_plant.fmu`: `cargo run -p fmi-plant --bin build-fmu -- --out DIR`.
+//! Builds `navecu_plant.fmu` (FMI 2.0) and `navecu_plant_fmi3.fmu` (FMI 3.0, the same library):
+//! `cargo run -p fmi-plant --bin build-fmu -- --out DIR`.
 //! Cargo builds the crate's cdylib together with this binary, in the same target directory.
 
 use anyhow::Context;
 use clap::Parser;
+use fmi_plant::package::{PLATFORM_FMI2, PLATFORM_FMI3, pack_fmu};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -24,10 +26,13 @@ fn main() -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let id = fmi_plant::vars::MODEL_IDENTIFIER;
-    let fmu = a.out.join(format!("{id}.fmu"));
     let xml = fmi_plant::xml::model_description();
     std::fs::write(a.out.join("modelDescription.xml"), &xml)?;
-    fmi_plant::package::pack_fmu(&fmu, id, &xml, &so)?;
+    let fmu = a.out.join(format!("{id}.fmu"));
+    pack_fmu(&fmu, PLATFORM_FMI2, id, &xml, &so)?;
     println!("{}", fmu.display());
+    let fmu3 = a.out.join(format!("{id}_fmi3.fmu"));
+    pack_fmu(&fmu3, PLATFORM_FMI3, id, &fmi_plant::xml::model_description_fmi3(), &so)?;
+    println!("{}", fmu3.display());
     Ok(())
 }
