@@ -1,21 +1,26 @@
-//! Generates Rust bindings for the FMI 2.0 types and function-pointer types with bindgen from
-//! `include/fmi2.h` (needs libclang: `apt-get install libclang-dev`).
+//! Generates Rust bindings for the FMI 2.0 and FMI 3.0 types and function-pointer types with bindgen
+//! from `include/fmi2.h` and `include/fmi3.h` (needs libclang: `apt-get install libclang-dev`).
 
-fn main() {
-    println!("cargo:rerun-if-changed=include/fmi2.h");
-    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap_or_else(|_| ".".into()));
+fn generate(header: &str, allow: &str, enum_: &str, out: &std::path::Path) {
+    println!("cargo:rerun-if-changed={header}");
     let b = bindgen::Builder::default()
-        .header("include/fmi2.h")
-        .allowlist_type("fmi2.*")
-        .rustified_enum("fmi2Type")
+        .header(header)
+        .allowlist_type(allow)
+        .rustified_enum(enum_)
         .derive_debug(true)
         .generate();
     match b {
         Ok(b) => {
-            if let Err(e) = b.write_to_file(out.join("fmi2_bindings.rs")) {
-                panic!("writing the FMI 2.0 bindings: {e}");
+            if let Err(e) = b.write_to_file(out) {
+                panic!("writing the bindings of {header}: {e}");
             }
         }
-        Err(e) => panic!("bindgen on include/fmi2.h failed (is libclang-dev installed?): {e}"),
+        Err(e) => panic!("bindgen on {header} failed (is libclang-dev installed?): {e}"),
     }
+}
+
+fn main() {
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").unwrap_or_else(|_| ".".into()));
+    generate("include/fmi2.h", "fmi2.*", "fmi2Type", &out.join("fmi2_bindings.rs"));
+    generate("include/fmi3.h", "fmi3.*", "fmi3NoSuchEnum", &out.join("fmi3_bindings.rs"));
 }

@@ -3,6 +3,7 @@
 //! (`master`) that steps a plant FMU, adds cosim's sensor noise models and runs the ECU estimators.
 
 pub mod error;
+pub mod filter_io;
 pub mod fmu;
 pub mod master;
 pub mod model_description;

@@ -1,8 +1,9 @@
-//! A minimal reader of FMI 2.0 `modelDescription.xml`: fmiVersion, guid, the co-simulation
-//! modelIdentifier and the scalar variables (name, value reference, causality, base type). Attribute
-//! values are unescaped for the five XML entities; comments and processing instructions are skipped.
+//! A minimal reader of FMI 2.0 and FMI 3.0 `modelDescription.xml`: fmiVersion, guid (FMI 3.0:
+//! instantiationToken), the co-simulation modelIdentifier and the variables (name, value reference,
+//! causality, base type; FMI 2.0 `<ScalarVariable><Real/>`, FMI 3.0 `<Float64 .../>`). Attribute values
+//! are unescaped for the five XML entities; comments and processing instructions are skipped.
 
-/// Base type of a scalar variable.
+/// Base type of a scalar variable (FMI 3.0: Float64 = Real, Int32 = Integer).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BaseType {
     Real,
@@ -10,7 +11,28 @@ pub enum BaseType {
     Boolean,
     String,
     Enumeration,
+    /// An FMI 3.0 type this importer does not read (Float32, Int8..UInt64, Binary, Clock).
+    Other,
 }
+
+/// FMI 3.0 variable element names and their base type.
+const FMI3_TYPES: [(&str, BaseType); 15] = [
+    ("Float64", BaseType::Real),
+    ("Int32", BaseType::Integer),
+    ("Boolean", BaseType::Boolean),
+    ("String", BaseType::String),
+    ("Enumeration", BaseType::Enumeration),
+    ("Float32", BaseType::Other),
+    ("Int8", BaseType::Other),
+    ("UInt8", BaseType::Other),
+    ("Int16", BaseType::Other),
+    ("UInt16", BaseType::Other),
+    ("UInt32", BaseType::Other),
+    ("Int64", BaseType::Other),
+    ("UInt64", BaseType::Other),
+    ("Binary", BaseType::Other),
+    ("Clock", BaseType::Other),
+];
 
 /// One `<ScalarVariable>`.
 #[derive(Debug, Clone, PartialEq)]
@@ -80,8 +102,12 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     let t = tags(xml);
     let root = t.iter().find(|(n, _)| *n == "fmiModelDescription").ok_or("no <fmiModelDescription> element")?;
     let fmi_version = attr(root.1, "fmiVersion").ok_or("fmiModelDescription has no fmiVersion")?;
-    let guid = attr(root.1, "guid").ok_or("fmiModelDescription has no guid")?;
     let cs_model_identifier = t.iter().find(|(n, _)| *n == "CoSimulation").and_then(|(_, tag)| attr(tag, "modelIdentifier"));
+    if fmi_version.starts_with("3.") {
+        let guid = attr(root.1, "instantiationToken").ok_or("fmiModelDescription has no instantiationToken")?;
+        return Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables: fmi3_variables(&t)? });
+    }
+    let guid = attr(root.1, "guid").ok_or("fmiModelDescription has no guid")?;
     let mut variables = Vec::new();
     for (k, (n, tag)) in t.iter().enumerate() {
         if *n != "ScalarVariable" {
@@ -103,6 +129,29 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         variables.push(ScalarVariable { name, vr, causality, base });
     }
     Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables })
+}
+
+/// FMI 3.0: every variable is one element named after its type, inside `<ModelVariables>`.
+fn fmi3_variables(t: &[(&str, &str)]) -> Result<Vec<ScalarVariable>, String> {
+    let mut out = Vec::new();
+    let mut inside = false;
+    for (n, tag) in t {
+        match *n {
+            "ModelVariables" => inside = true,
+            "ModelStructure" => inside = false,
+            _ if inside => {
+                let Some((_, base)) = FMI3_TYPES.iter().find(|(name, _)| name == n) else { continue };
+                let name = attr(tag, "name").ok_or("a variable has no name")?;
+                let vr = attr(tag, "valueReference")
+                    .and_then(|v| v.parse::<u32>().ok())
+                    .ok_or_else(|| format!("variable `{name}` has no valid valueReference"))?;
+                let causality = attr(tag, "causality").unwrap_or_else(|| "local".into());
+                out.push(ScalarVariable { name, vr, causality, base: *base });
+            }
+            _ => {}
+        }
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -127,5 +176,20 @@ mod tests {
         assert_eq!(m.variables[0].vr, 3);
         assert_eq!(m.variables[1].base, BaseType::Integer);
         assert!(parse("<foo/>").is_err());
+    }
+
+    #[test]
+    fn parses_fmi3_variables() {
+        let x = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{t}">
+<CoSimulation modelIdentifier="id"/><ModelVariables>
+ <Float64 name="time" valueReference="9" causality="independent"/>
+ <Float64 name="y" valueReference="3" causality="output"/>
+ <Int32 name="k" valueReference="4" causality="parameter" start="1"/>
+</ModelVariables><ModelStructure><Output valueReference="3"/></ModelStructure></fmiModelDescription>"#;
+        let m = parse(x).unwrap();
+        assert_eq!((m.fmi_version.as_str(), m.guid.as_str()), ("3.0", "{t}"));
+        assert_eq!(m.variables.len(), 3);
+        assert_eq!((m.variables[1].name.as_str(), m.variables[1].vr, m.variables[1].base), ("y", 3, BaseType::Real));
+        assert_eq!(m.variables[2].base, BaseType::Integer);
     }
 }

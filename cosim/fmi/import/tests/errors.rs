@@ -79,8 +79,13 @@ fn missing_variable() {
 }
 
 fn fault(kind: i64) -> FmiError {
+    fault_in(kind, false)
+}
+
+fn fault_in(kind: i64, fmi3: bool) -> FmiError {
     let dir = tempfile::tempdir().unwrap();
-    let fmu = Fmu::load(&common::build_plant_fmu(dir.path())).unwrap();
+    let path = if fmi3 { common::build_plant_fmu3(dir.path()) } else { common::build_plant_fmu(dir.path()) };
+    let fmu = Fmu::load(&path).unwrap();
     let mut cfg = common::config();
     cfg.duration_s = 10.0;
     cfg.parameters.insert("fault_kind".into(), toml::Value::Integer(kind));
@@ -109,4 +114,59 @@ fn invalid_parameter_is_reported_with_the_fmu_log() {
     let e = run_plant(&fmu, &cfg).unwrap_err();
     let s = e.to_string();
     assert!(s.contains("fmi2ExitInitializationMode") && s.contains("fmi2Error") && s.contains("profile = 7"), "{s}");
+}
+
+#[test]
+fn fmi3_fmu_returns_discard_and_error() {
+    for (kind, status) in [(1, "fmi3Discard"), (2, "fmi3Error")] {
+        let e = fault_in(kind, true);
+        let s = e.to_string();
+        eprintln!("{s}");
+        assert!(matches!(e, FmiError::Status { function: "fmi3DoStep", .. }), "{s}");
+        assert!(s.contains("navecu_plant_fmi3.fmu") && s.contains(status) && s.contains("fault injected"), "{s}");
+        assert!(s.contains("at t = 5 s"), "{s}");
+    }
+}
+
+/// A panic inside the FMU (the plant's test hook fault_kind = 3) is caught at the C boundary: the call
+/// returns Error and the panic message arrives through the logger, for both FMI versions.
+#[test]
+fn panic_in_the_fmu_is_an_error_with_the_message() {
+    for (fmi3, status) in [(false, "fmi2Error"), (true, "fmi3Error")] {
+        let e = fault_in(3, fmi3);
+        let s = e.to_string();
+        eprintln!("{s}");
+        assert!(matches!(e, FmiError::Status { .. }), "{s}");
+        assert!(s.contains(status) && s.contains("panic caught at the FMI boundary") && s.contains("fault injected"), "{s}");
+    }
+}
+
+#[test]
+fn fmi3_absent_platform_binary_and_missing_variable() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("nobin3.fmu");
+    let xml = fmi_plant::xml::model_description_fmi3();
+    // an FMI 2.0 platform folder does not serve an FMI 3.0 FMU
+    zip_with(&p, &[("modelDescription.xml", xml.as_bytes()), ("binaries/linux64/navecu_plant.so", b"x")]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(matches!(e, FmiError::MissingBinary { .. }), "{e}");
+    let s = e.to_string();
+    assert!(s.contains("nobin3.fmu") && s.contains("binaries/x86_64-linux/navecu_plant.so"), "{s}");
+
+    let fmu = Fmu::load(&common::build_plant_fmu3(dir.path())).unwrap();
+    let mut cfg = common::config();
+    cfg.map.speed_mps = "speed_typo".into();
+    let e = run_plant(&fmu, &cfg).unwrap_err();
+    assert!(matches!(e, FmiError::MissingVariable { .. }), "{e}");
+    assert!(e.to_string().contains("navecu_plant_fmi3.fmu") && e.to_string().contains("`speed_typo`"), "{e}");
+}
+
+#[test]
+fn unsupported_fmi_version_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("v1.fmu");
+    let xml = fmi_plant::xml::model_description().replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"");
+    zip_with(&p, &[("modelDescription.xml", xml.as_bytes())]);
+    let e = Fmu::load(&p).unwrap_err();
+    assert!(matches!(e, FmiError::Corrupt { .. }) && e.to_string().contains("fmiVersion 1.0"), "{e}");
 }
