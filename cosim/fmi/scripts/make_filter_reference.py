@@ -7,7 +7,7 @@ cosim/fmi/import/tests/filter_fmpy.rs compares with the core's own replay of the
 
 Communication points: FMPy steps to every input event (a change of a discrete input = a sample time)
 and to the output grid (--step-s). The golden keeps the first row at or after each multiple of
---every-s. Every output column is kept, including n_samples (samples delivered so far), which the Rust
+--every-s, and the last row. Every output column is kept, including n_samples (samples delivered so far), which the Rust
 test uses to replay exactly the same number of samples.
 """
 import argparse
@@ -42,6 +42,8 @@ for i, t in enumerate(res["time"]):
     if t >= next_t - 1e-9:
         keep.append(i)
         next_t = (np.floor(t / a.every_s + 1e-9) + 1) * a.every_s
+if keep[-1] != len(res) - 1:
+    keep.append(len(res) - 1)  # the end: every sample delivered
 with open(a.out, "w") as f:
     f.write(",".join(names) + "\n")
     for i in keep:

@@ -87,7 +87,7 @@ impl PlantTable {
     }
 }
 
-fn mapped_names(m: &SignalMap) -> Vec<String> {
+pub fn mapped_names(m: &SignalMap) -> Vec<String> {
     let mut v = vec![
         m.lat_deg.clone(),
         m.lon_deg.clone(),
@@ -104,11 +104,9 @@ fn mapped_names(m: &SignalMap) -> Vec<String> {
     v
 }
 
-/// Steps the FMU from 0 to `duration_s` and returns the mapped outputs at every communication point
-/// (including t = 0). Communication points are `k * step_s` (no accumulated rounding).
-pub fn run_plant(fmu: &Fmu, cfg: &MasterConfig) -> Result<PlantTable> {
-    let names = mapped_names(&cfg.map);
-    let vrs: Vec<u32> = names.iter().map(|n| fmu.vr(n, BaseType::Real)).collect::<Result<_>>()?;
+/// Instantiates the plant and sets the `[parameters]` of the config; returns the instance in
+/// initialisation mode (the caller exits it).
+pub fn start_plant<'a>(fmu: &'a Fmu, cfg: &MasterConfig) -> Result<crate::fmu::Instance<'a>> {
     let mut inst = fmu.instantiate("navecu_master")?;
     inst.setup(0.0, Some(cfg.duration_s))?;
     inst.enter_initialization()?;
@@ -130,6 +128,15 @@ pub fn run_plant(fmu: &Fmu, cfg: &MasterConfig) -> Result<PlantTable> {
             }
         }
     }
+    Ok(inst)
+}
+
+/// Steps the FMU from 0 to `duration_s` and returns the mapped outputs at every communication point
+/// (including t = 0). Communication points are `k * step_s` (no accumulated rounding).
+pub fn run_plant(fmu: &Fmu, cfg: &MasterConfig) -> Result<PlantTable> {
+    let names = mapped_names(&cfg.map);
+    let vrs: Vec<u32> = names.iter().map(|n| fmu.vr(n, BaseType::Real)).collect::<Result<_>>()?;
+    let mut inst = start_plant(fmu, cfg)?;
     inst.exit_initialization()?;
     let n_steps = (cfg.duration_s / cfg.step_s).round() as usize;
     let mut t_s = Vec::with_capacity(n_steps + 1);
@@ -150,25 +157,26 @@ pub fn run_plant(fmu: &Fmu, cfg: &MasterConfig) -> Result<PlantTable> {
     Ok(PlantTable { names, t_s, rows })
 }
 
-/// Truth states from the table (flat-Earth plant: no roll or pitch).
+/// The truth state of one table row (flat-Earth plant: no roll or pitch); `r` in `mapped_names` order.
+pub fn truth_state(t_s: f64, r: &[f64]) -> TruthState {
+    TruthState {
+        t_ns: (t_s * 1e9).round() as i64,
+        pos: Lla { lat_rad: r[0].to_radians(), lon_rad: r[1].to_radians(), alt_m: r[2] },
+        vel_ned_mps: Vector3::new(r[3], r[4], 0.0),
+        roll_rad: 0.0,
+        pitch_rad: 0.0,
+        yaw_rad: r[5],
+        speed_mps: r[6],
+        accel_long_mps2: r[8],
+        yaw_rate_radps: r[7],
+        accel_frd_mps2: Vector3::new(r[8], r[9], r[10]),
+        gyro_frd_radps: Vector3::new(r[11], r[12], r[13]),
+    }
+}
+
+/// Truth states from the table.
 pub fn truth_states(t: &PlantTable) -> Vec<TruthState> {
-    t.t_s
-        .iter()
-        .zip(&t.rows)
-        .map(|(&ts, r)| TruthState {
-            t_ns: (ts * 1e9).round() as i64,
-            pos: Lla { lat_rad: r[0].to_radians(), lon_rad: r[1].to_radians(), alt_m: r[2] },
-            vel_ned_mps: Vector3::new(r[3], r[4], 0.0),
-            roll_rad: 0.0,
-            pitch_rad: 0.0,
-            yaw_rad: r[5],
-            speed_mps: r[6],
-            accel_long_mps2: r[8],
-            yaw_rate_radps: r[7],
-            accel_frd_mps2: Vector3::new(r[8], r[9], r[10]),
-            gyro_frd_radps: Vector3::new(r[11], r[12], r[13]),
-        })
-        .collect()
+    t.t_s.iter().zip(&t.rows).map(|(&ts, r)| truth_state(ts, r)).collect()
 }
 
 /// A drive from the plant table with cosim's default noise models (MotionNode IMU on its side, default

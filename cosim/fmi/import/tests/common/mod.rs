@@ -5,15 +5,17 @@
 use std::path::{Path, PathBuf};
 
 pub fn plant_so() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for dir in [deps, deps.parent().unwrap()] {
-        let p = dir.join("libfmi_plant.so");
-        if p.exists() {
-            return p;
-        }
-    }
-    panic!("libfmi_plant.so not found near {}", exe.display());
+    fmi_export::package::sibling_cdylib("fmi_plant").expect("libfmi_plant.so not found near the test binary")
+}
+
+/// The filter FMU (FMI 2.0) from the fmi-filter cdylib cargo builds with this crate.
+pub fn build_filter_fmu(dir: &Path) -> PathBuf {
+    let fmu = dir.join("navecu_filter.fmu");
+    let so = fmi_export::package::sibling_cdylib("fmi_filter").expect("libfmi_filter.so not found near the test binary");
+    let id = fmi_filter::vars::MODEL_IDENTIFIER;
+    fmi_export::package::pack_fmu(&fmu, fmi_export::package::PLATFORM_FMI2, id, &fmi_filter::xml::model_description(), &so)
+        .unwrap();
+    fmu
 }
 
 pub fn build_plant_fmu(dir: &Path) -> PathBuf {
