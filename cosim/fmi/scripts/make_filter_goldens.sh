@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../../.."
 dir=${1:-cosim/fmi/import/tests/golden}
 build=${2:-$(mktemp -d)}
 mkdir -p "$dir" "$build"
-cargo run -q -p fmi-filter --bin build-fmu -- --out "$build" >/dev/null
+cargo run -q -p fmi-filter --bin build-filter-fmu -- --out "$build" >/dev/null
 cargo build -q -p fmi-import --bin filter-inputs
 bin=${CARGO_TARGET_DIR:-target}/debug/filter-inputs
 drives=("sim sim:default:1 2.0")

@@ -3,7 +3,7 @@
 cosim/fmi/import/tests/golden/plant_fmpy.csv (every 10th communication point = 0.1 s, 17 significant digits).
 
     cargo run -p fmi-plant --bin build-fmu -- --out /tmp/fmu && \
-    python3 cosim/fmi/scripts/make_plant_reference.py /tmp/fmu/navecu_plant.fmu
+    python3 cosim/fmi/scripts/make_plant_reference.py /tmp/fmu/navecu_plant.fmu [OUT.csv]
 
 Same scenario as import/config/plant_200s.toml: 200 s, communication step 0.01 s, profile 0.
 """
@@ -20,7 +20,7 @@ if problems:
 res = simulate_fmu(fmu, start_time=0.0, stop_time=200.0, step_size=0.01, output_interval=0.01,
                    start_values={"profile": 0, "wheelbase_m": 2.7})
 names = [n for n in res.dtype.names]
-out = os.path.join(os.path.dirname(__file__), "..", "import", "tests", "golden", "plant_fmpy.csv")
+out = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..", "import", "tests", "golden", "plant_fmpy.csv")
 with open(out, "w") as f:
     f.write(",".join(names) + "\n")
     for i in range(0, len(res), 10):

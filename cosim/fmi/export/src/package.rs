@@ -50,3 +50,24 @@ pub fn sibling_cdylib(lib_name: &str) -> Option<PathBuf> {
     }
     c.into_iter().find(|p| p.exists())
 }
+
+/// Writes `<id>.fmu` (FMI 2.0) and `<id>_fmi3.fmu` (FMI 3.0) into `out_dir` (created) from one shared
+/// library and one variable table, plus the FMI 2.0 `modelDescription.xml` beside them for reading.
+/// Returns the two archive paths.
+pub fn write_fmus(
+    out_dir: &Path,
+    so_path: &Path,
+    info: &crate::ModelInfo,
+    vars: &[crate::Var],
+) -> Result<[PathBuf; 2], PackError> {
+    std::fs::create_dir_all(out_dir).map_err(|source| PackError::Io { path: out_dir.to_path_buf(), source })?;
+    let id = info.model_identifier;
+    let xml2 = crate::xml::fmi2(info, vars);
+    let md = out_dir.join(format!("{id}_modelDescription.xml"));
+    std::fs::write(&md, &xml2).map_err(|source| PackError::Io { path: md, source })?;
+    let fmu2 = out_dir.join(format!("{id}.fmu"));
+    pack_fmu(&fmu2, PLATFORM_FMI2, id, &xml2, so_path)?;
+    let fmu3 = out_dir.join(format!("{id}_fmi3.fmu"));
+    pack_fmu(&fmu3, PLATFORM_FMI3, id, &crate::xml::fmi3(info, vars), so_path)?;
+    Ok([fmu2, fmu3])
+}

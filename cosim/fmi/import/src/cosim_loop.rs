@@ -72,7 +72,7 @@ impl Sensors {
         let (a, g) = self.imu.measure(&s.accel_frd_mps2, &s.gyro_frd_radps, t_s, &mut self.rng_imu);
         out[0] = Sample::Imu(ImuSample { t_ns: s.t_ns, accel_frd_mps2: [a.x, a.y, a.z], gyro_frd_radps: [g.x, g.y, g.z] });
         let mut n = 1;
-        if k % self.gnss_every == 0 {
+        if k.is_multiple_of(self.gnss_every) {
             out[n] = Sample::Gnss(GnssSample {
                 vel_ned_mps: Some([r[3], r[4], 0.0]),
                 h_acc_m: Some(2.0),
@@ -80,7 +80,7 @@ impl Sensors {
             });
             n += 1;
         }
-        if k % self.wheel_every == 0 {
+        if k.is_multiple_of(self.wheel_every) {
             let w = self.wheels.measure(&s, &mut self.rng_wheel);
             out[n] = match (w.wheels_mps, w.speed_mps) {
                 (Some(ws), _) => Sample::WheelSpeed(WheelSpeedSample { t_ns: s.t_ns, wheels_mps: ws }),
@@ -147,7 +147,10 @@ pub fn run_loop(plant: &Fmu, filter: FilterSide<'_>, cfg: &MasterConfig) -> Resu
         p.get_real(&vrs, &mut row, &names)?;
         let n = sensors.samples(k, t_s, &row, &mut samples);
         if let Some(inst) = fi.as_mut() {
-            (rvr.clear(), rval.clear(), ivr.clear(), ival.clear());
+            rvr.clear();
+            rval.clear();
+            ivr.clear();
+            ival.clear();
             for s in &samples[..n] {
                 let m = sample_inputs(s, t_s, &mut buf);
                 for &(vr, x) in &buf[..m] {

@@ -7,7 +7,7 @@
 //!   at every step).
 //!
 //! `cargo run --release -p fmi-import --bin fmi-bench -- --plant DIR/navecu_plant.fmu --filter DIR/navecu_filter.fmu`
-//! (build the FMUs in the same profile with `build-fmu`). Each case runs `--runs` times over the 200 s
+//! (build the FMUs in the same profile with `build-fmu` and `build-filter-fmu`). Each case runs `--runs` times over the 200 s
 //! scenario (20,001 communication steps); the median wall time is reported.
 
 use anyhow::Context;

@@ -4,7 +4,6 @@
 
 use anyhow::Context;
 use clap::Parser;
-use fmi_plant::package::{PLATFORM_FMI2, PLATFORM_FMI3, pack_fmu};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -21,18 +20,10 @@ fn main() -> anyhow::Result<()> {
     let a = Args::parse();
     let so = match a.lib {
         Some(p) => p,
-        None => fmi_plant::package::sibling_cdylib("fmi_plant")
-            .context("libfmi_plant.so not found next to build-fmu; pass --lib")?,
+        None => fmi_plant::package::sibling_cdylib("fmi_plant").context("libfmi_plant.so not found next to build-fmu; pass --lib")?,
     };
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let id = fmi_plant::vars::MODEL_IDENTIFIER;
-    let xml = fmi_plant::xml::model_description();
-    std::fs::write(a.out.join("modelDescription.xml"), &xml)?;
-    let fmu = a.out.join(format!("{id}.fmu"));
-    pack_fmu(&fmu, PLATFORM_FMI2, id, &xml, &so)?;
-    println!("{}", fmu.display());
-    let fmu3 = a.out.join(format!("{id}_fmi3.fmu"));
-    pack_fmu(&fmu3, PLATFORM_FMI3, id, &fmi_plant::xml::model_description_fmi3(), &so)?;
-    println!("{}", fmu3.display());
+    for f in fmi_plant::package::write_fmus(&a.out, &so, &fmi_plant::vars::INFO, fmi_plant::vars::VARS)? {
+        println!("{}", f.display());
+    }
     Ok(())
 }
