@@ -170,3 +170,40 @@ fn unsupported_fmi_version_is_named() {
     let e = Fmu::load(&p).unwrap_err();
     assert!(matches!(e, FmiError::Corrupt { .. }) && e.to_string().contains("fmiVersion 1.0"), "{e}");
 }
+
+/// The filter FMU refuses what its variable table forbids, and the error names the file, the call, the
+/// variable and carries the FMU's own message.
+#[test]
+fn filter_fmu_refusals_name_the_variable() {
+    use fmi_import::model_description::BaseType;
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = Fmu::load(&common::build_filter_fmu(dir.path())).unwrap();
+    // an output cannot be set
+    let mut i = fmu.instantiate("t").unwrap();
+    i.setup(0.0, None).unwrap();
+    i.enter_initialization().unwrap();
+    let vr = fmu.vr("speed_mps", BaseType::Real).unwrap();
+    let e = i.set_real(vr, 1.0, "speed_mps").unwrap_err();
+    let s = e.to_string();
+    assert!(s.contains("navecu_filter.fmu") && s.contains("fmi2SetReal") && s.contains("fmi2Error"), "{s}");
+    assert!(s.contains("variables: speed_mps") && s.contains("`speed_mps` is an output"), "{s}");
+    drop(i);
+    // an unknown estimator index fails the initialisation with the parameter named
+    let mut i = fmu.instantiate("t").unwrap();
+    i.setup(0.0, None).unwrap();
+    i.enter_initialization().unwrap();
+    i.set_integer(fmu.vr("estimator", BaseType::Integer).unwrap(), 42, "estimator").unwrap();
+    let s = i.exit_initialization().unwrap_err().to_string();
+    assert!(s.contains("fmi2ExitInitializationMode") && s.contains("estimator = 42 unknown"), "{s}");
+    drop(i);
+    // a parameter is fixed after initialisation
+    let mut i = fmu.instantiate("t").unwrap();
+    i.setup(0.0, None).unwrap();
+    i.enter_initialization().unwrap();
+    i.exit_initialization().unwrap();
+    let s = i.set_integer(fmu.vr("estimator", BaseType::Integer).unwrap(), 3, "estimator").unwrap_err().to_string();
+    assert!(s.contains("variables: estimator") && s.contains("fixed after initialization"), "{s}");
+    // a wrong base type is caught by the importer before any call
+    let e = fmu.vr("estimator", BaseType::Real).unwrap_err();
+    assert!(matches!(e, FmiError::WrongType { .. }) && e.to_string().contains("`estimator`"), "{e}");
+}
