@@ -78,7 +78,7 @@ fn compare(drive: &str, kind: EstimatorKind, golden_name: &str) -> (usize, f64) 
     let g = golden(golden_name);
     let n_col = g.col("n_samples").unwrap();
     let mut est = ecu::build(kind, &EstimatorConfig::default()).unwrap();
-    let (mut fed, mut compared, mut worst, mut worst_at) = (0usize, 0usize, 0.0f64, String::new());
+    let (mut fed, mut compared, mut worst, mut worst_at) = (0usize, 0usize, 0.0f64, String::from("all equal"));
     for row in &g.rows {
         let t = row[0];
         let n = row[n_col] as usize;
@@ -109,6 +109,11 @@ fn compare(drive: &str, kind: EstimatorKind, golden_name: &str) -> (usize, f64) 
         }
     }
     assert_eq!(fed, stream.len(), "{golden_name}: the FMU was handed every sample of the drive");
+    // not a vacuous comparison: the filter was aided and moving over most of the drive
+    let (speed, mode) = (g.col("speed_mps").unwrap(), g.col("mode").unwrap());
+    let moving = g.rows.iter().filter(|r| r[speed] > 1.0).count();
+    let aided = g.rows.iter().filter(|r| r[mode] == 1.0).count();
+    assert!(moving > g.rows.len() / 2 && aided > g.rows.len() / 2, "{golden_name}: moving {moving}, aided {aided}");
     eprintln!("{golden_name}: {} rows, {compared} values, {fed} samples; worst relative difference {worst:e} ({worst_at})", g.rows.len());
     assert!(worst <= 1e-9, "{golden_name}: worst {worst:e}: {worst_at}");
     (compared, worst)
