@@ -8,7 +8,8 @@
 //!
 //! `cargo run --release -p fmi-import --bin fmi-bench -- --plant DIR/navecu_plant.fmu --filter DIR/navecu_filter.fmu`
 //! (build the FMUs in the same profile with `build-fmu` and `build-filter-fmu`). Each case runs `--runs` times over the 200 s
-//! scenario (20,001 communication steps); the median wall time is reported.
+//! scenario (20,001 communication steps); the best (smallest) wall time is reported, the least disturbed
+//! by other load on a shared machine.
 
 use anyhow::Context;
 use clap::Parser;
@@ -27,24 +28,12 @@ struct Args {
     filter: PathBuf,
     #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/config/plant_200s.toml"))]
     config: PathBuf,
-    /// Runs per case (median reported).
-    #[arg(long, default_value_t = 3)]
+    /// Runs per case (the best is reported).
+    #[arg(long, default_value_t = 15)]
     runs: usize,
     /// Estimators (names), each benchmarked in-process and as the FMU.
     #[arg(long, default_value = "fusion-ekf,ekf")]
     estimators: String,
-}
-
-fn time(runs: usize, mut f: impl FnMut() -> anyhow::Result<usize>) -> anyhow::Result<(usize, f64)> {
-    let mut t = Vec::with_capacity(runs);
-    let mut steps = 0;
-    for _ in 0..runs.max(1) {
-        let t0 = Instant::now();
-        steps = f()?;
-        t.push(t0.elapsed().as_secs_f64());
-    }
-    t.sort_by(f64::total_cmp);
-    Ok((steps, t[t.len() / 2]))
 }
 
 fn main() -> anyhow::Result<()> {
@@ -53,24 +42,42 @@ fn main() -> anyhow::Result<()> {
     let plant = Fmu::load(&a.plant)?;
     let filter = Fmu::load(&a.filter)?;
     let profile = if cfg!(debug_assertions) { "dev" } else { "release" };
-    println!("co-simulation steps per second ({profile} profile, {} runs each, median)\n", a.runs);
-    println!("| loop | steps | median s | steps/s | vs plant alone | vs plant + core |");
+    println!("co-simulation steps per second ({profile} profile, best of {} runs each)\n", a.runs);
+    println!("| loop | steps | best s | steps/s | vs plant alone | vs plant + core |");
     println!("|---|---:|---:|---:|---:|---:|");
-    let (steps, base) = time(a.runs, || Ok(run_loop(&plant, FilterSide::None, &cfg)?.steps))?;
-    let rate = |s: f64| steps as f64 / s;
-    println!("| plant FMU + sensor models | {steps} | {base:.3} | {:.0} | 1.00 | |", rate(base));
+    // the cases, run round-robin (run r of every case, then run r + 1) so that other load on the machine
+    // disturbs all of them alike; the best time of each is kept
+    let mut cases: Vec<(String, FilterSide<'_>)> = vec![("plant FMU + sensor models".into(), FilterSide::None)];
     for name in a.estimators.split(',').map(str::trim) {
         let kind: EstimatorKind = name.parse().with_context(|| format!("estimator {name}"))?;
         let idx = EstimatorKind::ALL.iter().position(|k| *k == kind).context("kind index")? as i32;
-        let (_, core) = time(a.runs, || Ok(run_loop(&plant, FilterSide::Core(kind), &cfg)?.steps))?;
-        let (_, fmu) = time(a.runs, || Ok(run_loop(&plant, FilterSide::Fmu(&filter, idx), &cfg)?.steps))?;
-        println!("| plant FMU + core {name} in-process | {steps} | {core:.3} | {:.0} | {:.2} | 1.00 |", rate(core), base / core);
-        println!(
-            "| plant FMU + filter FMU {name} | {steps} | {fmu:.3} | {:.0} | {:.2} | {:.2} |",
-            rate(fmu),
-            base / fmu,
-            core / fmu
-        );
+        cases.push((format!("plant FMU + core {name} in-process"), FilterSide::Core(kind)));
+        cases.push((format!("plant FMU + filter FMU {name}"), FilterSide::Fmu(&filter, idx)));
+    }
+    let mut best = vec![f64::INFINITY; cases.len()];
+    let mut steps = 0;
+    for _ in 0..a.runs.max(1) {
+        for (i, (_, side)) in cases.iter().enumerate() {
+            let side = match side {
+                FilterSide::None => FilterSide::None,
+                FilterSide::Core(k) => FilterSide::Core(*k),
+                FilterSide::Fmu(f, idx) => FilterSide::Fmu(f, *idx),
+            };
+            let t0 = Instant::now();
+            steps = run_loop(&plant, side, &cfg)?.steps;
+            best[i] = best[i].min(t0.elapsed().as_secs_f64());
+        }
+    }
+    let rate = |s: f64| steps as f64 / s;
+    let base = best[0];
+    for (i, (name, side)) in cases.iter().enumerate() {
+        let t = best[i];
+        let vs_core = match side {
+            FilterSide::None => String::new(),
+            FilterSide::Core(_) => "1.00".into(),
+            FilterSide::Fmu(..) => format!("{:.2}", best[i - 1] / t),
+        };
+        println!("| {name} | {steps} | {t:.3} | {:.0} | {:.2} | {vs_core} |", rate(t), base / t);
     }
     Ok(())
 }
