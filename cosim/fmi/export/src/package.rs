@@ -15,6 +15,8 @@ pub enum PackError {
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: zip: {source}")]
     Zip { path: PathBuf, source: zip::result::ZipError },
+    #[error("lib{name}.so not found next to this program; pass --lib")]
+    NoLibrary { name: String },
 }
 
 /// Writes `fmu_path` from the XML text and the shared library at `so_path`, placed at
@@ -70,4 +72,26 @@ pub fn write_fmus(
     let fmu3 = out_dir.join(format!("{id}_fmi3.fmu"));
     pack_fmu(&fmu3, PLATFORM_FMI3, id, &crate::xml::fmi3(info, vars), so_path)?;
     Ok([fmu2, fmu3])
+}
+
+/// Command line of the FMUs' build commands (`build-fmu`, `build-filter-fmu`).
+#[derive(Debug, clap::Parser)]
+pub struct BuildArgs {
+    /// Output directory (created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The shared library to pack (default: the crate's cdylib next to this program).
+    #[arg(long)]
+    pub lib: Option<PathBuf>,
+}
+
+/// The body of a build command: parses [`BuildArgs`] from the command line, finds `lib<lib_name>.so`
+/// unless `--lib` is given, and writes both archives with [`write_fmus`].
+pub fn build_command(lib_name: &str, info: &crate::ModelInfo, vars: &[crate::Var]) -> Result<[PathBuf; 2], PackError> {
+    let a = <BuildArgs as clap::Parser>::parse();
+    let so = match a.lib {
+        Some(p) => p,
+        None => sibling_cdylib(lib_name).ok_or_else(|| PackError::NoLibrary { name: lib_name.to_string() })?,
+    };
+    write_fmus(&a.out, &so, info, vars)
 }
