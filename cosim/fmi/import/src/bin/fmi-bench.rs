@@ -1,0 +1,83 @@
+//! Co-simulation steps per second with the plant FMU and the filter in the loop, against baselines
+//! measured in the same run (a bench binary, not a timed test):
+//!
+//! - `plant`: the plant FMU and the sensor models alone;
+//! - `plant + core <est>`: the same with the core estimator called in-process;
+//! - `plant + filter FMU <est>`: the same with the filter FMU (inputs set, doStep, 38 Real outputs read
+//!   at every step).
+//!
+//! `cargo run --release -p fmi-import --bin fmi-bench -- --plant DIR/navecu_plant.fmu --filter DIR/navecu_filter.fmu`
+//! (build the FMUs in the same profile with `build-fmu` and `build-filter-fmu`). Each case runs `--runs` times over the 200 s
+//! scenario (20,001 communication steps); the best (smallest) wall time is reported, the least disturbed
+//! by other load on a shared machine.
+
+use anyhow::Context;
+use clap::Parser;
+use ecu::EstimatorKind;
+use fmi_import::Fmu;
+use fmi_import::cosim_loop::{FilterSide, run_loop};
+use fmi_import::master::MasterConfig;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Debug, Parser)]
+struct Args {
+    #[arg(long)]
+    plant: PathBuf,
+    #[arg(long)]
+    filter: PathBuf,
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/config/plant_200s.toml"))]
+    config: PathBuf,
+    /// Runs per case (the best is reported).
+    #[arg(long, default_value_t = 15)]
+    runs: usize,
+    /// Estimators (names), each benchmarked in-process and as the FMU.
+    #[arg(long, default_value = "fusion-ekf,ekf")]
+    estimators: String,
+}
+
+fn main() -> anyhow::Result<()> {
+    let a = Args::parse();
+    let cfg = MasterConfig::from_file(&a.config)?;
+    let plant = Fmu::load(&a.plant)?;
+    let filter = Fmu::load(&a.filter)?;
+    let profile = if cfg!(debug_assertions) { "dev" } else { "release" };
+    println!("co-simulation steps per second ({profile} profile, best of {} runs each)\n", a.runs);
+    println!("| loop | steps | best s | steps/s | vs plant alone | vs plant + core |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    // the cases, run round-robin (run r of every case, then run r + 1) so that other load on the machine
+    // disturbs all of them alike; the best time of each is kept
+    let mut cases: Vec<(String, FilterSide<'_>)> = vec![("plant FMU + sensor models".into(), FilterSide::None)];
+    for name in a.estimators.split(',').map(str::trim) {
+        let kind: EstimatorKind = name.parse().with_context(|| format!("estimator {name}"))?;
+        let idx = EstimatorKind::ALL.iter().position(|k| *k == kind).context("kind index")? as i32;
+        cases.push((format!("plant FMU + core {name} in-process"), FilterSide::Core(kind)));
+        cases.push((format!("plant FMU + filter FMU {name}"), FilterSide::Fmu(&filter, idx)));
+    }
+    let mut best = vec![f64::INFINITY; cases.len()];
+    let mut steps = 0;
+    for _ in 0..a.runs.max(1) {
+        for (i, (_, side)) in cases.iter().enumerate() {
+            let side = match side {
+                FilterSide::None => FilterSide::None,
+                FilterSide::Core(k) => FilterSide::Core(*k),
+                FilterSide::Fmu(f, idx) => FilterSide::Fmu(f, *idx),
+            };
+            let t0 = Instant::now();
+            steps = run_loop(&plant, side, &cfg)?.steps;
+            best[i] = best[i].min(t0.elapsed().as_secs_f64());
+        }
+    }
+    let rate = |s: f64| steps as f64 / s;
+    let base = best[0];
+    for (i, (name, side)) in cases.iter().enumerate() {
+        let t = best[i];
+        let vs_core = match side {
+            FilterSide::None => String::new(),
+            FilterSide::Core(_) => "1.00".into(),
+            FilterSide::Fmu(..) => format!("{:.2}", best[i - 1] / t),
+        };
+        println!("| {name} | {steps} | {t:.3} | {:.0} | {:.2} | {vs_core} |", rate(t), base / t);
+    }
+    Ok(())
+}
