@@ -14,7 +14,9 @@ mkdir -p "$out"
 cargo run -q -p fmi-plant --bin build-fmu -- --out "$out" >/dev/null
 cargo run -q -p fmi-filter --bin build-filter-fmu -- --out "$out" >/dev/null
 for f in navecu_plant navecu_plant_fmi3 navecu_filter navecu_filter_fmi3; do
-  echo "== fmpy validate $f.fmu: $(fmpy validate "$out/$f.fmu")"
+  v=$(fmpy validate "$out/$f.fmu" 2>&1) || true
+  echo "== fmpy validate $f.fmu: $v"
+  case "$v" in *"No problems found"*) ;; *) echo "FAIL: fmpy validate $f.fmu" >&2; exit 1 ;; esac
 done
 fmpy simulate "$out/navecu_plant.fmu" --output-file "$out/plant_fmpy_sim.csv" --output-interval 0.01 > /dev/null
 fmpy simulate "$out/navecu_plant_fmi3.fmu" --output-file "$out/plant3_fmpy_sim.csv" --output-interval 0.01 > /dev/null
