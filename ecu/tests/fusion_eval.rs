@@ -105,6 +105,7 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
                         .map(|w| {
                             let mut e = make(v);
                             let tr = replay(e.as_mut(), d, Some(*w), Some(w.end_ns));
+                            window_trace(d, &v.name, w, &tr);
                             (*w, window_metrics(d, &tr, w))
                         })
                         .collect::<Vec<_>>()
@@ -141,6 +142,46 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
                       "mean_speed_error_pct": no.mean_speed_error_pct},
         "outages": outages, "fusion_stats": nis,
     })
+}
+
+/// Optional diagnostic: with FUSION_WINDOW_TRACE=<prefix>, every window's track at the truth epochs
+/// (t_s, along-track speed error, cross-track velocity error, heading error, true speed, m/s, deg).
+fn window_trace(d: &Drive, name: &str, w: &fusion_drive::Window, tr: &[Option<ecu::Estimate>]) {
+    let Ok(p) = std::env::var("FUSION_WINDOW_TRACE") else { return };
+    let frame = ecu::geodesy::LocalNed::new(d.truth[0].geo);
+    let mut t = String::from("t_s,speed_err_mps,cross_err_mps,heading_err_deg,speed_true_mps,pos_err_along_m,pos_err_cross_m,mode,speed_est_mps,speed_std_mps\n");
+    for (i, e) in tr.iter().enumerate() {
+        let (Some(e), Some(vt)) = (e, d.truth[i].vel_ned) else { continue };
+        if d.truth[i].t_ns < w.start_ns {
+            continue;
+        }
+        let (pe, ve) = fusion_drive::est_pos_vel(e, d.truth[i].t_ns, &frame);
+        let pt = frame.geodetic_to_ned(&d.truth[i].geo);
+        let sp = vt.xy().norm();
+        let u = if sp > 0.5 { vt.xy() / sp } else { nalgebra::Vector2::new(1.0, 0.0) };
+        let dv = (ve - vt).xy();
+        let dp = (pe - pt).xy();
+        let hd = if sp > 2.0 { ecu::estimate::wrap_pi(e.heading_rad - vt.y.atan2(vt.x)).to_degrees() } else { f64::NAN };
+        t += &format!(
+            "{:.3},{:.4},{:.4},{:.3},{:.3},{:.3},{:.3},{},{:.3},{:.3}\n",
+            (d.truth[i].t_ns - w.start_ns) as f64 * 1e-9,
+            ve.xy().norm() - sp,
+            u.x * dv.y - u.y * dv.x,
+            hd,
+            sp,
+            u.dot(&dp),
+            u.x * dp.y - u.y * dp.x,
+            match e.mode {
+                ecu::Mode::Aligning => 0,
+                ecu::Mode::GnssAided => 1,
+                ecu::Mode::DeadReckoning { .. } => 2,
+                ecu::Mode::Degraded => 3,
+            },
+            e.speed_mps,
+            e.std.speed_mps
+        );
+    }
+    let _ = std::fs::write(format!("{p}-{}-{}-{}-{}.csv", d.name, name.replace('/', "_"), w.length_s, w.start_ns / 1_000_000_000), t);
 }
 
 fn f2(v: &Value) -> String {
@@ -223,7 +264,9 @@ fn fusion_outage_benchmark() {
     let mut all = Vec::new();
     for dir in list.split(',').filter(|s| !s.is_empty()) {
         let d = load(Path::new(dir));
-        let cfg_path = root.join("docs/fusion/configs").join(format!("{}.toml", d.name));
+        // FUSION_CONFIG_DIR overrides the per-vehicle config folder (tuning experiments)
+        let cfg_dir = std::env::var("FUSION_CONFIG_DIR").map_or_else(|_| root.join("docs/fusion/configs"), std::path::PathBuf::from);
+        let cfg_path = cfg_dir.join(format!("{}.toml", d.name));
         let base: EstimatorConfig = match std::fs::read_to_string(&cfg_path) {
             Ok(t) => toml::from_str(&t).expect("per-vehicle config parses"),
             Err(_) => EstimatorConfig::default(),

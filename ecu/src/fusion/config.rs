@@ -14,8 +14,13 @@ use serde::{Deserialize, Serialize};
 pub struct ImuNoiseConfig {
     /// Accelerometer white noise (velocity random walk), m/s^2/sqrt(Hz). Includes model error.
     pub accel_vrw_mps2_per_sqrt_hz: f64,
-    /// Gyro white noise (angle random walk), rad/s/sqrt(Hz).
+    /// Gyro white noise (angle random walk) of the x and y axes (and of z unless
+    /// `gyro_arw_z_radps_per_sqrt_hz` is given), rad/s/sqrt(Hz).
     pub gyro_arw_radps_per_sqrt_hz: f64,
+    /// Angle random walk of the z (yaw) gyro when it differs from x/y, rad/s/sqrt(Hz). On drive0708 the
+    /// Allan deviation of the still periods at tau = 1 s is ~7e-4 rad/s for x/y (engine vibration) but
+    /// ~1.1e-4 for z: one isotropic value either over-trusts the tilt or under-trusts the heading.
+    pub gyro_arw_z_radps_per_sqrt_hz: Option<f64>,
     /// Accelerometer bias, Gauss-Markov steady-state 1-sigma, m/s^2.
     pub accel_bias_gm_std_mps2: f64,
     /// Accelerometer bias correlation time, s.
@@ -31,6 +36,7 @@ impl Default for ImuNoiseConfig {
         Self {
             accel_vrw_mps2_per_sqrt_hz: 0.005,
             gyro_arw_radps_per_sqrt_hz: 2.0e-4,
+            gyro_arw_z_radps_per_sqrt_hz: None,
             accel_bias_gm_std_mps2: 0.02,
             accel_bias_gm_tau_s: 600.0,
             gyro_bias_gm_std_radps: 1.0e-3,
@@ -341,6 +347,7 @@ impl FusionConfig {
     pub fn validate(&self) -> Result<()> {
         let i = &self.imu;
         ensure(pos(i.accel_vrw_mps2_per_sqrt_hz) && pos(i.gyro_arw_radps_per_sqrt_hz), "fusion.imu.*_per_sqrt_hz", "must be > 0")?;
+        ensure(i.gyro_arw_z_radps_per_sqrt_hz.is_none_or(pos), "fusion.imu.gyro_arw_z_radps_per_sqrt_hz", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_std_mps2) && pos(i.gyro_bias_gm_std_radps), "fusion.imu.*_gm_std", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_tau_s) && pos(i.gyro_bias_gm_tau_s), "fusion.imu.*_gm_tau_s", "must be > 0")?;
         let m = &self.mounting;

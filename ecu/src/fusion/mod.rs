@@ -257,11 +257,8 @@ impl FusionEkf {
         let f_n = self.nom.propagate(dt, &f, &w);
         let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
         let phi = Mn::identity() + fc * dt;
-        let q = state::process_noise_diag(&self.cfg, self.accel_q_scale, dt);
-        self.p = phi * self.p * phi.transpose();
-        for k in 0..N {
-            self.p[(k, k)] += q[k];
-        }
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        self.p = phi * self.p * phi.transpose() + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
         let vh = self.nom.vel_ned.xy().norm();
         if !self.still {
             self.distance_m += vh * dt;

@@ -148,24 +148,27 @@ const MNT_RW: f64 = 1.0e-5;
 /// Random walk of the CAN yaw-rate offset, rad/s/sqrt(s).
 const YRB_RW: f64 = 1.0e-5;
 
-/// Discrete process noise over `dt_s` (first order): `Q_d = G Q_c G^T dt`; the white noises are
-/// isotropic, so the rotation by C_nb drops out.
-pub fn process_noise_diag(cfg: &FusionConfig, accel_scale: f64, dt_s: f64) -> Vn {
+/// Discrete process noise over `dt_s` (first order): `Q_d = G Q_c G^T dt`. The accelerometer white
+/// noise is isotropic, so its rotation by C_nb drops out (diagonal); the gyro white noise may differ on
+/// the z axis, so the attitude block is `C_nb diag(N_x^2, N_y^2, N_z^2) C_nb^T dt` (full 3x3).
+pub fn process_noise(cfg: &FusionConfig, c_nb: &Matrix3<f64>, accel_scale: f64, dt_s: f64) -> Mn {
     let i = &cfg.imu;
-    let mut q = Vn::zeros();
+    let mut q = Mn::zeros();
     let qa = (i.accel_vrw_mps2_per_sqrt_hz * accel_scale).powi(2) * dt_s;
-    let qg = i.gyro_arw_radps_per_sqrt_hz.powi(2) * dt_s;
+    let nxy = i.gyro_arw_radps_per_sqrt_hz;
+    let nz = i.gyro_arw_z_radps_per_sqrt_hz.unwrap_or(nxy);
+    let qg = c_nb * Matrix3::from_diagonal(&Vector3::new(nxy * nxy, nxy * nxy, nz * nz)) * c_nb.transpose() * dt_s;
+    q.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&qg);
     let qba = 2.0 * i.accel_bias_gm_std_mps2.powi(2) / i.accel_bias_gm_tau_s * dt_s;
     let qbg = 2.0 * i.gyro_bias_gm_std_radps.powi(2) / i.gyro_bias_gm_tau_s * dt_s;
     for k in 0..3 {
-        q[VEL + k] = qa;
-        q[ATT + k] = qg;
-        q[BA + k] = qba;
-        q[BG + k] = qbg;
+        q[(VEL + k, VEL + k)] = qa;
+        q[(BA + k, BA + k)] = qba;
+        q[(BG + k, BG + k)] = qbg;
     }
-    q[ODO] = ODO_RW * ODO_RW * dt_s;
-    q[MNT] = MNT_RW * MNT_RW * dt_s;
-    q[MNT + 1] = MNT_RW * MNT_RW * dt_s;
-    q[YRB] = YRB_RW * YRB_RW * dt_s;
+    q[(ODO, ODO)] = ODO_RW * ODO_RW * dt_s;
+    q[(MNT, MNT)] = MNT_RW * MNT_RW * dt_s;
+    q[(MNT + 1, MNT + 1)] = MNT_RW * MNT_RW * dt_s;
+    q[(YRB, YRB)] = YRB_RW * YRB_RW * dt_s;
     q
 }
