@@ -39,6 +39,7 @@ fn variants(base: &EstimatorConfig) -> Vec<Variant> {
     };
     let mut v = vec![
         f("fusion-ekf", &|_| {}),
+        f("fusion-ukf", &|c| c.fusion.variant = ecu::fusion::FilterVariant::Ukf),
         f("fusion-ekf/no-wheels", &|c| c.fusion.wheels.enabled = false),
         f("fusion-ekf/no-nhc", &|c| c.fusion.nhc.enabled = false),
         f("fusion-ekf/no-zupt", &|c| c.fusion.zupt.enabled = false),
@@ -90,6 +91,7 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
         m.insert("glitch_resets".into(), json!(f.stats().glitch_resets));
         m.insert("alignments".into(), json!(f.stats().alignments));
         m.insert("still_steps".into(), json!(f.stats().still_steps));
+        m.insert("ukf_fallbacks".into(), json!(f.stats().ukf_fallbacks));
         m.insert("odo_scale".into(), json!(f.nominal().odo_scale));
         m.insert("mount_pitch_deg".into(), json!(f.nominal().mount_pitch_rad.to_degrees()));
         m.insert("mount_yaw_deg".into(), json!(f.nominal().mount_yaw_rad.to_degrees()));

@@ -312,10 +312,24 @@ impl Default for IntegrityConfig {
     }
 }
 
+/// Which filter runs on the (shared) error-state model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterVariant {
+    /// Error-state EKF: covariance propagated with the linearised F (`state::error_dynamics`).
+    #[default]
+    Ekf,
+    /// Error-state UKF: covariance propagated by the unscented transform of the error state through the
+    /// nonlinear strapdown mechanisation (`fusion::ukf`); the measurement updates are the EKF's.
+    Ukf,
+}
+
 /// The whole fusion configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FusionConfig {
+    /// EKF or UKF on the same error-state model.
+    pub variant: FilterVariant,
     /// IMU noise.
     pub imu: ImuNoiseConfig,
     /// Mounting.

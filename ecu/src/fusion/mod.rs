@@ -12,14 +12,15 @@
 //! Mode: `Aligning` until the heading is known; `GnssAided` while GNSS updates are accepted;
 //! `DeadReckoning { since_ns }` after `gnss.outage_s` without one; `Degraded` for
 //! `integrity.degraded_hold_s` after a glitch reset or an IMU time gap.
-//! The UKF variant on the same model is NOT implemented.
+//! - [`ukf`]: the UKF variant (`fusion.variant = "ukf"`): unscented time update on the same error state.
 
 pub mod aiding;
 pub mod config;
 pub mod earth;
 pub mod state;
+pub mod ukf;
 
-pub use config::FusionConfig;
+pub use config::{FilterVariant, FusionConfig};
 
 use crate::estimate::{Estimate, EstimateStd, Mode, wrap_2pi};
 use crate::estimator::{Estimator, InputGuard, Rejection, RejectionCounts};
@@ -28,7 +29,7 @@ use crate::geodesy::{Geodetic, LocalNed};
 use crate::sample::{GnssSample, ImuSample, Sample};
 use aiding::{MeasKind, MeasStats};
 use nalgebra::{UnitQuaternion, Vector3};
-use state::{ATT, BA, BG, MNT, Mn, N, Nominal, ODO, POS, VEL, Vn, YRB};
+use state::{ATT, BA, BG, MNT, Mn, Nominal, ODO, POS, VEL, Vn, YRB};
 
 /// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -43,6 +44,8 @@ pub struct FusionStats {
     pub still_accel_anomalies: u64,
     /// IMU steps taken while still (ZUPT active).
     pub still_steps: u64,
+    /// UKF time updates that fell back to the EKF step (covariance not positive definite).
+    pub ukf_fallbacks: u64,
 }
 
 /// Running sums for the mean over an update period.
@@ -254,11 +257,10 @@ impl FusionEkf {
         if !self.aligned || dt <= 0.0 {
             return;
         }
-        let f_n = self.nom.propagate(dt, &f, &w);
-        let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
-        let phi = Mn::identity() + fc * dt;
-        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
-        self.p = phi * self.p * phi.transpose() + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
+        match self.cfg.variant {
+            FilterVariant::Ekf => self.ekf_time_update(dt, &f, &w),
+            FilterVariant::Ukf => self.ukf_time_update(dt, &f, &w),
+        };
         let vh = self.nom.vel_ned.xy().norm();
         if !self.still {
             self.distance_m += vh * dt;
@@ -267,6 +269,16 @@ impl FusionEkf {
             self.stats.still_steps += 1;
         }
         self.apply_periodic_aiding(s.t_ns);
+    }
+
+    /// The EKF time update: mechanisation, then `P <- Phi P Phi^T + Q_d` with `Phi = I + F dt`.
+    fn ekf_time_update(&mut self, dt: f64, f: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        let f_n = self.nom.propagate(dt, f, w);
+        let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
+        let phi = Mn::identity() + fc * dt;
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        self.p = phi * self.p * phi.transpose() + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
+        f_n
     }
 
     fn update_detector(&mut self, f: &Vector3<f64>, w: &Vector3<f64>, dt: f64) {
@@ -405,7 +417,10 @@ impl FusionEkf {
 
 impl Estimator for FusionEkf {
     fn name(&self) -> &'static str {
-        "fusion-ekf"
+        match self.cfg.variant {
+            FilterVariant::Ekf => "fusion-ekf",
+            FilterVariant::Ukf => "fusion-ukf",
+        }
     }
 
     fn process(&mut self, s: &Sample) -> Result<(), Rejection> {

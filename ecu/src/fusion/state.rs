@@ -95,6 +95,26 @@ impl Nominal {
         self.yaw_rate_offset_radps += dx[YRB];
     }
 
+    /// The error state that takes `base` to `self` (the inverse of [`Nominal::inject`] to first
+    /// order): `self = base.inject(self.boxminus(base))`. Position as NED metres at `base`, attitude as
+    /// the rotation vector of `q_self q_base^-1`.
+    pub fn boxminus(&self, base: &Nominal) -> Vn {
+        let (rm, rn) = earth::radii(base.lat_rad);
+        let mut d = Vn::zeros();
+        d[POS] = (self.lat_rad - base.lat_rad) * (rm + base.alt_m);
+        d[POS + 1] = (self.lon_rad - base.lon_rad) * (rn + base.alt_m) * base.lat_rad.cos();
+        d[POS + 2] = -(self.alt_m - base.alt_m);
+        d.fixed_rows_mut::<3>(VEL).copy_from(&(self.vel_ned - base.vel_ned));
+        d.fixed_rows_mut::<3>(ATT).copy_from(&(self.q_nb * base.q_nb.inverse()).scaled_axis());
+        d.fixed_rows_mut::<3>(BA).copy_from(&(self.accel_bias - base.accel_bias));
+        d.fixed_rows_mut::<3>(BG).copy_from(&(self.gyro_bias - base.gyro_bias));
+        d[ODO] = self.odo_scale - base.odo_scale;
+        d[MNT] = self.mount_pitch_rad - base.mount_pitch_rad;
+        d[MNT + 1] = self.mount_yaw_rad - base.mount_yaw_rad;
+        d[YRB] = self.yaw_rate_offset_radps - base.yaw_rate_offset_radps;
+        d
+    }
+
     /// One strapdown step over `dt_s` with the (bias-corrected inside) IMU sample; returns the specific
     /// force in NED (for the error dynamics).
     pub fn propagate(&mut self, dt_s: f64, accel_meas: &Vector3<f64>, gyro_meas: &Vector3<f64>) -> Vector3<f64> {
