@@ -192,8 +192,15 @@ impl NavFactory for SimpleFactory {
     }
 }
 
+/// The UKF variant of the production fusion filter (same error-state model, unscented time update).
+pub fn fusion_ukf() -> Result<super::thesis::Named<EcuFactory>> {
+    let mut cfg = ecu::EstimatorConfig::default();
+    cfg.fusion.variant = ecu::fusion::FilterVariant::Ukf;
+    Ok(super::thesis::Named { name: "fusion-ukf", inner: EcuFactory::new(ecu::EstimatorKind::FusionEkf, cfg)? })
+}
+
 /// Every estimator the benchmark knows, in report order: the two cosim baselines, then every estimator of
-/// the `ecu` core with its default configuration.
+/// the `ecu` core with its default configuration, then the fusion filter's UKF variant.
 pub fn all() -> Vec<Box<dyn NavFactory>> {
     let mut v: Vec<Box<dyn NavFactory>> = vec![
         Box::new(SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) }),
@@ -203,6 +210,9 @@ pub fn all() -> Vec<Box<dyn NavFactory>> {
         if let Ok(f) = EcuFactory::new(kind, ecu::EstimatorConfig::default()) {
             v.push(Box::new(f));
         }
+    }
+    if let Ok(f) = fusion_ukf() {
+        v.push(Box::new(f));
     }
     v
 }
@@ -218,10 +228,16 @@ pub fn by_names(list: &str) -> Result<Vec<Box<dyn NavFactory>>> {
         "default" => return Ok(all().into_iter().filter(|f| !SLOW.contains(&f.name())).collect()),
         _ => {}
     }
-    let names: Vec<String> = all().iter().map(|f| f.name().to_string()).collect();
+    // the thesis table's configured variants are selectable by name too
+    let known = || -> Result<Vec<Box<dyn NavFactory>>> {
+        let mut v = all();
+        v.extend(super::thesis::variants()?);
+        Ok(v)
+    };
+    let names: Vec<String> = known()?.iter().map(|f| f.name().to_string()).collect();
     let mut out = Vec::new();
     for n in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let f = all()
+        let f = known()?
             .into_iter()
             .find(|f| f.name() == n)
             .ok_or_else(|| CosimError::UnknownEstimator(n.to_string(), names.join(", ")))?;

@@ -104,22 +104,38 @@ impl<F: NavFactory> NavFactory for Named<F> {
 /// Name of the non-thesis UKF variant of the table.
 pub const UKF_TR_ROT: &str = "ukf-tr-rot";
 
-/// Estimators `all` leaves out of the thesis table: the production fusion filter (its own evaluation is
-/// docs/fusion.md) publishes no position until its heading is aligned, which on this profile happens only
-/// once the car moves at 82 s, so the still windows would have no estimate to score.
-pub const NOT_IN_TABLE: &[&str] = &["fusion-ekf"];
+/// Estimators `all` leaves out of the thesis table: the production fusion filter with its default
+/// configuration (and its UKF variant) publishes no position until its heading is aligned, which on this
+/// profile happens only once the car moves at 82 s, so the still windows would have nothing to score.
+/// They are in the table as the `/still-align` variants of [`variants`].
+pub const NOT_IN_TABLE: &[&str] = &["fusion-ekf", "fusion-ukf"];
 
 /// Variants beyond the thesis shown as extra columns: `ukf-tr-rot` = the UKF with the options
 /// `ukf.model.transport_rate = true` and `ukf.model.velocity_model = "rotation"` (ecu/README.md), which
 /// separate the thesis model's two known weaknesses (centripetal acceleration integrated into v_y in
-/// turns; the Eq. 5.20-5.21 norm cannot tell how |v| splits between v_x and v_y).
+/// turns; the Eq. 5.20-5.21 norm cannot tell how |v| splits between v_x and v_y); `fusion-ekf/still-align`
+/// and `fusion-ukf/still-align` = the production fusion filter (EKF and UKF variants) with
+/// `fusion.align.still_unknown_heading = true` (levelled at the first still fix, heading from the course
+/// once moving), otherwise default.
 pub fn variants() -> Result<Vec<Box<dyn NavFactory>>> {
     let mut cfg = ecu::EstimatorConfig::default();
     cfg.ukf.model.transport_rate = true;
     cfg.ukf.model.velocity_model = ecu::estimators::planar_model::VelocityModel::Rotation;
     let f = super::ecu_adapter::EcuFactory::new(ecu::EstimatorKind::Ukf, cfg)?;
-    Ok(vec![Box::new(Named { name: UKF_TR_ROT, inner: f })])
+    let mut v: Vec<Box<dyn NavFactory>> = vec![Box::new(Named { name: UKF_TR_ROT, inner: f })];
+    for (name, variant) in [(FUSION_EKF_STILL, ecu::fusion::FilterVariant::Ekf), (FUSION_UKF_STILL, ecu::fusion::FilterVariant::Ukf)] {
+        let mut c = ecu::EstimatorConfig::default();
+        c.fusion.align.still_unknown_heading = true;
+        c.fusion.variant = variant;
+        v.push(Box::new(Named { name, inner: super::ecu_adapter::EcuFactory::new(ecu::EstimatorKind::FusionEkf, c)? }));
+    }
+    Ok(v)
 }
+
+/// Names of the fusion filter's thesis-table variants (see [`variants`]).
+pub const FUSION_EKF_STILL: &str = "fusion-ekf/still-align";
+/// See [`FUSION_EKF_STILL`].
+pub const FUSION_UKF_STILL: &str = "fusion-ukf/still-align";
 
 /// What to run.
 pub struct TableConfig {

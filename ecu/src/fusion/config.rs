@@ -270,11 +270,23 @@ pub struct AlignConfig {
     pub heading_std_deg: f64,
     /// Heading 1-sigma above which the heading counts as lost (re-alignment from the course), deg.
     pub realign_heading_std_deg: f64,
+    /// When still with no heading source (no course, no magnetometer): align anyway, level from the
+    /// accelerometer and the heading unknown (1-sigma twice `realign_heading_std_deg`), so position and
+    /// velocity are published from the first fix; the heading comes from the GNSS course once moving
+    /// (the re-alignment rule). The mode stays `aligning` while the heading is unknown.
+    pub still_unknown_heading: bool,
 }
 
 impl Default for AlignConfig {
     fn default() -> Self {
-        Self { course_min_speed_mps: 3.0, level_tau_s: 1.0, tilt_std_deg: 2.0, heading_std_deg: 5.0, realign_heading_std_deg: 30.0 }
+        Self {
+            course_min_speed_mps: 3.0,
+            level_tau_s: 1.0,
+            tilt_std_deg: 2.0,
+            heading_std_deg: 5.0,
+            realign_heading_std_deg: 30.0,
+            still_unknown_heading: false,
+        }
     }
 }
 

@@ -352,16 +352,23 @@ impl FusionEkf {
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
             }
-        if self.still
-            && let Some(h) = self.mag_heading_pending {
+        if self.still {
+            if let Some(h) = self.mag_heading_pending {
                 self.align(g, Vector3::zeros(), h, deg(self.cfg.mag.heading_std_deg));
+            } else if self.cfg.align.still_unknown_heading {
+                self.align(g, Vector3::zeros(), 0.0, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
             }
+        }
+    }
+
+    /// Aligned, but the heading 1-sigma is above the re-alignment threshold (heading unknown).
+    fn heading_lost(&self) -> bool {
+        self.p[(ATT + 2, ATT + 2)].sqrt() > deg(self.cfg.align.realign_heading_std_deg)
     }
 
     fn maybe_realign(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         let Some(v) = vel else { return };
-        let lost = self.p[(ATT + 2, ATT + 2)].sqrt() > deg(self.cfg.align.realign_heading_std_deg);
-        if lost && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+        if self.heading_lost() && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
             let course = v.y.atan2(v.x);
             self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
         }
@@ -384,7 +391,7 @@ impl FusionEkf {
     }
 
     fn mode(&self) -> Mode {
-        if !self.aligned {
+        if !self.aligned || self.heading_lost() {
             return Mode::Aligning;
         }
         if self.t_ns < self.degraded_until_ns {
