@@ -327,11 +327,24 @@ impl FusionEkf {
                 h[(row, MNT + 1)] = s_v[(ax, 2)];
             }
         }
-        let n = &self.cfg.nhc;
+        let n = self.cfg.nhc;
         let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();
         let sl = n.lateral_std_mps + n.lateral_std_per_yaw_rate_mps_per_radps * wz;
         let r = SVector::<f64, 2>::new(sl * sl, n.vertical_std_mps * n.vertical_std_mps);
-        self.update(MeasKind::Nhc, y, h, r);
+        if self.update(MeasKind::Nhc, y, h, r) {
+            self.nhc_gated_run = 0;
+            return;
+        }
+        self.nhc_gated_run += 1;
+        if self.nhc_gated_run >= n.gated_reset_count {
+            // the constraint always holds (up to slip): a velocity that keeps violating it is wrong
+            let v2 = y.norm_squared();
+            for k in 0..3 {
+                self.p[(VEL + k, VEL + k)] += v2;
+            }
+            self.nhc_gated_run = 0;
+            self.stats.nhc_resets += 1;
+        }
     }
 
     fn zupt(&mut self) {

@@ -166,6 +166,10 @@ pub struct NhcConfig {
     pub update_period_s: f64,
     /// Below this estimated speed the constraints are not applied, m/s.
     pub min_speed_mps: f64,
+    /// This many consecutive gated NHC updates = the velocity has diverged from the constraint (e.g. a
+    /// velocity error that a turn made lateral): the horizontal velocity variance is inflated by the
+    /// squared innovation so the constraint is accepted again (counted in `FusionStats::nhc_resets`).
+    pub gated_reset_count: u32,
 }
 
 impl Default for NhcConfig {
@@ -177,6 +181,7 @@ impl Default for NhcConfig {
             lateral_std_per_yaw_rate_mps_per_radps: 2.0,
             update_period_s: 0.1,
             min_speed_mps: 0.5,
+            gated_reset_count: 20,
         }
     }
 }
@@ -389,6 +394,7 @@ impl FusionConfig {
         let n = &self.nhc;
         ensure(pos(n.lateral_std_mps) && pos(n.vertical_std_mps) && pos(n.update_period_s), "fusion.nhc.*", "must be > 0")?;
         ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;
+        ensure(n.gated_reset_count >= 1, "fusion.nhc.gated_reset_count", "must be >= 1")?;
         let z = &self.zupt;
         ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;
         ensure(pos(z.vel_std_mps) && pos(z.rate_std_radps) && pos(z.update_period_s), "fusion.zupt.*", "must be > 0")?;

@@ -44,6 +44,8 @@ pub struct FusionStats {
     pub still_accel_anomalies: u64,
     /// IMU steps taken while still (ZUPT active).
     pub still_steps: u64,
+    /// Velocity-variance inflations after `nhc.gated_reset_count` consecutive gated NHC updates.
+    pub nhc_resets: u64,
     /// UKF time updates that fell back to the EKF step (covariance not positive definite).
     pub ukf_fallbacks: u64,
 }
@@ -92,6 +94,7 @@ pub struct FusionEkf {
     degraded_until_ns: i64,
     gnss_gated_run: u32,
     gnss_vel_gated_run: u32,
+    nhc_gated_run: u32,
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
@@ -152,6 +155,7 @@ impl FusionEkf {
             degraded_until_ns: i64::MIN,
             gnss_gated_run: 0,
             gnss_vel_gated_run: 0,
+            nhc_gated_run: 0,
             acc_mean: Vector3::zeros(),
             acc_var: Vector3::zeros(),
             gyr_mean: Vector3::zeros(),
