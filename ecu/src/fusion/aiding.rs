@@ -3,7 +3,8 @@
 //! Every model gives the innovation `y = z - h(x_hat)` and the Jacobian `H = dh/d(dx)` with the error
 //! convention of [`super::state`] (true minus estimated, `C_nb = (I + [phi x]) C_nb_hat`):
 //! - GNSS position of the antenna `p + C_nb l_b`: `H_pos = I`, `H_phi = -[(C_nb l_b) x]`;
-//! - GNSS horizontal velocity `v + C_nb (w x l_b)`: `H_vel = I` (N, E rows);
+//! - GNSS horizontal velocity `v + C_nb (w x l_b) + a dt` at the fix's time of validity
+//!   (`dt` = validity minus filter time, `gnss.latency_s` included): `H_vel = I` (N, E rows);
 //! - vehicle-frame velocity `v_v = C_vb C_nb^T v` (wheels, NHC, ZUPT): `H_vel = C_vb C_nb^T`,
 //!   `H_phi = C_vb C_nb^T [v x]`, `H_mount = [v_v x]` (pitch, yaw columns), and for the odometer
 //!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
@@ -169,8 +170,9 @@ impl FusionEkf {
     pub(super) fn gnss_update(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
         let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
-        // GNSS time of validity vs the filter's (last IMU) time
-        let dt = ((g.t_ns - self.last_imu_ns()) as f64 * 1e-9).clamp(-0.05, 0.05);
+        // GNSS time of validity (stamp minus the receiver latency) vs the filter's (last IMU) time
+        let lat = self.cfg.gnss.latency_s;
+        let dt = ((g.t_ns - self.last_imu_ns()) as f64 * 1e-9 - lat).clamp(-0.05 - lat, 0.05);
         // fix - estimate in NED at the estimate (exact ECEF difference)
         let est = Geodetic { lat_rad: self.nom.lat_rad, lon_rad: self.nom.lon_rad, alt_m: self.nom.alt_m };
         let fix = Geodetic { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m };
@@ -192,7 +194,8 @@ impl FusionEkf {
         if let Some(v) = vel {
             let w_b = self.last_gyro - self.nom.gyro_bias;
             let v_lever = c_nb * w_b.cross(&Vector3::from(self.cfg.gnss.lever_arm_m));
-            let pred = self.nom.vel_ned + v_lever;
+            // the velocity at the time of validity: v + a dt (dt < 0 for a late fix)
+            let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt;
             let yv = SVector::<f64, 2>::new(v.x - pred.x, v.y - pred.y);
             let mut hv = SMatrix::<f64, 2, N>::zeros();
             hv[(0, VEL)] = 1.0;

@@ -93,6 +93,10 @@ pub struct GnssConfig {
     pub vertical_factor: f64,
     /// Horizontal velocity 1-sigma when the receiver gives none, m/s.
     pub vel_std_mps: f64,
+    /// Receiver latency: the fix is valid this long before its time stamp, s (position and velocity are
+    /// compared with the state moved back by it). Measure it without truth by cross-correlating the GNSS
+    /// speed with the wheel speed (comma2k19: 0.16 s).
+    pub latency_s: f64,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
     /// This many consecutive gated GNSS positions (or twice as many velocities) = glitch or divergence:
@@ -109,6 +113,7 @@ impl Default for GnssConfig {
             pos_std_floor_m: 0.03,
             vertical_factor: 2.0,
             vel_std_mps: 0.15,
+            latency_s: 0.0,
             outage_s: 1.5,
             glitch_reset_count: 5,
         }
@@ -280,6 +285,10 @@ pub struct AlignConfig {
     /// velocity are published from the first fix; the heading comes from the GNSS course once moving
     /// (the re-alignment rule). The mode stays `aligning` while the heading is unknown.
     pub still_unknown_heading: bool,
+    /// Level on the move with the vehicle's acceleration removed from the low-passed specific force:
+    /// along-track from the last two GNSS speeds, centripetal = speed x yaw rate. Without it, aligning
+    /// while accelerating at a tilts the solution by atan(a / g) (comma2k19: 2 m/s^2 at the first fix).
+    pub compensate_acceleration: bool,
 }
 
 impl Default for AlignConfig {
@@ -291,6 +300,7 @@ impl Default for AlignConfig {
             heading_std_deg: 5.0,
             realign_heading_std_deg: 30.0,
             still_unknown_heading: false,
+            compensate_acceleration: true,
         }
     }
 }
@@ -388,6 +398,7 @@ impl FusionConfig {
         ensure(g.lever_arm_m.iter().all(|x| x.is_finite() && x.abs() <= 20.0), "fusion.gnss.lever_arm_m", "must be finite, within 20 m")?;
         ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
         ensure(pos(g.vertical_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
+        ensure(g.latency_s.is_finite() && (0.0..=1.0).contains(&g.latency_s), "fusion.gnss.latency_s", "must be within 0..1 s")?;
         ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
         let w = &self.wheels;
         ensure(pos(w.speed_std_mps) && pos(w.scale_initial_std) && pos(w.update_period_s) && pos(w.still_speed_mps), "fusion.wheels.*", "must be > 0")?;

@@ -101,6 +101,11 @@ pub struct FusionEkf {
     gyr_mean: Vector3<f64>,
     gyr_var: Vector3<f64>,
     detector_ready: bool,
+    /// Kinematic acceleration of the vehicle (FRD) from the last two GNSS velocities and the yaw rate,
+    /// removed from the low-passed specific force before levelling on the move.
+    kin_accel_frd: Vector3<f64>,
+    /// Acceleration in NED of the last IMU step (specific force + gravity), m/s^2.
+    acc_ned: Vector3<f64>,
     last_gyro: Vector3<f64>,
     wheel_speed_mps: Option<(i64, f64, bool)>,
     still: bool,
@@ -120,6 +125,9 @@ pub struct FusionEkf {
     gates: [f64; 3],
     stats: FusionStats,
 }
+
+/// Time constant of the NED acceleration used to move a late GNSS velocity to its time of validity, s.
+const ACC_NED_TAU_S: f64 = 0.1;
 
 fn deg(x: f64) -> f64 {
     x.to_radians()
@@ -161,6 +169,8 @@ impl FusionEkf {
             gyr_mean: Vector3::zeros(),
             gyr_var: Vector3::zeros(),
             detector_ready: false,
+            kin_accel_frd: Vector3::zeros(),
+            acc_ned: Vector3::zeros(),
             last_gyro: Vector3::zeros(),
             wheel_speed_mps: None,
             still: false,
@@ -232,7 +242,10 @@ impl FusionEkf {
     /// Initialise the attitude (roll/pitch from the low-passed accelerometer, heading of the vehicle
     /// given), the velocity and the position (antenna fix minus the rotated lever arm).
     fn align(&mut self, fix: &GnssSample, vel_ned: Vector3<f64>, vehicle_heading_rad: f64, heading_std_rad: f64) {
-        let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+        // levelling: gravity is the low-passed specific force minus the vehicle's own acceleration
+        // (f = a - g, so -g = f - a), which on the move would tilt the solution by atan(a / g)
+        let kin = if self.cfg.align.compensate_acceleration { self.kin_accel_frd } else { Vector3::zeros() };
+        let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&(self.acc_mean - kin));
         let yaw_imu = vehicle_heading_rad - self.nom.mount_yaw_rad;
         self.nom.q_nb = UnitQuaternion::from_euler_angles(roll, pitch, yaw_imu);
         self.nom.lat_rad = fix.lat_rad;
@@ -261,10 +274,13 @@ impl FusionEkf {
         if !self.aligned || dt <= 0.0 {
             return;
         }
-        match self.cfg.variant {
+        let f_n = match self.cfg.variant {
             FilterVariant::Ekf => self.ekf_time_update(dt, &f, &w),
             FilterVariant::Ukf => self.ukf_time_update(dt, &f, &w),
         };
+        // low-passed over ~0.1 s: the instantaneous specific force carries the vibration
+        let a_now = f_n + Vector3::new(0.0, 0.0, earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m));
+        self.acc_ned += (a_now - self.acc_ned) * (dt / ACC_NED_TAU_S).min(1.0);
         let vh = self.nom.vel_ned.xy().norm();
         if !self.still {
             self.distance_m += vh * dt;
@@ -339,6 +355,15 @@ impl FusionEkf {
             }
             _ => None,
         };
+        // along-track acceleration over the last fix interval and centripetal acceleration v w_z, FRD
+        let a_fwd = match (vel, prev.and_then(|p| p.vel_ned_mps.map(|pv| (p.t_ns, pv)))) {
+            (Some(v), Some((tp, pv))) if g.t_ns > tp && g.t_ns - tp <= 2_000_000_000 => {
+                (v.xy().norm() - pv[0].hypot(pv[1])) / ((g.t_ns - tp) as f64 * 1e-9)
+            }
+            _ => 0.0,
+        };
+        let speed = vel.map_or(0.0, |v| v.xy().norm());
+        self.kin_accel_frd = Vector3::new(a_fwd, speed * self.gyr_mean.z, 0.0);
         if !self.aligned {
             self.try_align(g, vel);
             return Ok(());
