@@ -43,8 +43,10 @@ fn s_to_ns(s: &str) -> Option<i64> {
     Some(if whole < 0 || a.starts_with('-') { whole * 1_000_000_000 - f } else { whole * 1_000_000_000 + f })
 }
 
-type Row = HashMap<String, Option<f64>>;
-type Rows = Vec<(i64, Row)>;
+pub mod rtk_raw;
+
+pub type Row = HashMap<String, Option<f64>>;
+pub type Rows = Vec<(i64, Row)>;
 
 fn read_csv(path: &Path) -> Option<Rows> {
     let text = std::fs::read_to_string(path).ok()?;
@@ -87,15 +89,40 @@ pub fn load(dir: &Path) -> Drive {
         .and_then(|v| v.as_array())
         .map(|a| a.iter().map(|x| x.as_float().or_else(|| x.as_integer().map(|v| v as f64)).unwrap()).collect())
         .unwrap_or_else(|| vec![0.0; 3]);
+    let rows = DriveRows {
+        imu: read_csv(&dir.join("imu.csv")).unwrap(),
+        gnss: read_csv(&dir.join("gnss.csv")).unwrap(),
+        wheels: read_csv(&dir.join("wheels.csv")),
+        yaw_rate: read_csv(&dir.join("yaw_rate.csv")),
+        mag: read_csv(&dir.join("mag.csv")),
+        truth: read_csv(&dir.join("truth.csv")).unwrap_or_default(),
+    };
+    assemble(name, &m, off_ns, [lever[0], lever[1], lever[2]], rows)
+}
+
+/// The rows of a drive's CSV files (column name -> value), time in ns.
+pub struct DriveRows {
+    pub imu: Rows,
+    pub gnss: Rows,
+    pub wheels: Option<Rows>,
+    pub yaw_rate: Option<Rows>,
+    pub mag: Option<Rows>,
+    pub truth: Rows,
+}
+
+/// The time-ordered ecu sample stream and the truth of a drive (IMU rotated by `m` = to_vehicle and
+/// shifted by `off_ns`, GNSS decimated to the epoch nearest each whole second).
+pub fn assemble(name: String, m: &Matrix3<f64>, off_ns: i64, lever_arm_m: [f64; 3], rows: DriveRows) -> Drive {
+    let m = *m;
     let mut stream = Vec::new();
-    for (t, r) in read_csv(&dir.join("imu.csv")).unwrap() {
+    for (t, r) in rows.imu {
         let a = m * Vector3::new(get(&r, "ax").unwrap(), get(&r, "ay").unwrap(), get(&r, "az").unwrap());
         let g = m * Vector3::new(get(&r, "gx").unwrap(), get(&r, "gy").unwrap(), get(&r, "gz").unwrap());
         stream.push(Sample::Imu(ImuSample { t_ns: t + off_ns, accel_frd_mps2: [a.x, a.y, a.z], gyro_frd_radps: [g.x, g.y, g.z] }));
     }
     // GNSS: nearest epoch to each whole second
     let mut sel: Vec<(i64, (i64, Row))> = Vec::new();
-    for (t, r) in read_csv(&dir.join("gnss.csv")).unwrap() {
+    for (t, r) in rows.gnss {
         let sec = (t as f64 * 1e-9).round() as i64;
         let d = (t - sec * 1_000_000_000).abs();
         match sel.last_mut() {
@@ -131,7 +158,7 @@ pub fn load(dir: &Path) -> Drive {
             speed_acc_mps: None,
         }));
     }
-    if let Some(rows) = read_csv(&dir.join("wheels.csv")) {
+    if let Some(rows) = rows.wheels {
         for (t, r) in rows {
             let w = ["fl_mps", "fr_mps", "rl_mps", "rr_mps"].map(|k| get(&r, k));
             if w.iter().all(Option::is_some) {
@@ -141,20 +168,20 @@ pub fn load(dir: &Path) -> Drive {
             }
         }
     }
-    if let Some(rows) = read_csv(&dir.join("yaw_rate.csv")) {
+    if let Some(rows) = rows.yaw_rate {
         for (t, r) in rows {
             stream.push(Sample::YawRate(YawRateSample { t_ns: t, yaw_rate_radps: get(&r, "yaw_rate_radps").unwrap() }));
         }
     }
-    if let Some(rows) = read_csv(&dir.join("mag.csv")) {
+    if let Some(rows) = rows.mag {
         for (t, r) in rows {
             let b = m * Vector3::new(get(&r, "mx_ut").unwrap(), get(&r, "my_ut").unwrap(), get(&r, "mz_ut").unwrap()) * 1e-6;
             stream.push(Sample::Mag(MagSample { t_ns: t, mag_frd_t: [b.x, b.y, b.z] }));
         }
     }
     stream.sort_by_key(Sample::t_ns);
-    let truth = read_csv(&dir.join("truth.csv"))
-        .unwrap_or_default()
+    let truth = rows
+        .truth
         .into_iter()
         .map(|(t, r)| Truth {
             t_ns: t,
@@ -166,7 +193,7 @@ pub fn load(dir: &Path) -> Drive {
             heading_deg: get(&r, "heading_deg"),
         })
         .collect();
-    Drive { name, stream, truth, lever_arm_m: [lever[0], lever[1], lever[2]] }
+    Drive { name, stream, truth, lever_arm_m }
 }
 
 /// One outage window (ns, inclusive).
@@ -364,4 +391,53 @@ pub fn median_max(v: &[f64]) -> (f64, f64) {
     x.sort_by(f64::total_cmp);
     let m = if x.len() % 2 == 1 { x[x.len() / 2] } else { 0.5 * (x[x.len() / 2 - 1] + x[x.len() / 2]) };
     (m, x[x.len() - 1])
+}
+
+/// One line of a golden trace: the estimate rounded (t, mode, lat/lon deg, height, NED velocity,
+/// heading deg, distance, 1-sigma of north position, north velocity and heading deg).
+pub fn golden_line(e: &Estimate) -> String {
+    let [la, lo, h] = e.lat_lon_alt.unwrap_or([0.0; 3]);
+    let sp = e.std.pos_ned_m.map_or(0.0, |p| p[0]);
+    let sv = e.std.vel_ned_mps.map_or(0.0, |v| v[0]);
+    let sh = e.std.heading_rad.unwrap_or(0.0).to_degrees();
+    let mode = match e.mode {
+        ecu::Mode::Aligning => "aligning".to_string(),
+        ecu::Mode::GnssAided => "aided".to_string(),
+        ecu::Mode::DeadReckoning { since_ns } => format!("dr-since-{:.0}", since_ns as f64 * 1e-9),
+        ecu::Mode::Degraded => "degraded".to_string(),
+    };
+    format!(
+        "{:.2} {mode} {:.8} {:.8} {:.2} {:.3} {:.3} {:.3} {:.3} {:.2} {:.3} {:.4} {:.3}\n",
+        e.t_ns as f64 * 1e-9,
+        la.to_degrees(),
+        lo.to_degrees(),
+        h,
+        e.vel_ned_mps[0],
+        e.vel_ned_mps[1],
+        e.vel_ned_mps[2],
+        e.heading_rad.to_degrees(),
+        e.distance_m,
+        sp,
+        sv,
+        sh
+    )
+}
+
+/// Header of a golden trace.
+pub const GOLDEN_HEADER: &str = "# t_s mode lat_deg lon_deg alt_m vn ve vd heading_deg distance_m std_pos_n std_vel_n std_heading_deg\n";
+
+/// Compares a trace with its snapshot (or writes it with FUSION_BLESS=1), line by line.
+pub fn check_snapshot(text: &str, file: &str) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fusion_golden").join(file);
+    if std::env::var("FUSION_BLESS").is_ok() {
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&path, text).unwrap();
+        eprintln!("blessed {}", path.display());
+        return;
+    }
+    let want = std::fs::read_to_string(&path).expect("snapshot exists (FUSION_BLESS=1 to create it)");
+    for (i, (g, w)) in text.lines().zip(want.lines()).enumerate() {
+        assert_eq!(g, w, "{file}: snapshot line {} differs", i + 1);
+    }
+    assert_eq!(text.lines().count(), want.lines().count(), "{file}: line count");
 }

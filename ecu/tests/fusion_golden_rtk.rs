@@ -1,0 +1,75 @@
+//! Golden test on a real drive: the fusion filter (per-vehicle configuration
+//! `docs/fusion/configs/rtklibexplorer-drive0708.toml`) replayed on the first 160 s of the raw
+//! rtklibexplorer drive0708 (`../shared/drives`, read directly, see `fusion_drive/rtk_raw.rs`) with the
+//! benchmark's first 30 s outage (first GNSS epoch + 120 s). The rounded 1 Hz trace of the estimates
+//! must equal `tests/fusion_golden/rtk_drive0708.txt` (decoded estimates only, no raw data), two replays
+//! must be bit-identical, and the outage must stay within accuracy bounds against the RTK truth.
+//! Regenerate after an intended change: `FUSION_BLESS=1 cargo test -p ecu --test fusion_golden_rtk`.
+//! Without `../shared`: loud SKIPPED.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod fusion_drive;
+
+use ecu::{EstimatorConfig, EstimatorKind, Sample, build};
+use fusion_drive::{Window, golden_line, replay, window_metrics};
+use std::path::Path;
+
+fn shared_drive() -> Option<std::path::PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/rtklibexplorer-drive0708");
+    p.join("imu_1934_gpst.csv").exists().then_some(p)
+}
+
+fn config() -> EstimatorConfig {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/fusion/configs/rtklibexplorer-drive0708.toml");
+    toml::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+#[test]
+fn rtk_drive_replay_matches_snapshot_and_bounds() {
+    let Some(dir) = shared_drive() else {
+        eprintln!("SKIPPED: rtk golden test: ../shared not found (../shared/drives/rtklibexplorer-drive0708)");
+        return;
+    };
+    let d = fusion_drive::rtk_raw::load(&dir, 243_258.5 + 160.0);
+    let first_gnss = d.stream.iter().find_map(|s| if let Sample::Gnss(g) = s { Some(g.t_ns) } else { None }).unwrap();
+    let w = Window { length_s: 30, start_ns: first_gnss + 120_000_000_000, end_ns: first_gnss + 150_000_000_000 };
+    let cfg = config();
+    let run = || {
+        let mut e = build(EstimatorKind::FusionEkf, &cfg).unwrap();
+        replay(e.as_mut(), &d, Some(w), None)
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b, "two replays differ");
+    // 1 Hz trace: the estimate at every 4th truth epoch (truth is the 4 Hz RTK solution)
+    let mut text = String::from(fusion_drive::GOLDEN_HEADER);
+    for e in a.iter().step_by(4).flatten() {
+        text += &golden_line(e);
+    }
+    fusion_drive::check_snapshot(&text, "rtk_drive0708.txt");
+    let m = window_metrics(&d, &a, &w);
+    eprintln!(
+        "rtk window {}-{} s: speed RMSE {:.2} km/h, vector {:.2} km/h, end {:.2} m ({:.2} %), heading RMSE {:.2} deg",
+        (w.start_ns - first_gnss) / 1_000_000_000,
+        (w.end_ns - first_gnss) / 1_000_000_000,
+        m.speed_rmse_kmh,
+        m.vel_rmse_kmh,
+        m.end_error_m,
+        m.end_error_pct,
+        m.heading_rmse_deg
+    );
+    // the benchmark's 30 s windows on this drive: median 1.08, max 2.47 km/h (docs/fusion.md)
+    assert!(m.vel_rmse_kmh < 3.0, "vector velocity RMSE {}", m.vel_rmse_kmh);
+    assert!(m.end_error_pct < 10.0, "end error {} %", m.end_error_pct);
+    assert!(m.heading_rmse_deg < 2.0, "heading RMSE {}", m.heading_rmse_deg);
+}
+
+#[test]
+fn raw_reader_mounting_matches_the_importer() {
+    // to_vehicle of `cosim import` for this drive (drive.toml), first row and last row
+    let m = fusion_drive::rtk_raw::to_vehicle();
+    let want = [[-0.988_660_423_205_059_5, -0.093_239_485_885_500_09, 0.117_715_614_341_514_13], [-0.118_230_661_329_233_27, 0.0, -0.992_986_158_373_646_2]];
+    for j in 0..3 {
+        assert!((m[(0, j)] - want[0][j]).abs() < 1e-12);
+        assert!((m[(2, j)] - want[1][j]).abs() < 1e-12);
+    }
+}
