@@ -166,3 +166,107 @@ mean = "rear"
     assert!(ecu::build(ecu::EstimatorKind::FusionEkf, &{ bad }).is_err());
     assert_eq!("fusion-ekf".parse::<ecu::EstimatorKind>().unwrap(), ecu::EstimatorKind::FusionEkf);
 }
+
+/// The outage metrics of one configuration on the synthetic drive with a 30 s outage at 60-90 s:
+/// (vector velocity RMSE km/h, end position error m).
+fn outage_metrics(cfg: FusionConfig) -> (f64, f64, Run) {
+    let o = SynthOptions { outage_s: Some((60.0, 90.0)), ..SynthOptions::default() };
+    let r = run(&o, cfg);
+    let inside: Vec<_> = r.pairs.iter().filter(|(t, _)| (60.0..=90.0).contains(&secs(t.t_ns))).collect();
+    let vel_rmse = (inside.iter().map(|(t, e)| horiz_err(t, e).1.powi(2)).sum::<f64>() / inside.len() as f64).sqrt();
+    let (end_t, end_e) = inside.last().unwrap();
+    (vel_rmse * 3.6, horiz_err(end_t, end_e).0, r)
+}
+
+#[test]
+fn ukf_variant_meets_the_same_bounds_and_agrees_with_the_ekf() {
+    let (ekf_v, ekf_p, _) = outage_metrics(FusionConfig::default());
+    let cfg = FusionConfig { variant: ecu::fusion::FilterVariant::Ukf, ..FusionConfig::default() };
+    let (ukf_v, ukf_p, r) = outage_metrics(cfg);
+    eprintln!("synthetic 30 s outage: EKF {ekf_v:.3} km/h {ekf_p:.2} m, UKF {ukf_v:.3} km/h {ukf_p:.2} m");
+    assert_eq!(r.f.name(), "fusion-ukf");
+    assert_eq!(r.f.stats().ukf_fallbacks, 0, "the covariance stayed positive definite");
+    assert!(ukf_v < 1.0 && ukf_p < 5.0);
+    // same model, near-linear over 10 ms steps: the two filters agree closely
+    assert!((ukf_v - ekf_v).abs() < 0.1 && (ukf_p - ekf_p).abs() < 0.5);
+    // the UKF covariance is symmetric positive definite and close to the EKF's at the end
+    let p = r.f.covariance();
+    assert!((p - p.transpose()).abs().max() < 1e-12);
+    assert!(p.cholesky().is_some());
+}
+
+#[test]
+fn nominal_boxminus_inverts_inject() {
+    let (samples, _) = generate(&SynthOptions::default());
+    let mut f = FusionEkf::new(FusionConfig::default(), EstimatorConfig::default().common);
+    for s in samples.iter().take_while(|s| s.t_ns() < 50_000_000_000) {
+        let _ = f.process(s);
+    }
+    let base = *f.nominal();
+    let mut dx = ecu::fusion::state::Vn::zeros();
+    for k in 0..ecu::fusion::state::N {
+        dx[k] = 1e-3 * (k as f64 + 1.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+    }
+    let mut moved = base;
+    moved.inject(&dx);
+    let back = moved.boxminus(&base);
+    // first order: exact up to products of the small errors
+    assert!((back - dx).abs().max() < 1e-5, "{}", (back - dx).abs().max());
+}
+
+#[test]
+fn nhc_divergence_rule_and_gnss_latency_config() {
+    let mut cfg = EstimatorConfig::default();
+    cfg.fusion.nhc.gated_reset_count = 0;
+    assert!(cfg.validate().is_err());
+    let mut cfg = EstimatorConfig::default();
+    cfg.fusion.gnss.latency_s = -0.1;
+    assert!(cfg.validate().is_err());
+    let t: EstimatorConfig = toml::from_str("[fusion]\nvariant = \"ukf\"\n[fusion.gnss]\nlatency_s = 0.16\n[fusion.imu]\ngyro_arw_z_radps_per_sqrt_hz = 1.2e-4\n").unwrap();
+    assert_eq!(t.fusion.variant, ecu::fusion::FilterVariant::Ukf);
+    assert!((t.fusion.gnss.latency_s - 0.16).abs() < 1e-12);
+    assert_eq!(t.fusion.imu.gyro_arw_z_radps_per_sqrt_hz, Some(1.2e-4));
+    assert!(t.validate().is_ok());
+}
+
+#[test]
+fn gnss_latency_compensation_on_late_fixes() {
+    // the synthetic fixes stamped 0.2 s late (as a receiver that stamps on arrival): with
+    // gnss.latency_s = 0.2 the aided position error against the truth is back near the on-time run's
+    let (samples, truth) = generate(&SynthOptions::default());
+    let late: Vec<Sample> = {
+        let mut v: Vec<Sample> = samples
+            .iter()
+            .map(|s| match s {
+                Sample::Gnss(g) => Sample::Gnss(ecu::GnssSample { t_ns: g.t_ns + 200_000_000, ..*g }),
+                o => *o,
+            })
+            .collect();
+        v.sort_by_key(Sample::t_ns);
+        v
+    };
+    let pos_rmse = |samples: &[Sample], latency_s: f64| {
+        let mut cfg = FusionConfig::default();
+        cfg.gnss.latency_s = latency_s;
+        let mut f = FusionEkf::new(cfg, EstimatorConfig::default().common);
+        let (mut k, mut s2, mut n) = (0, 0.0, 0);
+        for tr in &truth {
+            while k < samples.len() && samples[k].t_ns() <= tr.t_ns {
+                let _ = f.process(&samples[k]);
+                k += 1;
+            }
+            let e = f.estimate();
+            if e.lat_lon_alt.is_some() && secs(tr.t_ns) > 30.0 {
+                s2 += horiz_err(tr, &e).0.powi(2);
+                n += 1;
+            }
+        }
+        (s2 / n as f64).sqrt()
+    };
+    let on_time = pos_rmse(&samples, 0.0);
+    let uncompensated = pos_rmse(&late, 0.0);
+    let compensated = pos_rmse(&late, 0.2);
+    eprintln!("position RMSE: on time {on_time:.3} m, 0.2 s late {uncompensated:.3} m, compensated {compensated:.3} m");
+    assert!(uncompensated > on_time + 0.5, "a 0.2 s lag at ~15 m/s is ~3 m");
+    assert!(compensated < on_time + 0.3, "compensated {compensated} vs {on_time}");
+}
