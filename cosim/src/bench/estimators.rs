@@ -199,6 +199,58 @@ pub fn fusion_ukf() -> Result<super::thesis::Named<EcuFactory>> {
     Ok(super::thesis::Named { name: "fusion-ukf", inner: EcuFactory::new(ecu::EstimatorKind::FusionEkf, cfg)? })
 }
 
+/// The production fusion filter with its per-vehicle configuration: at build time, the drive's
+/// `docs/fusion/configs/<drive name>.toml` of this repository (an `ecu::EstimatorConfig` TOML, noise from
+/// the drive's Allan analysis, receiver latency, lever arm), else the default configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct FusionVehicleFactory {
+    pub name: &'static str,
+    pub variant: ecu::fusion::FilterVariant,
+}
+
+impl FusionVehicleFactory {
+    /// The configuration used for a drive (and the file it came from, when any).
+    pub fn config(&self, drive_name: &str) -> Result<(ecu::EstimatorConfig, Option<std::path::PathBuf>)> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/fusion/configs").join(format!("{drive_name}.toml"));
+        let (mut cfg, from) = match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                let c: ecu::EstimatorConfig = toml::from_str(&text).map_err(|e| CosimError::Invalid(format!("{}: {e}", path.display())))?;
+                (c, Some(path))
+            }
+            Err(_) => (ecu::EstimatorConfig::default(), None),
+        };
+        cfg.fusion.variant = self.variant;
+        Ok((cfg, from))
+    }
+}
+
+impl NavFactory for FusionVehicleFactory {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn build(&self, meta: &DriveToml) -> Box<dyn Nav> {
+        match self.config(&meta.name).and_then(|(cfg, _)| EcuFactory::new(ecu::EstimatorKind::FusionEkf, cfg)) {
+            Ok(f) => f.build(meta),
+            Err(e) => {
+                // an invalid per-vehicle file: no estimates at all (the report shows empty cells)
+                eprintln!("{}: {e}; this estimator gives no estimates on {}", self.name, meta.name);
+                Box::new(NoEstimate)
+            }
+        }
+    }
+}
+
+/// An estimator that never estimates (a configuration that failed to build).
+#[derive(Debug, Default)]
+struct NoEstimate;
+
+impl Nav for NoEstimate {
+    fn feed(&mut self, _: &Sample) {}
+    fn estimate(&self, _: i64) -> Option<NavEstimate> {
+        None
+    }
+}
+
 /// Every estimator the benchmark knows, in report order: the two cosim baselines, then every estimator of
 /// the `ecu` core with its default configuration, then the fusion filter's UKF variant.
 pub fn all() -> Vec<Box<dyn NavFactory>> {
@@ -214,6 +266,8 @@ pub fn all() -> Vec<Box<dyn NavFactory>> {
     if let Ok(f) = fusion_ukf() {
         v.push(Box::new(f));
     }
+    v.push(Box::new(FusionVehicleFactory { name: "fusion-ekf/vehicle", variant: ecu::fusion::FilterVariant::Ekf }));
+    v.push(Box::new(FusionVehicleFactory { name: "fusion-ukf/vehicle", variant: ecu::fusion::FilterVariant::Ukf }));
     v
 }
 
