@@ -105,10 +105,11 @@ impl<F: NavFactory> NavFactory for Named<F> {
 pub const UKF_TR_ROT: &str = "ukf-tr-rot";
 
 /// Estimators `all` leaves out of the thesis table: the production fusion filter with its default
-/// configuration (and its UKF variant) publishes no position until its heading is aligned, which on this
-/// profile happens only once the car moves at 82 s, so the still windows would have nothing to score.
-/// They are in the table as the `/still-align` variants of [`variants`].
-pub const NOT_IN_TABLE: &[&str] = &["fusion-ekf", "fusion-ukf"];
+/// configuration (and its UKF variant, and their `/vehicle` forms, which are the defaults on a drive
+/// without a per-vehicle file) publishes no position until its heading is aligned, which on this profile
+/// happens only once the car moves at 82 s, so the still windows would have nothing to score. They are
+/// in the table as the `/still-align` variants of [`variants`].
+pub const NOT_IN_TABLE: &[&str] = &["fusion-ekf", "fusion-ukf", "fusion-ekf/vehicle", "fusion-ukf/vehicle"];
 
 /// Variants beyond the thesis shown as extra columns: `ukf-tr-rot` = the UKF with the options
 /// `ukf.model.transport_rate = true` and `ukf.model.velocity_model = "rotation"` (ecu/README.md), which
