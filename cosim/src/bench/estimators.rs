@@ -192,8 +192,67 @@ impl NavFactory for SimpleFactory {
     }
 }
 
+/// The UKF variant of the production fusion filter (same error-state model, unscented time update).
+pub fn fusion_ukf() -> Result<super::thesis::Named<EcuFactory>> {
+    let mut cfg = ecu::EstimatorConfig::default();
+    cfg.fusion.variant = ecu::fusion::FilterVariant::Ukf;
+    Ok(super::thesis::Named { name: "fusion-ukf", inner: EcuFactory::new(ecu::EstimatorKind::FusionEkf, cfg)? })
+}
+
+/// The production fusion filter with its per-vehicle configuration: at build time, the drive's
+/// `docs/fusion/configs/<drive name>.toml` of this repository (an `ecu::EstimatorConfig` TOML, noise from
+/// the drive's Allan analysis, receiver latency, lever arm), else the default configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct FusionVehicleFactory {
+    pub name: &'static str,
+    pub variant: ecu::fusion::FilterVariant,
+}
+
+impl FusionVehicleFactory {
+    /// The configuration used for a drive (and the file it came from, when any).
+    pub fn config(&self, drive_name: &str) -> Result<(ecu::EstimatorConfig, Option<std::path::PathBuf>)> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/fusion/configs").join(format!("{drive_name}.toml"));
+        let (mut cfg, from) = match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                let c: ecu::EstimatorConfig = toml::from_str(&text).map_err(|e| CosimError::Invalid(format!("{}: {e}", path.display())))?;
+                (c, Some(path))
+            }
+            Err(_) => (ecu::EstimatorConfig::default(), None),
+        };
+        cfg.fusion.variant = self.variant;
+        Ok((cfg, from))
+    }
+}
+
+impl NavFactory for FusionVehicleFactory {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn build(&self, meta: &DriveToml) -> Box<dyn Nav> {
+        match self.config(&meta.name).and_then(|(cfg, _)| EcuFactory::new(ecu::EstimatorKind::FusionEkf, cfg)) {
+            Ok(f) => f.build(meta),
+            Err(e) => {
+                // an invalid per-vehicle file: no estimates at all (the report shows empty cells)
+                eprintln!("{}: {e}; this estimator gives no estimates on {}", self.name, meta.name);
+                Box::new(NoEstimate)
+            }
+        }
+    }
+}
+
+/// An estimator that never estimates (a configuration that failed to build).
+#[derive(Debug, Default)]
+struct NoEstimate;
+
+impl Nav for NoEstimate {
+    fn feed(&mut self, _: &Sample) {}
+    fn estimate(&self, _: i64) -> Option<NavEstimate> {
+        None
+    }
+}
+
 /// Every estimator the benchmark knows, in report order: the two cosim baselines, then every estimator of
-/// the `ecu` core with its default configuration.
+/// the `ecu` core with its default configuration, then the fusion filter's UKF variant.
 pub fn all() -> Vec<Box<dyn NavFactory>> {
     let mut v: Vec<Box<dyn NavFactory>> = vec![
         Box::new(SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) }),
@@ -204,6 +263,11 @@ pub fn all() -> Vec<Box<dyn NavFactory>> {
             v.push(Box::new(f));
         }
     }
+    if let Ok(f) = fusion_ukf() {
+        v.push(Box::new(f));
+    }
+    v.push(Box::new(FusionVehicleFactory { name: "fusion-ekf/vehicle", variant: ecu::fusion::FilterVariant::Ekf }));
+    v.push(Box::new(FusionVehicleFactory { name: "fusion-ukf/vehicle", variant: ecu::fusion::FilterVariant::Ukf }));
     v
 }
 
@@ -218,10 +282,16 @@ pub fn by_names(list: &str) -> Result<Vec<Box<dyn NavFactory>>> {
         "default" => return Ok(all().into_iter().filter(|f| !SLOW.contains(&f.name())).collect()),
         _ => {}
     }
-    let names: Vec<String> = all().iter().map(|f| f.name().to_string()).collect();
+    // the thesis table's configured variants are selectable by name too
+    let known = || -> Result<Vec<Box<dyn NavFactory>>> {
+        let mut v = all();
+        v.extend(super::thesis::variants()?);
+        Ok(v)
+    };
+    let names: Vec<String> = known()?.iter().map(|f| f.name().to_string()).collect();
     let mut out = Vec::new();
     for n in list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let f = all()
+        let f = known()?
             .into_iter()
             .find(|f| f.name() == n)
             .ok_or_else(|| CosimError::UnknownEstimator(n.to_string(), names.join(", ")))?;

@@ -14,8 +14,13 @@ use serde::{Deserialize, Serialize};
 pub struct ImuNoiseConfig {
     /// Accelerometer white noise (velocity random walk), m/s^2/sqrt(Hz). Includes model error.
     pub accel_vrw_mps2_per_sqrt_hz: f64,
-    /// Gyro white noise (angle random walk), rad/s/sqrt(Hz).
+    /// Gyro white noise (angle random walk) of the x and y axes (and of z unless
+    /// `gyro_arw_z_radps_per_sqrt_hz` is given), rad/s/sqrt(Hz).
     pub gyro_arw_radps_per_sqrt_hz: f64,
+    /// Angle random walk of the z (yaw) gyro when it differs from x/y, rad/s/sqrt(Hz). On drive0708 the
+    /// Allan deviation of the still periods at tau = 1 s is ~7e-4 rad/s for x/y (engine vibration) but
+    /// ~1.1e-4 for z: one isotropic value either over-trusts the tilt or under-trusts the heading.
+    pub gyro_arw_z_radps_per_sqrt_hz: Option<f64>,
     /// Accelerometer bias, Gauss-Markov steady-state 1-sigma, m/s^2.
     pub accel_bias_gm_std_mps2: f64,
     /// Accelerometer bias correlation time, s.
@@ -31,6 +36,7 @@ impl Default for ImuNoiseConfig {
         Self {
             accel_vrw_mps2_per_sqrt_hz: 0.005,
             gyro_arw_radps_per_sqrt_hz: 2.0e-4,
+            gyro_arw_z_radps_per_sqrt_hz: None,
             accel_bias_gm_std_mps2: 0.02,
             accel_bias_gm_tau_s: 600.0,
             gyro_bias_gm_std_radps: 1.0e-3,
@@ -87,6 +93,10 @@ pub struct GnssConfig {
     pub vertical_factor: f64,
     /// Horizontal velocity 1-sigma when the receiver gives none, m/s.
     pub vel_std_mps: f64,
+    /// Receiver latency: the fix is valid this long before its time stamp, s (position and velocity are
+    /// compared with the state moved back by it). Measure it without truth by cross-correlating the GNSS
+    /// speed with the wheel speed (comma2k19: 0.16 s).
+    pub latency_s: f64,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
     /// This many consecutive gated GNSS positions (or twice as many velocities) = glitch or divergence:
@@ -103,6 +113,7 @@ impl Default for GnssConfig {
             pos_std_floor_m: 0.03,
             vertical_factor: 2.0,
             vel_std_mps: 0.15,
+            latency_s: 0.0,
             outage_s: 1.5,
             glitch_reset_count: 5,
         }
@@ -160,6 +171,10 @@ pub struct NhcConfig {
     pub update_period_s: f64,
     /// Below this estimated speed the constraints are not applied, m/s.
     pub min_speed_mps: f64,
+    /// This many consecutive gated NHC updates = the velocity has diverged from the constraint (e.g. a
+    /// velocity error that a turn made lateral): the horizontal velocity variance is inflated by the
+    /// squared innovation so the constraint is accepted again (counted in `FusionStats::nhc_resets`).
+    pub gated_reset_count: u32,
 }
 
 impl Default for NhcConfig {
@@ -171,6 +186,7 @@ impl Default for NhcConfig {
             lateral_std_per_yaw_rate_mps_per_radps: 2.0,
             update_period_s: 0.1,
             min_speed_mps: 0.5,
+            gated_reset_count: 20,
         }
     }
 }
@@ -264,11 +280,28 @@ pub struct AlignConfig {
     pub heading_std_deg: f64,
     /// Heading 1-sigma above which the heading counts as lost (re-alignment from the course), deg.
     pub realign_heading_std_deg: f64,
+    /// When still with no heading source (no course, no magnetometer): align anyway, level from the
+    /// accelerometer and the heading unknown (1-sigma twice `realign_heading_std_deg`), so position and
+    /// velocity are published from the first fix; the heading comes from the GNSS course once moving
+    /// (the re-alignment rule). The mode stays `aligning` while the heading is unknown.
+    pub still_unknown_heading: bool,
+    /// Level on the move with the vehicle's acceleration removed from the low-passed specific force:
+    /// along-track from the last two GNSS speeds, centripetal = speed x yaw rate. Without it, aligning
+    /// while accelerating at a tilts the solution by atan(a / g) (comma2k19: 2 m/s^2 at the first fix).
+    pub compensate_acceleration: bool,
 }
 
 impl Default for AlignConfig {
     fn default() -> Self {
-        Self { course_min_speed_mps: 3.0, level_tau_s: 1.0, tilt_std_deg: 2.0, heading_std_deg: 5.0, realign_heading_std_deg: 30.0 }
+        Self {
+            course_min_speed_mps: 3.0,
+            level_tau_s: 1.0,
+            tilt_std_deg: 2.0,
+            heading_std_deg: 5.0,
+            realign_heading_std_deg: 30.0,
+            still_unknown_heading: false,
+            compensate_acceleration: true,
+        }
     }
 }
 
@@ -306,10 +339,24 @@ impl Default for IntegrityConfig {
     }
 }
 
+/// Which filter runs on the (shared) error-state model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterVariant {
+    /// Error-state EKF: covariance propagated with the linearised F (`state::error_dynamics`).
+    #[default]
+    Ekf,
+    /// Error-state UKF: covariance propagated by the unscented transform of the error state through the
+    /// nonlinear strapdown mechanisation (`fusion::ukf`); the measurement updates are the EKF's.
+    Ukf,
+}
+
 /// The whole fusion configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FusionConfig {
+    /// EKF or UKF on the same error-state model.
+    pub variant: FilterVariant,
     /// IMU noise.
     pub imu: ImuNoiseConfig,
     /// Mounting.
@@ -341,6 +388,7 @@ impl FusionConfig {
     pub fn validate(&self) -> Result<()> {
         let i = &self.imu;
         ensure(pos(i.accel_vrw_mps2_per_sqrt_hz) && pos(i.gyro_arw_radps_per_sqrt_hz), "fusion.imu.*_per_sqrt_hz", "must be > 0")?;
+        ensure(i.gyro_arw_z_radps_per_sqrt_hz.is_none_or(pos), "fusion.imu.gyro_arw_z_radps_per_sqrt_hz", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_std_mps2) && pos(i.gyro_bias_gm_std_radps), "fusion.imu.*_gm_std", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_tau_s) && pos(i.gyro_bias_gm_tau_s), "fusion.imu.*_gm_tau_s", "must be > 0")?;
         let m = &self.mounting;
@@ -350,12 +398,14 @@ impl FusionConfig {
         ensure(g.lever_arm_m.iter().all(|x| x.is_finite() && x.abs() <= 20.0), "fusion.gnss.lever_arm_m", "must be finite, within 20 m")?;
         ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
         ensure(pos(g.vertical_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
+        ensure(g.latency_s.is_finite() && (0.0..=1.0).contains(&g.latency_s), "fusion.gnss.latency_s", "must be within 0..1 s")?;
         ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
         let w = &self.wheels;
         ensure(pos(w.speed_std_mps) && pos(w.scale_initial_std) && pos(w.update_period_s) && pos(w.still_speed_mps), "fusion.wheels.*", "must be > 0")?;
         let n = &self.nhc;
         ensure(pos(n.lateral_std_mps) && pos(n.vertical_std_mps) && pos(n.update_period_s), "fusion.nhc.*", "must be > 0")?;
         ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;
+        ensure(n.gated_reset_count >= 1, "fusion.nhc.gated_reset_count", "must be >= 1")?;
         let z = &self.zupt;
         ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;
         ensure(pos(z.vel_std_mps) && pos(z.rate_std_radps) && pos(z.update_period_s), "fusion.zupt.*", "must be > 0")?;

@@ -12,14 +12,15 @@
 //! Mode: `Aligning` until the heading is known; `GnssAided` while GNSS updates are accepted;
 //! `DeadReckoning { since_ns }` after `gnss.outage_s` without one; `Degraded` for
 //! `integrity.degraded_hold_s` after a glitch reset or an IMU time gap.
-//! The UKF variant on the same model is NOT implemented.
+//! - [`ukf`]: the UKF variant (`fusion.variant = "ukf"`): unscented time update on the same error state.
 
 pub mod aiding;
 pub mod config;
 pub mod earth;
 pub mod state;
+pub mod ukf;
 
-pub use config::FusionConfig;
+pub use config::{FilterVariant, FusionConfig};
 
 use crate::estimate::{Estimate, EstimateStd, Mode, wrap_2pi};
 use crate::estimator::{Estimator, InputGuard, Rejection, RejectionCounts};
@@ -28,7 +29,7 @@ use crate::geodesy::{Geodetic, LocalNed};
 use crate::sample::{GnssSample, ImuSample, Sample};
 use aiding::{MeasKind, MeasStats};
 use nalgebra::{UnitQuaternion, Vector3};
-use state::{ATT, BA, BG, MNT, Mn, N, Nominal, ODO, POS, VEL, Vn, YRB};
+use state::{ATT, BA, BG, MNT, Mn, Nominal, ODO, POS, VEL, Vn, YRB};
 
 /// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -43,6 +44,10 @@ pub struct FusionStats {
     pub still_accel_anomalies: u64,
     /// IMU steps taken while still (ZUPT active).
     pub still_steps: u64,
+    /// Velocity-variance inflations after `nhc.gated_reset_count` consecutive gated NHC updates.
+    pub nhc_resets: u64,
+    /// UKF time updates that fell back to the EKF step (covariance not positive definite).
+    pub ukf_fallbacks: u64,
 }
 
 /// Running sums for the mean over an update period.
@@ -89,12 +94,18 @@ pub struct FusionEkf {
     degraded_until_ns: i64,
     gnss_gated_run: u32,
     gnss_vel_gated_run: u32,
+    nhc_gated_run: u32,
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
     gyr_mean: Vector3<f64>,
     gyr_var: Vector3<f64>,
     detector_ready: bool,
+    /// Kinematic acceleration of the vehicle (FRD) from the last two GNSS velocities and the yaw rate,
+    /// removed from the low-passed specific force before levelling on the move.
+    kin_accel_frd: Vector3<f64>,
+    /// Acceleration in NED of the last IMU step (specific force + gravity), m/s^2.
+    acc_ned: Vector3<f64>,
     last_gyro: Vector3<f64>,
     wheel_speed_mps: Option<(i64, f64, bool)>,
     still: bool,
@@ -114,6 +125,9 @@ pub struct FusionEkf {
     gates: [f64; 3],
     stats: FusionStats,
 }
+
+/// Time constant of the NED acceleration used to move a late GNSS velocity to its time of validity, s.
+const ACC_NED_TAU_S: f64 = 0.1;
 
 fn deg(x: f64) -> f64 {
     x.to_radians()
@@ -149,11 +163,14 @@ impl FusionEkf {
             degraded_until_ns: i64::MIN,
             gnss_gated_run: 0,
             gnss_vel_gated_run: 0,
+            nhc_gated_run: 0,
             acc_mean: Vector3::zeros(),
             acc_var: Vector3::zeros(),
             gyr_mean: Vector3::zeros(),
             gyr_var: Vector3::zeros(),
             detector_ready: false,
+            kin_accel_frd: Vector3::zeros(),
+            acc_ned: Vector3::zeros(),
             last_gyro: Vector3::zeros(),
             wheel_speed_mps: None,
             still: false,
@@ -225,7 +242,10 @@ impl FusionEkf {
     /// Initialise the attitude (roll/pitch from the low-passed accelerometer, heading of the vehicle
     /// given), the velocity and the position (antenna fix minus the rotated lever arm).
     fn align(&mut self, fix: &GnssSample, vel_ned: Vector3<f64>, vehicle_heading_rad: f64, heading_std_rad: f64) {
-        let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+        // levelling: gravity is the low-passed specific force minus the vehicle's own acceleration
+        // (f = a - g, so -g = f - a), which on the move would tilt the solution by atan(a / g)
+        let kin = if self.cfg.align.compensate_acceleration { self.kin_accel_frd } else { Vector3::zeros() };
+        let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&(self.acc_mean - kin));
         let yaw_imu = vehicle_heading_rad - self.nom.mount_yaw_rad;
         self.nom.q_nb = UnitQuaternion::from_euler_angles(roll, pitch, yaw_imu);
         self.nom.lat_rad = fix.lat_rad;
@@ -254,14 +274,13 @@ impl FusionEkf {
         if !self.aligned || dt <= 0.0 {
             return;
         }
-        let f_n = self.nom.propagate(dt, &f, &w);
-        let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
-        let phi = Mn::identity() + fc * dt;
-        let q = state::process_noise_diag(&self.cfg, self.accel_q_scale, dt);
-        self.p = phi * self.p * phi.transpose();
-        for k in 0..N {
-            self.p[(k, k)] += q[k];
-        }
+        let f_n = match self.cfg.variant {
+            FilterVariant::Ekf => self.ekf_time_update(dt, &f, &w),
+            FilterVariant::Ukf => self.ukf_time_update(dt, &f, &w),
+        };
+        // low-passed over ~0.1 s: the instantaneous specific force carries the vibration
+        let a_now = f_n + Vector3::new(0.0, 0.0, earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m));
+        self.acc_ned += (a_now - self.acc_ned) * (dt / ACC_NED_TAU_S).min(1.0);
         let vh = self.nom.vel_ned.xy().norm();
         if !self.still {
             self.distance_m += vh * dt;
@@ -270,6 +289,16 @@ impl FusionEkf {
             self.stats.still_steps += 1;
         }
         self.apply_periodic_aiding(s.t_ns);
+    }
+
+    /// The EKF time update: mechanisation, then `P <- Phi P Phi^T + Q_d` with `Phi = I + F dt`.
+    fn ekf_time_update(&mut self, dt: f64, f: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
+        let f_n = self.nom.propagate(dt, f, w);
+        let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
+        let phi = Mn::identity() + fc * dt;
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        self.p = phi * self.p * phi.transpose() + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
+        f_n
     }
 
     fn update_detector(&mut self, f: &Vector3<f64>, w: &Vector3<f64>, dt: f64) {
@@ -326,6 +355,15 @@ impl FusionEkf {
             }
             _ => None,
         };
+        // along-track acceleration over the last fix interval and centripetal acceleration v w_z, FRD
+        let a_fwd = match (vel, prev.and_then(|p| p.vel_ned_mps.map(|pv| (p.t_ns, pv)))) {
+            (Some(v), Some((tp, pv))) if g.t_ns > tp && g.t_ns - tp <= 2_000_000_000 => {
+                (v.xy().norm() - pv[0].hypot(pv[1])) / ((g.t_ns - tp) as f64 * 1e-9)
+            }
+            _ => 0.0,
+        };
+        let speed = vel.map_or(0.0, |v| v.xy().norm());
+        self.kin_accel_frd = Vector3::new(a_fwd, speed * self.gyr_mean.z, 0.0);
         if !self.aligned {
             self.try_align(g, vel);
             return Ok(());
@@ -343,16 +381,23 @@ impl FusionEkf {
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
             }
-        if self.still
-            && let Some(h) = self.mag_heading_pending {
+        if self.still {
+            if let Some(h) = self.mag_heading_pending {
                 self.align(g, Vector3::zeros(), h, deg(self.cfg.mag.heading_std_deg));
+            } else if self.cfg.align.still_unknown_heading {
+                self.align(g, Vector3::zeros(), 0.0, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
             }
+        }
+    }
+
+    /// Aligned, but the heading 1-sigma is above the re-alignment threshold (heading unknown).
+    fn heading_lost(&self) -> bool {
+        self.p[(ATT + 2, ATT + 2)].sqrt() > deg(self.cfg.align.realign_heading_std_deg)
     }
 
     fn maybe_realign(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         let Some(v) = vel else { return };
-        let lost = self.p[(ATT + 2, ATT + 2)].sqrt() > deg(self.cfg.align.realign_heading_std_deg);
-        if lost && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+        if self.heading_lost() && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
             let course = v.y.atan2(v.x);
             self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
         }
@@ -375,7 +420,7 @@ impl FusionEkf {
     }
 
     fn mode(&self) -> Mode {
-        if !self.aligned {
+        if !self.aligned || self.heading_lost() {
             return Mode::Aligning;
         }
         if self.t_ns < self.degraded_until_ns {
@@ -408,7 +453,10 @@ impl FusionEkf {
 
 impl Estimator for FusionEkf {
     fn name(&self) -> &'static str {
-        "fusion-ekf"
+        match self.cfg.variant {
+            FilterVariant::Ekf => "fusion-ekf",
+            FilterVariant::Ukf => "fusion-ukf",
+        }
     }
 
     fn process(&mut self, s: &Sample) -> Result<(), Rejection> {
