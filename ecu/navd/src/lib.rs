@@ -9,6 +9,7 @@ pub mod config;
 pub mod error;
 pub mod health;
 pub mod inputs;
+pub mod nmea;
 pub mod notify;
 pub mod output;
 pub mod persist;
