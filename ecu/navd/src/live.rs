@@ -6,7 +6,8 @@ use anyhow::{Context, Result, bail};
 use navd::config::{Config, TransportConfig};
 use navd::persist::{self, PersistedState};
 use navd::pipeline::{Epoch, Pipeline};
-use navd::service::{Options, RunReport, run as run_service};
+use navd::service::{NMEA_SOURCE, Options, RunReport, run_with_nmea};
+use navd::transport::nmea::NmeaStream;
 use navd::transport::any::AnyTransport;
 use navd::transport::socketcan::SocketCan;
 use navd::transport::udp::Cannelloni;
@@ -78,6 +79,15 @@ pub async fn run(config: &Path) -> Result<()> {
         tracing::info!(bus = %b.name, index = i, transport = ?b.transport, "bus open");
         inputs.push((i, t));
     }
+    let nmea = match &cfg.inputs.nmea {
+        Some(n) => {
+            let mut s = NmeaStream::open(&n.source).await.context("inputs.nmea.source")?;
+            s.reconnect = true;
+            tracing::info!(source = ?n.source, trigger = ?n.trigger, "NMEA GNSS open");
+            Some(s)
+        }
+        None => None,
+    };
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
     let notifier = std::sync::Arc::new(navd::notify::Notifier::from_env());
     notifier.notify(&format!("READY=1\nSTATUS=running, estimator {}", pipe.estimator().name()));
@@ -128,11 +138,12 @@ pub async fn run(config: &Path) -> Result<()> {
     };
     let names: Vec<String> = cfg.bus.iter().map(|b| b.name.clone()).collect();
     let on_error = |bus: usize, e: &navd::Error| {
-        tracing::error!(bus = %names.get(bus).map_or("?", String::as_str), error = %e, "input transport error; reading again");
+        let bus = if bus == NMEA_SOURCE { "nmea" } else { names.get(bus).map_or("?", String::as_str) };
+        tracing::error!(bus = %bus, error = %e, "input transport error; reading again");
     };
     // Output keeps going while inputs are silent, judged on the host's clock (the frames' clock live).
     let opts = Options { tick: Some((std::time::Duration::from_secs_f64(1.0 / rate), now_ns)), ..Options::default() };
-    let report: RunReport = run_service(&mut pipe, inputs, output, shutdown_signal(), on_epoch, opts, on_error).await?;
+    let report: RunReport = run_with_nmea(&mut pipe, inputs, nmea, output, shutdown_signal(), on_epoch, opts, on_error).await?;
     notifier.notify("STOPPING=1");
     if let Some(w) = watchdog {
         w.abort();
@@ -150,6 +161,8 @@ pub async fn run(config: &Path) -> Result<()> {
         unknown_id = c.unknown_id,
         decode_errors = c.decode_errors,
         rejected = c.rejected.iter().sum::<u64>(),
+        nmea_samples = pipe.nmea_counters().samples,
+        nmea_dropped = pipe.nmea_counters().dropped(),
         frames_sent = report.frames_sent,
         send_errors = report.send_errors,
         input_errors = report.input_errors,

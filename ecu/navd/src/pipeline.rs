@@ -16,6 +16,7 @@ use crate::Error;
 use crate::config::Config;
 use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
+use crate::nmea::{NmeaCounters, NmeaDecoder};
 use crate::output::{HealthBits, OutputEncoder, Status};
 
 /// One output epoch: the estimate, the input health and the six encoded output frames.
@@ -51,7 +52,11 @@ fn timeouts_ns(cfg: &Config, dbs: &[Database]) -> [Option<i64>; 6] {
     let i = &cfg.inputs;
     [
         i.imu.as_ref().map(|c| pick(c.accel.timeout_ms, &c.bus, &c.accel.message, 100.0)),
-        i.gnss.as_ref().map(|c| pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+        match (&i.gnss, &i.nmea) {
+            (Some(c), _) => Some(pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+            (None, Some(n)) => Some((n.timeout_ms.unwrap_or(3000.0) * 1e6) as i64),
+            (None, None) => None,
+        },
         i.wheels.as_ref().map(|c| pick(c.timeout_ms, &c.bus, &c.message, 500.0)),
         i.yaw_rate.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
         i.vehicle_speed.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
@@ -95,6 +100,44 @@ pub fn sample_index(s: &Sample) -> usize {
 /// Names for [`Counters::samples`].
 pub const SAMPLE_NAMES: [&str; 6] = ["imu", "wheels", "vehicle_speed", "gnss", "mag", "yaw_rate"];
 
+/// A [`Feeder`] borrowing the pipeline's fields (a macro, so the other fields stay free to borrow).
+macro_rules! feeder {
+    ($p:expr) => {
+        Feeder {
+            est: $p.estimator.as_mut(),
+            counters: &mut $p.counters,
+            health: &mut $p.health,
+            gyro_z: &mut $p.last_gyro_z,
+            yaw_rate: &mut $p.last_yaw_rate,
+        }
+    };
+}
+
+/// Where a sample goes: counted, seen by the health monitor, then given to the estimator.
+struct Feeder<'a> {
+    est: &'a mut dyn Estimator,
+    counters: &'a mut Counters,
+    health: &'a mut HealthMonitor,
+    gyro_z: &'a mut Option<f64>,
+    yaw_rate: &'a mut Option<f64>,
+}
+
+impl Feeder<'_> {
+    fn feed(&mut self, s: &Sample) {
+        self.counters.samples[sample_index(s)] += 1;
+        self.health.on_sample(s);
+        match s {
+            Sample::Imu(i) => *self.gyro_z = Some(i.gyro_frd_radps[2]),
+            Sample::YawRate(y) => *self.yaw_rate = Some(y.yaw_rate_radps),
+            _ => {}
+        }
+        if let Err(r) = self.est.process(s) {
+            let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
+            self.counters.rejected[i] += 1;
+        }
+    }
+}
+
 /// The chain for one configuration.
 #[derive(Debug)]
 pub struct Pipeline {
@@ -105,6 +148,7 @@ pub struct Pipeline {
     output_period_ns: i64,
     next_output_ns: Option<i64>,
     health: HealthMonitor,
+    nmea: Option<NmeaDecoder>,
     encoder: OutputEncoder,
     last_gyro_z: Option<f64>,
     last_yaw_rate: Option<f64>,
@@ -135,8 +179,10 @@ impl Pipeline {
             .map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })?;
         let n = dbs.iter().map(Database::max_signals).max().unwrap_or(0);
         let health = HealthMonitor::new(timeouts_ns(cfg, &dbs));
+        let nmea = cfg.inputs.nmea.as_ref().map(|n| n.validate().map(NmeaDecoder::new)).transpose()?;
         Ok(Self {
             health,
+            nmea,
             encoder: OutputEncoder::new()?,
             last_gyro_z: None,
             last_yaw_rate: None,
@@ -198,22 +244,25 @@ impl Pipeline {
         if frame.data().len() < db.messages[msg].size {
             self.counters.short_frames += 1;
         }
-        let (est, counters, health) = (&mut self.estimator, &mut self.counters, &mut self.health);
-        let (gz, yr) = (&mut self.last_gyro_z, &mut self.last_yaw_rate);
-        self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| {
-            counters.samples[sample_index(&s)] += 1;
-            health.on_sample(&s);
-            match &s {
-                Sample::Imu(i) => *gz = Some(i.gyro_frd_radps[2]),
-                Sample::YawRate(y) => *yr = Some(y.yaw_rate_radps),
-                _ => {}
-            }
-            if let Err(r) = est.process(&s) {
-                let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
-                counters.rejected[i] += 1;
-            }
-        });
+        let mut feed = feeder!(self);
+        self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| feed.feed(&s));
         self.emit_due(t_ns, out);
+    }
+
+    /// Bytes from the NMEA source, received at `t_ns`; the GNSS samples they complete go to the estimator
+    /// and the output epochs due by `t_ns` to `out`. Without `[inputs.nmea]` the bytes are ignored.
+    pub fn on_nmea(&mut self, t_ns: i64, bytes: &[u8], out: &mut impl FnMut(&Epoch)) {
+        let Some(mut dec) = self.nmea.take() else { return };
+        self.last_frame_ns = Some(t_ns);
+        let mut feed = feeder!(self);
+        dec.push(t_ns, bytes, &mut |g| feed.feed(&Sample::Gnss(g)));
+        self.nmea = Some(dec);
+        self.emit_due(t_ns, out);
+    }
+
+    /// The NMEA decoder's counters (all zero without `[inputs.nmea]`).
+    pub fn nmea_counters(&self) -> NmeaCounters {
+        self.nmea.as_ref().map(NmeaDecoder::counters).unwrap_or_default()
     }
 
     /// The service's clock tick while inputs are silent: when no frame has arrived for two output periods

@@ -11,6 +11,7 @@ use tokio::sync::mpsc;
 
 use crate::Error;
 use crate::pipeline::{Epoch, Pipeline};
+use crate::transport::nmea::{Chunk, NmeaStream};
 use crate::transport::{Received, Transport};
 
 /// Why [`run`] returned.
@@ -59,6 +60,31 @@ impl Default for Options {
 pub async fn run<I, O, S>(
     pipeline: &mut Pipeline,
     inputs: Vec<(usize, I)>,
+    output: Option<O>,
+    shutdown: S,
+    on_epoch: impl FnMut(&Epoch),
+    opts: Options,
+    on_error: impl FnMut(usize, &Error),
+) -> Result<RunReport, Error>
+where
+    I: Transport + Send + 'static,
+    O: Transport,
+    S: Future<Output = ()>,
+{
+    run_with_nmea(pipeline, inputs, None, output, shutdown, on_epoch, opts, on_error).await
+}
+
+/// The bus index [`run_with_nmea`] gives `on_error` for errors of the NMEA source.
+pub const NMEA_SOURCE: usize = usize::MAX;
+
+/// As [`run`], with a GNSS receiver speaking NMEA 0183 as one more input: its byte chunks go to
+/// [`Pipeline::on_nmea`] in arrival order, interleaved with the buses' frames. Its errors reach `on_error`
+/// as bus [`NMEA_SOURCE`]; it is read again after `opts.retry` (it reopens itself when `reconnect` is set).
+#[allow(clippy::too_many_arguments)]
+pub async fn run_with_nmea<I, O, S>(
+    pipeline: &mut Pipeline,
+    inputs: Vec<(usize, I)>,
+    nmea: Option<NmeaStream>,
     mut output: Option<O>,
     shutdown: S,
     mut on_epoch: impl FnMut(&Epoch),
@@ -70,6 +96,26 @@ where
     O: Transport,
     S: Future<Output = ()>,
 {
+    let (ntx, mut nrx) = mpsc::channel::<Result<Chunk, Error>>(64);
+    let nmea_task = nmea.map(|mut n| {
+        let retry = opts.retry;
+        tokio::spawn(async move {
+            loop {
+                let (msg, is_err) = match n.read().await {
+                    Ok(Some(c)) => (Ok(c), false),
+                    Ok(None) => break,
+                    Err(e) => (Err(e), true),
+                };
+                if ntx.send(msg).await.is_err() {
+                    break;
+                }
+                if is_err {
+                    tokio::time::sleep(retry).await;
+                }
+            }
+        })
+    });
+    let (mut frames_open, mut nmea_open) = (true, nmea_task.is_some());
     let (tx, mut rx) = mpsc::channel::<Result<(usize, Received), (usize, Error)>>(4096);
     let mut tasks = Vec::with_capacity(inputs.len());
     for (bus, mut t) in inputs {
@@ -111,10 +157,28 @@ where
                 None => std::future::pending().await,
             }
         };
+        if !frames_open && !nmea_open {
+            break;
+        }
         let item = tokio::select! {
             biased;
             () = &mut shutdown => { report.stopped = Stopped::Shutdown; break; }
-            item = rx.recv() => item,
+            item = rx.recv(), if frames_open => item,
+            chunk = nrx.recv(), if nmea_open => {
+                match chunk {
+                    None => nmea_open = false,
+                    Some(Err(e)) => {
+                        report.input_errors += 1;
+                        on_error(NMEA_SOURCE, &e);
+                    }
+                    Some(Ok(c)) => {
+                        epochs.clear();
+                        pipeline.on_nmea(c.t_ns, c.data(), &mut |e: &Epoch| epochs.push(*e));
+                        send_epochs(&epochs, &mut output, &mut on_epoch, &mut report).await;
+                    }
+                }
+                continue;
+            }
             now = tick => {
                 epochs.clear();
                 pipeline.tick(now, &mut |e: &Epoch| epochs.push(*e));
@@ -122,7 +186,10 @@ where
                 continue;
             }
         };
-        let Some(item) = item else { break };
+        let Some(item) = item else {
+            frames_open = false;
+            continue;
+        };
         let (bus, rcv) = match item {
             Ok(x) => x,
             Err((bus, e)) => {
@@ -135,7 +202,7 @@ where
         pipeline.on_frame(bus, rcv.t_ns, &rcv.frame, &mut |e: &Epoch| epochs.push(*e));
         send_epochs(&epochs, &mut output, &mut on_epoch, &mut report).await;
     }
-    for t in tasks {
+    for t in tasks.into_iter().chain(nmea_task) {
         t.abort();
     }
     Ok(report)

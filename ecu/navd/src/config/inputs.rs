@@ -179,6 +179,95 @@ pub struct FixRef {
     pub map: std::collections::BTreeMap<String, ecu::sample::GnssFix>,
 }
 
+/// Where NMEA 0183 comes from.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum NmeaSource {
+    /// A TCP server that sends NMEA (a receiver's network port, a relay).
+    Tcp {
+        /// Its address.
+        addr: std::net::SocketAddr,
+    },
+    /// A serial device or pseudo-terminal, opened in raw mode.
+    Tty {
+        /// Device path (`/dev/ttyUSB0`, `/dev/ttyACM0`, `/dev/pts/3`).
+        path: std::path::PathBuf,
+        /// Baud rate (4800 ... 921600).
+        #[serde(default = "default_baud")]
+        baud: u32,
+    },
+}
+
+fn default_baud() -> u32 {
+    9600
+}
+
+fn default_nmea_window_ms() -> f64 {
+    200.0
+}
+
+/// A GNSS receiver speaking NMEA 0183 (GGA, RMC, VTG, GST), instead of `[inputs.gnss]` on CAN.
+///
+/// ```toml
+/// [inputs.nmea]
+/// source = { kind = "tty", path = "/dev/ttyACM0", baud = 115200 }   # or { kind = "tcp", addr = "192.168.1.5:5017" }
+/// trigger = "gst"       # the last of GGA / RMC / VTG / GST the receiver sends per epoch
+/// latency_ms = 20.0     # receive time minus this = time of validity
+/// ```
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct NmeaInput {
+    /// Where the sentences come from.
+    pub source: NmeaSource,
+    /// The sentence that completes an epoch (`gga`, `rmc`, `vtg`, `gst`).
+    #[serde(default = "default_trigger")]
+    pub trigger: crate::nmea::Trigger,
+    /// Sentences received longer than this before the trigger belong to an earlier epoch, ms.
+    #[serde(default = "default_nmea_window_ms")]
+    pub epoch_window_ms: f64,
+    /// Output delay of the receiver plus transmission time: subtracted from the receive time, ms.
+    #[serde(default)]
+    pub latency_ms: f64,
+    /// No sample for this long marks the GNSS stopped, ms (default 3000).
+    #[serde(default)]
+    pub timeout_ms: Option<f64>,
+}
+
+fn default_trigger() -> crate::nmea::Trigger {
+    crate::nmea::Trigger::Gga
+}
+
+impl NmeaInput {
+    /// Checks the values; errors name the key.
+    pub fn validate(&self) -> Result<crate::nmea::NmeaSettings, crate::Error> {
+        let err = |key: &str, reason: &str| crate::Error::Config { key: format!("inputs.nmea.{key}"), reason: reason.to_owned() };
+        if !(self.epoch_window_ms > 0.0 && self.epoch_window_ms <= 1000.0) {
+            return Err(err("epoch_window_ms", "must be in (0, 1000]"));
+        }
+        if !(self.latency_ms >= 0.0 && self.latency_ms <= 1000.0) {
+            return Err(err("latency_ms", "must be in [0, 1000]"));
+        }
+        if let Some(t) = self.timeout_ms {
+            if !(t > 0.0 && t <= 60_000.0) {
+                return Err(err("timeout_ms", "must be in (0, 60000]"));
+            }
+        }
+        if let NmeaSource::Tty { path, baud } = &self.source {
+            if path.as_os_str().is_empty() {
+                return Err(err("source.path", "must not be empty"));
+            }
+            if crate::transport::nmea::baud_rate(*baud).is_none() {
+                return Err(err("source.baud", "must be one of 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600"));
+            }
+        }
+        Ok(crate::nmea::NmeaSettings {
+            trigger: self.trigger,
+            epoch_window_ns: (self.epoch_window_ms * 1e6) as i64,
+            latency_ns: (self.latency_ms * 1e6) as i64,
+        })
+    }
+}
+
 /// The `[inputs]` table.
 #[derive(Debug, Clone, Default, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -195,9 +284,12 @@ pub struct Inputs {
     /// Vehicle yaw rate, FRD z (positive clockwise seen from above).
     #[serde(default)]
     pub yaw_rate: Option<ScalarInput>,
-    /// GNSS.
+    /// GNSS on CAN.
     #[serde(default)]
     pub gnss: Option<GnssInput>,
+    /// GNSS as NMEA 0183 (at most one of `gnss` and `nmea`).
+    #[serde(default)]
+    pub nmea: Option<NmeaInput>,
     /// Magnetometer.
     #[serde(default)]
     pub mag: Option<MagInput>,

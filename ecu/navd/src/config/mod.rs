@@ -163,6 +163,12 @@ impl Config {
                 return Err(err("persist.interval_s".into(), "must be in [0.01, 3600]"));
             }
         }
+        if let Some(n) = &self.inputs.nmea {
+            if self.inputs.gnss.is_some() {
+                return Err(err("inputs.nmea".into(), "only one GNSS input: remove [inputs.gnss] or [inputs.nmea]"));
+            }
+            n.validate()?;
+        }
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
 

@@ -6,6 +6,7 @@
 
 pub mod any;
 pub mod memory;
+pub mod nmea;
 pub mod socketcan;
 pub mod udp;
 
