@@ -9,7 +9,9 @@
 //!   35 rad/s, wheel or vehicle speed outside [-30, 100] m/s, |yaw rate| > 5 rad/s, |B| > 1 mT, latitude
 //!   beyond +-90 deg, non-finite values) marks the input implausible until a plausible sample arrives;
 //! - frozen: the IMU, magnetometer or GNSS position repeating bit-identical values 50 times in a row (a live
-//!   MEMS sensor is never that quiet; wheel speeds and yaw rate legitimately repeat zero when parked).
+//!   MEMS sensor is never that quiet; wheel speeds and yaw rate legitimately repeat zero when parked);
+//! - stale: a sample completed by a message whose rolling counter repeated (see [`crate::rolling`]) marks
+//!   the input implausible until its next good sample (counter jumps, lost frames, are counted only).
 
 use ecu::sample::Sample;
 
@@ -125,6 +127,12 @@ impl HealthMonitor {
                 inp.last_bits = f;
             }
         }
+    }
+
+    /// The sample just seen came in a message whose rolling counter repeated (stale data sent again): the
+    /// input is implausible until its next good sample.
+    pub fn mark_stale(&mut self, s: &Sample) {
+        self.inputs[input_index(s)].implausible = true;
     }
 
     /// Health of every input at `now_ns`.

@@ -14,6 +14,7 @@ pub mod notify;
 pub mod output;
 pub mod persist;
 pub mod pipeline;
+pub mod rolling;
 pub mod service;
 pub mod transport;
 pub mod units;

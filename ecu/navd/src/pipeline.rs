@@ -18,6 +18,7 @@ use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
 use crate::nmea::{NmeaCounters, NmeaDecoder};
 use crate::output::{HealthBits, OutputEncoder, Status};
+use crate::rolling::{RollingCheck, Verdict};
 
 /// One output epoch: the estimate, the input health and the six encoded output frames.
 #[derive(Debug, Clone, Copy)]
@@ -77,6 +78,15 @@ pub struct Counters {
     pub not_data: u64,
     /// Frames shorter than their DBC length (decoded zero-padded, as cantools does; counted).
     pub short_frames: u64,
+    /// Messages whose rolling counter skipped values (frames lost on the way), see [`crate::rolling`].
+    pub counter_jumps: u64,
+    /// Messages lost, summed over the jumps.
+    pub counter_lost: u64,
+    /// Messages whose rolling counter repeated the previous one (stale data sent again).
+    pub counter_repeats: u64,
+    /// Samples completed by a message with a repeated counter: reported to health, not given to the
+    /// estimator.
+    pub stale_samples: u64,
     /// Samples produced, by kind: IMU, wheels, vehicle speed, GNSS, magnetometer, yaw rate.
     pub samples: [u64; 6],
     /// Samples the estimator rejected, by [`Rejection::ALL`] order.
@@ -102,8 +112,9 @@ pub const SAMPLE_NAMES: [&str; 6] = ["imu", "wheels", "vehicle_speed", "gnss", "
 
 /// A [`Feeder`] borrowing the pipeline's fields (a macro, so the other fields stay free to borrow).
 macro_rules! feeder {
-    ($p:expr) => {
+    ($p:expr, $stale:expr) => {
         Feeder {
+            stale: $stale,
             est: $p.estimator.as_mut(),
             counters: &mut $p.counters,
             health: &mut $p.health,
@@ -115,6 +126,8 @@ macro_rules! feeder {
 
 /// Where a sample goes: counted, seen by the health monitor, then given to the estimator.
 struct Feeder<'a> {
+    /// The sample comes from a message whose rolling counter repeated: health sees it, the estimator not.
+    stale: bool,
     est: &'a mut dyn Estimator,
     counters: &'a mut Counters,
     health: &'a mut HealthMonitor,
@@ -126,6 +139,11 @@ impl Feeder<'_> {
     fn feed(&mut self, s: &Sample) {
         self.counters.samples[sample_index(s)] += 1;
         self.health.on_sample(s);
+        if self.stale {
+            self.health.mark_stale(s);
+            self.counters.stale_samples += 1;
+            return;
+        }
         match s {
             Sample::Imu(i) => *self.gyro_z = Some(i.gyro_frd_radps[2]),
             Sample::YawRate(y) => *self.yaw_rate = Some(y.yaw_rate_radps),
@@ -148,6 +166,7 @@ pub struct Pipeline {
     output_period_ns: i64,
     next_output_ns: Option<i64>,
     health: HealthMonitor,
+    rolling: RollingCheck,
     nmea: Option<NmeaDecoder>,
     encoder: OutputEncoder,
     last_gyro_z: Option<f64>,
@@ -180,8 +199,10 @@ impl Pipeline {
         let n = dbs.iter().map(Database::max_signals).max().unwrap_or(0);
         let health = HealthMonitor::new(timeouts_ns(cfg, &dbs));
         let nmea = cfg.inputs.nmea.as_ref().map(|n| n.validate().map(NmeaDecoder::new)).transpose()?;
+        let names: Vec<&str> = cfg.bus.iter().map(|b| b.counter_signal.as_str()).collect();
         Ok(Self {
             health,
+            rolling: RollingCheck::new(&dbs, &names),
             nmea,
             encoder: OutputEncoder::new()?,
             last_gyro_z: None,
@@ -244,7 +265,19 @@ impl Pipeline {
         if frame.data().len() < db.messages[msg].size {
             self.counters.short_frames += 1;
         }
-        let mut feed = feeder!(self);
+        let stale = match self.rolling.check(bus, msg, db, &self.buf) {
+            Verdict::Unchecked | Verdict::Ok => false,
+            Verdict::Jump { lost } => {
+                self.counters.counter_jumps += 1;
+                self.counters.counter_lost += u64::from(lost);
+                false
+            }
+            Verdict::Repeat => {
+                self.counters.counter_repeats += 1;
+                true
+            }
+        };
+        let mut feed = feeder!(self, stale);
         self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| feed.feed(&s));
         self.emit_due(t_ns, out);
     }
@@ -254,7 +287,7 @@ impl Pipeline {
     pub fn on_nmea(&mut self, t_ns: i64, bytes: &[u8], out: &mut impl FnMut(&Epoch)) {
         let Some(mut dec) = self.nmea.take() else { return };
         self.last_frame_ns = Some(t_ns);
-        let mut feed = feeder!(self);
+        let mut feed = feeder!(self, false);
         dec.push(t_ns, bytes, &mut |g| feed.feed(&Sample::Gnss(g)));
         self.nmea = Some(dec);
         self.emit_due(t_ns, out);

@@ -85,6 +85,10 @@ pub fn decode(buf: &[u8], mut on_frame: impl FnMut(Frame)) -> Result<Header, Err
         if !extended && !is_error && word & 0x1FFF_F800 != 0 {
             return Err(err(Some(seq), i, at, "standard id with bits above 0x7FF"));
         }
+        if is_error && word & CAN_RTR_FLAG != 0 {
+            // SocketCAN never sets both; accepting it would deliver a frame that re-encodes differently.
+            return Err(err(Some(seq), i, at, "both the remote and the error flag are set"));
+        }
         let frame = if word & CAN_RTR_FLAG != 0 {
             if fd || len > 8 {
                 return Err(err(Some(seq), i, at, "remote frame with CAN FD flag or length above 8"));

@@ -69,6 +69,15 @@ fn truncated_and_inconsistent_datagrams_say_where() {
     assert!(matches!(decode_all(&std_high).0, Err(Error::Cannelloni { reason: "standard id with bits above 0x7FF", .. })));
 }
 
+/// Found by the `cannelloni_decode` fuzz target: id word 0xE00100F4 (EFF | RTR | ERR) decoded as a remote
+/// frame that re-encoded without the error flag. Both flags at once are refused.
+#[test]
+fn remote_and_error_flags_together_are_refused() {
+    let (r, frames) = decode_all(&[2, 0, 2, 0, 1, 0xE0, 0x01, 0x00, 0xF4, 1]);
+    assert!(matches!(r, Err(Error::Cannelloni { reason: "both the remote and the error flag are set", .. })), "{r:?}");
+    assert!(frames.is_empty());
+}
+
 #[test]
 fn encode_splits_when_the_buffer_is_full() {
     let frames: Vec<Frame> = (0..200).map(|i| Frame::new(i, false, &[i as u8; 8], false).unwrap()).collect();

@@ -77,6 +77,14 @@ pub struct BusConfig {
     pub dbc: Vec<PathBuf>,
     /// Transport.
     pub transport: TransportConfig,
+    /// The rolling-counter signal checked in every message that has it (empty: no check); see
+    /// [`crate::rolling`].
+    #[serde(default = "default_counter_signal")]
+    pub counter_signal: String,
+}
+
+fn default_counter_signal() -> String {
+    "COUNTER".to_owned()
 }
 
 /// The whole file.
