@@ -101,6 +101,15 @@ pub trait Estimator: Send + core::fmt::Debug {
     fn estimate(&self) -> Estimate;
     /// Rejection counters.
     fn rejections(&self) -> &RejectionCounts;
+    /// The learned calibration to persist, for estimators that learn one (default: none).
+    fn calibration(&self) -> Option<crate::calibration::Calibration> {
+        None
+    }
+    /// Starts from a persisted calibration (call before the first sample). `true` when it was taken;
+    /// `false` when this estimator learns none or the values are implausible (default: not taken).
+    fn restore_calibration(&mut self, _c: &crate::calibration::Calibration) -> bool {
+        false
+    }
 }
 
 /// Shared per-sample validation (the rules in the module doc). Each estimator owns one.

@@ -9,6 +9,7 @@
 //! - [`prestage`]: the denoising hook in front of any estimator.
 
 pub mod attitude;
+pub mod calibration;
 pub mod denoise;
 pub mod error;
 pub mod estimate;

@@ -15,6 +15,7 @@
 //! The UKF variant on the same model is NOT implemented.
 
 pub mod aiding;
+mod calibration;
 pub mod config;
 pub mod earth;
 pub mod state;
@@ -483,5 +484,13 @@ impl Estimator for FusionEkf {
 
     fn rejections(&self) -> &RejectionCounts {
         &self.guard.counts
+    }
+
+    fn calibration(&self) -> Option<crate::calibration::Calibration> {
+        Some(self.learned_calibration())
+    }
+
+    fn restore_calibration(&mut self, c: &crate::calibration::Calibration) -> bool {
+        self.restore_learned_calibration(c)
     }
 }
