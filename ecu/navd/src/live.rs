@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use navd::config::{Config, TransportConfig};
-use navd::persist::{self, PersistedState};
+use navd::persist::{self, PersistedState, Restored};
 use navd::pipeline::{Epoch, Pipeline};
 use navd::service::{NMEA_SOURCE, Options, RunReport, run_with_nmea};
 use navd::transport::nmea::NmeaStream;
@@ -49,20 +49,24 @@ pub async fn run(config: &Path) -> Result<()> {
     let cfg = Config::load(config)?;
     let rate = cfg.output.as_ref().map_or(10.0, |o| o.rate_hz);
     let mut pipe = Pipeline::new(&cfg, rate)?;
-    // Restore the lifetime distance; a missing file is a first start, a corrupt one is reported and the
-    // service starts from defaults (the bad file is kept aside for diagnosis).
+    // Restore the lifetime distance and the learned calibration; a missing file is a first start, a
+    // corrupt one is reported and the service starts from defaults (the bad file is kept aside).
     if let Some(p) = &cfg.persist {
-        match persist::load(&p.path) {
-            Ok(Some(s)) => {
-                pipe.total_distance_base_m = s.total_distance_m;
-                tracing::info!(path = %p.path.display(), total_distance_m = s.total_distance_m, "state restored");
-            }
-            Ok(None) => tracing::info!(path = %p.path.display(), "no saved state: starting from defaults"),
-            Err(e) => {
-                let aside = p.path.with_extension("corrupt");
-                let _ = std::fs::rename(&p.path, &aside);
-                tracing::error!(error = %e, moved_to = %aside.display(), "saved state unusable: starting from defaults");
-            }
+        match persist::restore(&p.path, &mut pipe) {
+            Restored::Fresh => tracing::info!(path = %p.path.display(), "no saved state: starting from defaults"),
+            Restored::State { state, calibration_taken } => tracing::info!(
+                path = %p.path.display(),
+                version = state.version,
+                total_distance_m = state.total_distance_m,
+                calibration = ?state.calibration,
+                calibration_taken,
+                "state restored"
+            ),
+            Restored::Unusable { error, moved_to } => tracing::error!(
+                error = %error,
+                moved_to = %moved_to.as_deref().map_or("(not moved)".into(), |m| m.display().to_string()),
+                "saved state unusable: starting from defaults"
+            ),
         }
     }
     let mut inputs = Vec::with_capacity(cfg.bus.len());
@@ -107,14 +111,7 @@ pub async fn run(config: &Path) -> Result<()> {
     let mut last_save_ns: Option<i64> = None;
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
-        let state = PersistedState {
-            version: 1,
-            total_distance_m: e.total_distance_m,
-            accel_bias_frd_mps2: e.estimate.accel_bias_frd_mps2,
-            gyro_bias_frd_radps: e.estimate.gyro_bias_frd_radps,
-            accel_scale_x: e.estimate.accel_scale_x,
-            saved_at_ns: e.t_ns,
-        };
+        let state = PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
         if let Some(p) = &persist_cfg {
             let due = last_save_ns.is_none_or(|t| e.t_ns - t >= (p.interval_s * 1e9) as i64);
             if due {

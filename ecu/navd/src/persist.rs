@@ -1,4 +1,5 @@
-//! State that must survive a restart or a power cut: the lifetime distance and the learned calibration.
+//! State that must survive a restart or a power cut: the lifetime distance and the learned calibration
+//! (biases, odometer scale, mounting; [`ecu::calibration::Calibration`]).
 //!
 //! The file is written atomically: the new content goes to a temporary file in the same directory, which
 //! is flushed to disk (`fsync`), renamed over the old file (atomic on POSIX file systems), and the directory
@@ -9,24 +10,41 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use ecu::calibration::Calibration;
 use serde::{Deserialize, Serialize};
 
-/// The persisted state, version 1.
+/// The format version [`encode`] writes.
+pub const VERSION: u32 = 2;
+
+/// The persisted state, version 2.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct PersistedState {
-    /// Format version (1).
+    /// Format version (2).
     pub version: u32,
     /// Lifetime distance travelled, m.
     pub total_distance_m: f64,
-    /// Last accelerometer bias estimate in FRD, m/s^2.
-    pub accel_bias_frd_mps2: [f64; 3],
-    /// Last gyro bias estimate in FRD, rad/s.
-    pub gyro_bias_frd_radps: [f64; 3],
-    /// Last forward accelerometer scale factor error, when the estimator learns it.
-    pub accel_scale_x: Option<f64>,
+    /// The estimator's learned calibration, when it learns one (see [`ecu::calibration`]).
+    pub calibration: Option<Calibration>,
     /// Frame-clock time of the estimate saved, ns.
     pub saved_at_ns: i64,
+}
+
+/// Version 1 (read, never written): the lifetime distance and the last bias estimates. Its biases were
+/// never restored and it lacks the odometer scale and mounting, so a version-1 file gives its distance
+/// and no calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StateV1 {
+    version: u32,
+    total_distance_m: f64,
+    #[allow(dead_code)]
+    accel_bias_frd_mps2: [f64; 3],
+    #[allow(dead_code)]
+    gyro_bias_frd_radps: [f64; 3],
+    #[allow(dead_code)]
+    accel_scale_x: Option<f64>,
+    saved_at_ns: i64,
 }
 
 /// Why a state file was not used.
@@ -77,14 +95,64 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<PersistedState, LoadError> {
     if fnv1a64(body.as_bytes()) != want {
         return Err(corrupt("checksum mismatch".into()));
     }
-    let s: PersistedState = serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?;
-    if s.version != 1 {
-        return Err(corrupt(format!("version {} is not 1", s.version)));
-    }
+    let json: serde_json::Value = serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?;
+    let version = json.get("version").and_then(serde_json::Value::as_u64).ok_or_else(|| corrupt("no version".into()))?;
+    let s = match version {
+        1 => {
+            let o: StateV1 = serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?;
+            PersistedState { version: o.version, total_distance_m: o.total_distance_m, calibration: None, saved_at_ns: o.saved_at_ns }
+        }
+        v if v == u64::from(VERSION) => serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?,
+        other => return Err(corrupt(format!("version {other} is neither 1 nor {VERSION}"))),
+    };
     if !(s.total_distance_m.is_finite() && s.total_distance_m >= 0.0) {
         return Err(corrupt("total distance is not a finite non-negative number".into()));
     }
+    if s.calibration.is_some_and(|c| !c.is_plausible()) {
+        return Err(corrupt("calibration is out of its plausible bounds".into()));
+    }
     Ok(s)
+}
+
+/// What [`restore`] did at start-up, for the service to report.
+#[derive(Debug)]
+pub enum Restored {
+    /// No state file yet: a first start, from defaults.
+    Fresh,
+    /// The state was restored.
+    State {
+        /// What was loaded.
+        state: PersistedState,
+        /// Whether the estimator took the calibration (`false`: there was none, or this estimator
+        /// learns none).
+        calibration_taken: bool,
+    },
+    /// The file was unusable: the service starts from defaults; the file was moved aside.
+    Unusable {
+        /// Why.
+        error: LoadError,
+        /// Where the bad file now is (for diagnosis), when the move worked.
+        moved_to: Option<PathBuf>,
+    },
+}
+
+/// Loads `path` into the pipeline at start-up: the lifetime distance always, the calibration into the
+/// estimator when it takes one. A corrupt or unreadable file changes nothing (defaults) and is renamed to
+/// `<path>.corrupt` so the next save does not destroy the evidence.
+pub fn restore(path: &Path, pipe: &mut crate::pipeline::Pipeline) -> Restored {
+    match load(path) {
+        Ok(None) => Restored::Fresh,
+        Ok(Some(state)) => {
+            pipe.total_distance_base_m = state.total_distance_m;
+            let calibration_taken = state.calibration.is_some_and(|c| pipe.restore_calibration(&c));
+            Restored::State { state, calibration_taken }
+        }
+        Err(error) => {
+            let aside = path.with_extension("corrupt");
+            let moved_to = std::fs::rename(path, &aside).ok().map(|()| aside);
+            Restored::Unusable { error, moved_to }
+        }
+    }
 }
 
 /// Loads the state: `Ok(None)` when there is no file yet.
@@ -121,7 +189,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("state.json");
         assert!(load(&p).unwrap().is_none(), "no file yet");
-        let s = PersistedState { version: 1, total_distance_m: 12_345.678, accel_bias_frd_mps2: [0.01, -0.02, 0.03], ..Default::default() };
+        let cal = Calibration { accel_bias_mps2: [0.01, -0.02, 0.03], odometer_scale_error: 0.015, mount_yaw_rad: 0.02, ..Default::default() };
+        let s = PersistedState { version: VERSION, total_distance_m: 12_345.678, calibration: Some(cal), saved_at_ns: 7 };
         save(&p, &s).unwrap();
         assert_eq!(load(&p).unwrap(), Some(s));
         let mut bytes = std::fs::read(&p).unwrap();
@@ -137,5 +206,20 @@ mod tests {
         }
         std::fs::write(&p, b"garbage").unwrap();
         assert!(matches!(load(&p), Err(LoadError::Corrupt { .. })));
+    }
+
+    /// A file as version 1 wrote it (fields and checksum line): its distance is read, no calibration.
+    #[test]
+    fn version_1_files_are_still_read() {
+        let body = "{\n  \"version\": 1,\n  \"total_distance_m\": 5000.5,\n  \"accel_bias_frd_mps2\": [0.01, 0.0, 0.0],\n  \
+                    \"gyro_bias_frd_radps\": [0.0, 0.0, 0.001],\n  \"accel_scale_x\": null,\n  \"saved_at_ns\": 42\n}";
+        let file = format!("{body}\nfnv1a64={:016x}\n", fnv1a64(body.as_bytes()));
+        let s = decode(file.as_bytes(), Path::new("v1.json")).unwrap();
+        assert_eq!(s, PersistedState { version: 1, total_distance_m: 5000.5, calibration: None, saved_at_ns: 42 });
+        // Version 3, or a calibration out of bounds behind a valid checksum, is refused.
+        for bad in [body.replace("\"version\": 1", "\"version\": 3"), format!("{{\"version\": 2, \"total_distance_m\": 1.0, \"calibration\": {{\"accel_bias_mps2\": [9.0, 0.0, 0.0], \"gyro_bias_radps\": [0.0, 0.0, 0.0], \"odometer_scale_error\": 0.0, \"mount_pitch_rad\": 0.0, \"mount_yaw_rad\": 0.0, \"yaw_rate_offset_radps\": 0.0}}, \"saved_at_ns\": 0}}")] {
+            let file = format!("{bad}\nfnv1a64={:016x}\n", fnv1a64(bad.as_bytes()));
+            assert!(matches!(decode(file.as_bytes(), Path::new("x")), Err(LoadError::Corrupt { .. })), "{bad}");
+        }
     }
 }

@@ -31,6 +31,8 @@ pub struct Epoch {
     pub yaw_rate_radps: f64,
     /// Lifetime distance, m (persisted base plus this trip).
     pub total_distance_m: f64,
+    /// The estimator's learned calibration, when it learns one (to persist).
+    pub calibration: Option<ecu::calibration::Calibration>,
     /// Input health.
     pub health: HealthBits,
     /// Which inputs' health changed since the previous epoch.
@@ -229,6 +231,11 @@ impl Pipeline {
         self.estimator.as_ref()
     }
 
+    /// Gives the estimator a persisted calibration (before the first frame); `false` if it takes none.
+    pub fn restore_calibration(&mut self, c: &ecu::calibration::Calibration) -> bool {
+        self.estimator.restore_calibration(c)
+    }
+
     /// Health of every input at `now_ns` (the frame clock).
     pub fn health(&self, now_ns: i64) -> HealthBits {
         self.health.status(now_ns)
@@ -330,7 +337,8 @@ impl Pipeline {
             }
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
-            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, health, health_changed, frames });
+            let calibration = self.estimator.calibration();
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, calibration, health, health_changed, frames });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;

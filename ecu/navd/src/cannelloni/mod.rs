@@ -13,7 +13,9 @@
 //! and per frame: `can_id` (4 bytes, the SocketCAN id word with `CAN_EFF_FLAG` 0x8000_0000,
 //! `CAN_RTR_FLAG` 0x4000_0000, `CAN_ERR_FLAG` 0x2000_0000), `len` (1 byte; bit 7 set marks a CAN FD
 //! frame), then for CAN FD a `flags` byte (`CANFD_BRS` 0x01, `CANFD_ESI` 0x02), then `len & 0x7F` data
-//! bytes, except for remote frames, which carry a length but no data.
+//! bytes, except for remote frames, which carry a length but no data. Other bits of the FD flags byte
+//! (`CANFD_FDF` 0x04 of newer kernels, reserved bits) are ignored; a frame with both `CAN_RTR_FLAG` and
+//! `CAN_ERR_FLAG` is refused (it is neither).
 //!
 //! Decoding never panics and never reads past the datagram: a truncated or inconsistent datagram is an
 //! [`Error::Cannelloni`] naming the frame and byte offset, and the frames before it are still delivered.

@@ -1,0 +1,175 @@
+//! The learned calibration survives a restart: a run of the fusion filter persists its biases, odometer
+//! scale and mounting (format version 2); at the next start the filter's initial calibration is exactly the
+//! persisted one. A corrupt file is reported, moved aside, and the filter starts from its defaults. Once in
+//! process (library) and once through the `navd run` binary with SIGTERM between runs.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use dbc::Frame;
+use dbc::candump::Reader;
+use ecu::calibration::Calibration;
+use navd::config::Config;
+use navd::persist::{self, PersistedState, Restored};
+use navd::pipeline::Pipeline;
+
+fn here() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn demo_frames() -> Vec<(i64, Frame)> {
+    let log = here().join("../../dbc/data/demo_drive.log");
+    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
+    let mut v = Vec::new();
+    while let Some(rec) = r.next_record() {
+        let rec = rec.unwrap();
+        v.push((rec.t_ns, rec.frame));
+    }
+    v
+}
+
+fn fusion_config() -> Config {
+    let text = format!("estimator = \"fusion-ekf\"\n{}", std::fs::read_to_string(here().join("config/demo.toml")).unwrap());
+    Config::from_toml(&text, &here().join("config")).unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("navd-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn run_persist_restart_restores_the_calibration_and_a_corrupt_file_gives_defaults() {
+    let cfg = fusion_config();
+    let dir = tmp("cal");
+    let path = dir.join("state.json");
+    // Run 1: the whole demo drive; the last epoch's calibration is what the service saves.
+    let mut run1 = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut last = None;
+    for (t, f) in demo_frames() {
+        run1.on_frame(0, t, &f, &mut |e| last = Some(*e));
+    }
+    let e = last.unwrap();
+    let learned = e.calibration.expect("the fusion filter learns a calibration");
+    assert!(learned.is_plausible());
+    let state = PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: Some(learned), saved_at_ns: e.t_ns };
+    persist::save(&path, &state).unwrap();
+    // Run 2: the filter starts from exactly that calibration and the distance base.
+    let mut run2 = Pipeline::new(&cfg, 10.0).unwrap();
+    let fresh = run2.estimator().calibration().unwrap();
+    match persist::restore(&path, &mut run2) {
+        Restored::State { state: s, calibration_taken } => {
+            assert_eq!(s, state);
+            assert!(calibration_taken);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(run2.estimator().calibration(), Some(learned));
+    assert_eq!(run2.total_distance_base_m, e.total_distance_m);
+    // A calibration with every term away from the defaults round-trips too (the drive may leave some at 0).
+    let crafted = Calibration {
+        accel_bias_mps2: [0.031, -0.047, 0.12],
+        gyro_bias_radps: [2.1e-3, -1.3e-3, 7.0e-4],
+        odometer_scale_error: 0.0185,
+        mount_pitch_rad: 0.012,
+        mount_yaw_rad: -0.027,
+        yaw_rate_offset_radps: 1.5e-3,
+    };
+    persist::save(&path, &PersistedState { calibration: Some(crafted), ..state }).unwrap();
+    let mut run3 = Pipeline::new(&cfg, 10.0).unwrap();
+    assert!(matches!(persist::restore(&path, &mut run3), Restored::State { calibration_taken: true, .. }));
+    assert_eq!(run3.estimator().calibration(), Some(crafted));
+    // A damaged file: reported, moved aside, defaults.
+    let mut bytes = std::fs::read(&path).unwrap();
+    bytes[20] ^= 0x04;
+    std::fs::write(&path, &bytes).unwrap();
+    let mut run4 = Pipeline::new(&cfg, 10.0).unwrap();
+    match persist::restore(&path, &mut run4) {
+        Restored::Unusable { error, moved_to } => {
+            assert!(error.to_string().contains("corrupt"), "{error}");
+            assert_eq!(moved_to.as_deref(), Some(path.with_extension("corrupt").as_path()));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(!path.exists() && path.with_extension("corrupt").exists());
+    assert_eq!(run4.estimator().calibration(), Some(fresh), "defaults");
+    assert_eq!(run4.total_distance_base_m, 0.0);
+    // An estimator that learns no calibration restores the distance and says it did not take one.
+    persist::save(&path, &state).unwrap();
+    let mut lkf = Pipeline::new(&Config { estimator: ecu::EstimatorKind::Lkf, ..cfg.clone() }, 10.0).unwrap();
+    assert!(matches!(persist::restore(&path, &mut lkf), Restored::State { calibration_taken: false, .. }));
+    assert_eq!(lkf.total_distance_base_m, e.total_distance_m);
+}
+
+/// Runs `navd run` on `config`, feeds it 4 s of the demo drive's moving part over cannelloni at 4x, stops it with
+/// SIGTERM, and returns its stderr.
+fn run_navd(config: &Path, rig: &UdpSocket, navd_port: u16, frames: &[(i64, Frame)]) -> String {
+    let child = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(config)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let (t0, start) = (frames[0].0, Instant::now());
+    let mut buf = [0u8; 1472];
+    let (mut i, mut seq) = (0, 0u8);
+    while i < frames.len() && frames[i].0 - t0 < 4_000_000_000 {
+        let due = Duration::from_nanos(((frames[i].0 - t0) / 4) as u64);
+        if let Some(w) = due.checked_sub(start.elapsed()) {
+            std::thread::sleep(w.min(Duration::from_millis(5)));
+            continue;
+        }
+        let batch: Vec<Frame> = frames[i..(i + 4).min(frames.len())].iter().map(|(_, f)| *f).collect();
+        let (n, k) = navd::cannelloni::encode(seq, &batch, &mut buf);
+        seq = seq.wrapping_add(1);
+        rig.send_to(&buf[..n], ("127.0.0.1", navd_port)).unwrap();
+        i += k;
+    }
+    std::thread::sleep(Duration::from_millis(200));
+    let term = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(term.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "navd exited with {:?}", out.status);
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn navd_run_reports_a_corrupt_file_and_restores_its_own_saved_calibration() {
+    let dir = tmp("cal-bin");
+    let state = dir.join("state.json");
+    std::fs::write(&state, b"{\"version\": 2, \"total_distance_m\": 1e99}\nfnv1a64=0000000000000000\n").unwrap();
+    let rig = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let demo = std::fs::read_to_string(here().join("config/demo.toml")).unwrap();
+    let body = &demo[demo.find("[inputs.imu]").unwrap()..];
+    let sensors = here().join("../../dbc/data/navecu_sensors.dbc");
+    let cfg = format!(
+        "estimator = \"fusion-ekf\"\n[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\n\
+         transport = {{ kind = \"cannelloni\", bind = \"127.0.0.1:{navd_port}\", peer = \"{}\" }}\n\n\
+         [persist]\npath = {state:?}\ninterval_s = 0.5\n\n{body}",
+        rig.local_addr().unwrap()
+    );
+    let config = dir.join("navd.toml");
+    std::fs::write(&config, cfg).unwrap();
+    let frames: Vec<(i64, Frame)> = demo_frames().into_iter().skip_while(|(t, _)| *t < 1_700_000_002_900_000_000).collect();
+    let log1 = run_navd(&config, &rig, navd_port, &frames);
+    assert!(log1.contains("saved state unusable: starting from defaults"), "{log1}");
+    assert!(state.with_extension("corrupt").exists(), "the bad file is kept aside");
+    let saved = persist::load(&state).unwrap().expect("saved at shutdown");
+    assert_eq!(saved.version, persist::VERSION);
+    let cal = saved.calibration.expect("fusion-ekf persists its calibration");
+    assert!(saved.total_distance_m > 0.0 && saved.total_distance_m < 1e6);
+    // Restart: the saved calibration is restored into the filter (the log says so, with the values).
+    let log2 = run_navd(&config, &rig, navd_port, &frames);
+    assert!(log2.contains("state restored") && log2.contains("calibration_taken=true"), "{log2}");
+    assert!(log2.contains(&format!("odometer_scale_error: {:?}", cal.odometer_scale_error)), "{log2}");
+    let again = persist::load(&state).unwrap().unwrap();
+    assert!(again.total_distance_m > saved.total_distance_m, "the lifetime distance grew across the restart");
+}
