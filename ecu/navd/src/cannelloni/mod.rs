@@ -15,7 +15,8 @@
 //! frame), then for CAN FD a `flags` byte (`CANFD_BRS` 0x01, `CANFD_ESI` 0x02), then `len & 0x7F` data
 //! bytes, except for remote frames, which carry a length but no data. Other bits of the FD flags byte
 //! (`CANFD_FDF` 0x04 of newer kernels, reserved bits) are ignored; a frame with both `CAN_RTR_FLAG` and
-//! `CAN_ERR_FLAG` is refused (it is neither).
+//! `CAN_ERR_FLAG` is refused (it is neither), and so is an error frame with `CAN_EFF_FLAG` (SocketCAN never
+//! sends one): every frame decoded re-encodes to the same bytes.
 //!
 //! Decoding never panics and never reads past the datagram: a truncated or inconsistent datagram is an
 //! [`Error::Cannelloni`] naming the frame and byte offset, and the frames before it are still delivered.
@@ -90,6 +91,10 @@ pub fn decode(buf: &[u8], mut on_frame: impl FnMut(Frame)) -> Result<Header, Err
         if is_error && word & CAN_RTR_FLAG != 0 {
             // SocketCAN never sets both; accepting it would deliver a frame that re-encodes differently.
             return Err(err(Some(seq), i, at, "both the remote and the error flag are set"));
+        }
+        if is_error && extended {
+            // SocketCAN error frames carry CAN_ERR_FLAG and the error class, never CAN_EFF_FLAG.
+            return Err(err(Some(seq), i, at, "error frame with the extended flag"));
         }
         let frame = if word & CAN_RTR_FLAG != 0 {
             if fd || len > 8 {

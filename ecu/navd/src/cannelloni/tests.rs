@@ -76,6 +76,10 @@ fn remote_and_error_flags_together_are_refused() {
     let (r, frames) = decode_all(&[2, 0, 2, 0, 1, 0xE0, 0x01, 0x00, 0xF4, 1]);
     assert!(matches!(r, Err(Error::Cannelloni { reason: "both the remote and the error flag are set", .. })), "{r:?}");
     assert!(frames.is_empty());
+    // Also found by fuzzing: 0xBE000540 (EFF | ERR | class bits) re-encoded without EFF.
+    let (r, frames) = decode_all(&[2, 0, 255, 0, 1, 0xBE, 0x00, 0x05, 0x40, 0]);
+    assert!(matches!(r, Err(Error::Cannelloni { reason: "error frame with the extended flag", .. })), "{r:?}");
+    assert!(frames.is_empty());
 }
 
 #[test]
