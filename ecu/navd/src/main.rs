@@ -57,9 +57,13 @@ enum Cmd {
         /// The configuration file.
         #[arg(long)]
         config: PathBuf,
-        /// Log as JSON lines (for journald or a log shipper) instead of text.
-        #[arg(long)]
+        /// Log as JSON lines (for a log shipper) instead of text.
+        #[arg(long, conflicts_with = "log_journald")]
         log_json: bool,
+        /// Log to journald natively (every field a journal field, NAVD_ prefixed); falls back to stderr
+        /// when the journal socket is not there.
+        #[arg(long)]
+        log_journald: bool,
     },
     /// Load and validate a configuration and its DBC files.
     CheckConfig {
@@ -71,15 +75,8 @@ enum Cmd {
 
 fn main() -> Result<()> {
     match Cli::parse().cmd {
-        Cmd::Run { config, log_json } => {
-            let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
-            use std::io::IsTerminal;
-            // Colours only on a terminal: journald and log files get plain text.
-            let b = tracing_subscriber::fmt()
-                .with_env_filter(filter)
-                .with_writer(std::io::stderr)
-                .with_ansi(std::io::stderr().is_terminal());
-            if log_json { b.json().init() } else { b.init() }
+        Cmd::Run { config, log_json, log_journald } => {
+            init_logging(log_json, log_journald);
             let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
             rt.block_on(live::run(&config))
         }
@@ -118,6 +115,26 @@ fn main() -> Result<()> {
             replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out)
         }
     }
+}
+
+/// Tracing to journald (native protocol, fields kept), or to stderr as text or JSON lines.
+fn init_logging(json: bool, journald: bool) {
+    use tracing_subscriber::prelude::*;
+    let filter = || tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
+    if journald {
+        match tracing_journald::layer() {
+            Ok(j) => {
+                let j = j.with_syslog_identifier("navd".into()).with_field_prefix(Some("NAVD".into()));
+                tracing_subscriber::registry().with(filter()).with(j).init();
+                return;
+            }
+            Err(e) => eprintln!("navd: journald is not reachable ({e}); logging to stderr"),
+        }
+    }
+    use std::io::IsTerminal;
+    // Colours only on a terminal: journald (via stderr) and log files get plain text.
+    let b = tracing_subscriber::fmt().with_env_filter(filter()).with_writer(std::io::stderr).with_ansi(std::io::stderr().is_terminal());
+    if json { b.json().init() } else { b.init() }
 }
 
 fn replay(
