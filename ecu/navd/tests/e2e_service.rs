@@ -1,5 +1,6 @@
 //! The running service end to end: frames in through a transport, output frames out through another, equal
-//! to the offline replay of the same inputs, frame for frame.
+//! to the offline replay of the same inputs, frame for frame: the demo drive, and the real RAV4 CAN log with
+//! the drive's IMU and GNSS as sensor frames (from ../shared).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::net::SocketAddr;
@@ -94,6 +95,12 @@ impl<T: Transport + Send> Transport for Tap<T> {
 #[tokio::test]
 async fn cannelloni_udp_output_equals_offline_replay_of_what_arrived() {
     let (cfg, input) = demo();
+    udp_output_equals_offline(&cfg, input).await;
+}
+
+/// Sends `input` from a rig over cannelloni UDP to the service, collects its output frames over UDP, and
+/// checks they equal the offline replay of exactly what arrived (with the receive times navd stamped).
+async fn udp_output_equals_offline(cfg: &Config, input: Vec<(i64, Frame)>) {
     let lo: SocketAddr = "127.0.0.1:0".parse().unwrap();
     // Rig -> navd on one UDP pair, navd -> rig on another.
     let mut navd_in = Cannelloni::bind(lo, lo).await.unwrap();
@@ -114,12 +121,12 @@ async fn cannelloni_udp_output_equals_offline_replay_of_what_arrived() {
             }
         }
     });
-    let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
     let seen2 = seen.clone();
     let watcher = tokio::spawn(async move {
-        // Stop once every frame has arrived (or after 30 s).
-        for _ in 0..3000 {
+        // Stop once every frame has arrived (or after 60 s).
+        for _ in 0..6000 {
             if seen2.lock().unwrap().len() >= n_in {
                 break;
             }
@@ -141,9 +148,131 @@ async fn cannelloni_udp_output_equals_offline_replay_of_what_arrived() {
     assert_eq!(report.stopped, Stopped::Shutdown);
     let arrived = seen.lock().unwrap().clone();
     assert_eq!(arrived.len(), n_in, "every frame crossed UDP");
-    let expected = offline(&cfg, &arrived);
+    let expected = offline(cfg, &arrived);
     let got = collector.await.unwrap();
     assert!(!expected.is_empty());
     assert_eq!(got.len() as u64, report.frames_sent);
     assert_eq!(got, expected);
+}
+
+/// The RAV4 drive (comma2k19, segment 40): the car's real CAN log (can0: wheel speeds, speed, yaw rate,
+/// decoded with the Toyota DBC) plus the drive's own IMU and u-blox GNSS, encoded into the project's sensor
+/// frames (`navecu_sensors.dbc`) on the same bus, merged in time order. `None` when ../shared is absent.
+fn rav4() -> Option<(Config, Vec<(i64, Frame)>)> {
+    let shared = here().join("../../../shared");
+    let drive = shared.join("drives/comma2k19-rav4-seg40");
+    let toyota = shared.join("dbc/opendbc/toyota_2017.dbc");
+    if !drive.exists() || !toyota.exists() {
+        eprintln!("SKIPPED: {} not found (../shared is absent): the RAV4 end-to-end test did not run", drive.display());
+        return None;
+    }
+    let sensors = here().join("../../dbc/data/navecu_sensors.dbc");
+    // Sensor DBC first: on a name clash (WHEEL_SPEEDS) the later file, the car's, wins.
+    let text = format!(
+        "[[bus]]\nname = \"car\"\ndbc = [{sensors:?}, {toyota:?}]\ntransport = {{ kind = \"replay\", log_iface = \"can0\" }}\n\n\
+         [inputs.wheels]\nbus = \"car\"\nmessage = \"WHEEL_SPEEDS\"\nsignals = [\"WHEEL_SPEED_FL\", \"WHEEL_SPEED_FR\", \"WHEEL_SPEED_RL\", \"WHEEL_SPEED_RR\"]\nunit = \"km/h\"\n\
+         [inputs.vehicle_speed]\nbus = \"car\"\nsignal = {{ message = \"SPEED\", signal = \"SPEED\", unit = \"km/h\" }}\n\
+         [inputs.yaw_rate]\nbus = \"car\"\nsignal = {{ message = \"KINEMATICS\", signal = \"YAW_RATE\", unit = \"deg/s\", scale = -1.0 }}\n\
+         [inputs.imu]\nbus = \"car\"\naccel = {{ message = \"IMU_ACCEL\", signals = [\"ACCEL_X\", \"ACCEL_Y\", \"ACCEL_Z\"], unit = \"m/s^2\" }}\n\
+         gyro = {{ message = \"IMU_GYRO\", signals = [\"GYRO_X\", \"GYRO_Y\", \"GYRO_Z\"], unit = \"rad/s\" }}\n\
+         [inputs.gnss]\nbus = \"car\"\ntrigger = \"GNSS_VEL_NED\"\n\
+         lat = {{ message = \"GNSS_LAT_LON\", signal = \"LATITUDE\", unit = \"deg\" }}\nlon = {{ message = \"GNSS_LAT_LON\", signal = \"LONGITUDE\", unit = \"deg\" }}\n\
+         alt = {{ message = \"GNSS_ALT_QUALITY\", signal = \"ALTITUDE\", unit = \"m\" }}\n\
+         vel_ned = {{ message = \"GNSS_VEL_NED\", signals = [\"VEL_N\", \"VEL_E\", \"VEL_D\"], unit = \"m/s\" }}\n\
+         vel_valid = {{ message = \"GNSS_ALT_QUALITY\", signal = \"VEL_VALID\" }}\n\
+         fix = {{ message = \"GNSS_ALT_QUALITY\", signal = \"FIX_TYPE\", map = {{ \"1\" = \"fix3d\" }} }}\n"
+    );
+    let cfg = Config::from_toml(&text, &here()).unwrap();
+    let db = cfg.load_databases().unwrap().remove(0);
+    let log = drive.join("vehicle_can.log");
+    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
+    let mut v: Vec<(i64, Frame)> = Vec::new();
+    while let Some(rec) = r.next_record() {
+        let rec = rec.unwrap();
+        if rec.iface == "can0" {
+            v.push((rec.t_ns, rec.frame));
+        }
+    }
+    let csv = |name: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(drive.join(name)).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
+    };
+    let ns = |t_s: f64| (t_s * 1e9).round() as i64;
+    let opts = dbc::codec::EncodeOptions { out_of_range: dbc::codec::OutOfRange::Clamp, missing: dbc::codec::Missing::RawZero };
+    let enc = |name: &str, vals: &[(&str, f64)]| -> Frame {
+        let m = db.message_by_name(name).unwrap();
+        let mut x = vec![None; m.signals.len()];
+        for (s, val) in vals {
+            x[m.signal_index(s).unwrap()] = Some(*val);
+        }
+        m.encode(&x, opts).unwrap()
+    };
+    for (k, (a, g)) in csv("imu_accel.csv").iter().zip(csv("imu_gyro.csv")).enumerate() {
+        let c = (k % 16) as f64;
+        v.push((ns(a[0]), enc("IMU_ACCEL", &[("ACCEL_X", a[1]), ("ACCEL_Y", a[2]), ("ACCEL_Z", a[3]), ("COUNTER", c)])));
+        v.push((ns(g[0]) + 1_000, enc("IMU_GYRO", &[("GYRO_X", g[1]), ("GYRO_Y", g[2]), ("GYRO_Z", g[3]), ("COUNTER", c)])));
+    }
+    for (k, f) in csv("gnss_ublox_fix.csv").iter().enumerate() {
+        // t_boot_s, lat_deg, lon_deg, speed_mps, utc_ms, alt_m, bearing_deg
+        let (t, b) = (ns(f[0]), f[6].to_radians());
+        v.push((t, enc("GNSS_LAT_LON", &[("LATITUDE", f[1]), ("LONGITUDE", f[2])])));
+        v.push((t + 1_000, enc("GNSS_ALT_QUALITY", &[("ALTITUDE", f[5]), ("FIX_TYPE", 1.0), ("NUM_SATS", 12.0), ("VEL_VALID", 1.0)])));
+        let c = (k % 16) as f64;
+        v.push((t + 2_000, enc("GNSS_VEL_NED", &[("VEL_N", f[3] * b.cos()), ("VEL_E", f[3] * b.sin()), ("VEL_D", 0.0), ("COUNTER", c)])));
+    }
+    v.sort_by_key(|(t, _)| *t);
+    Some((cfg, v))
+}
+
+#[tokio::test]
+async fn rav4_can_log_with_imu_and_gnss_through_memory_and_udp_equals_offline_replay() {
+    let Some((cfg, input)) = rav4() else { return };
+    // Offline: every input reaches the filter, every output frame decodes with the output DBC.
+    let mut p = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut expected = Vec::new();
+    for (t, f) in &input {
+        p.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
+    }
+    let c = p.counters;
+    for (k, name) in navd::pipeline::SAMPLE_NAMES.iter().enumerate() {
+        if *name != "mag" {
+            assert!(c.samples[k] > 100, "{name}: {} samples", c.samples[k]);
+        }
+    }
+    assert_eq!((c.decode_errors, c.counter_jumps, c.counter_repeats), (0, 0, 0), "{c:?}");
+    let out_db = dbc::load::load_str(navd::output::OUTPUT_DBC, "out").unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(out_db.max_signals());
+    for f in &expected {
+        assert!(navd::output::check_crc(f));
+        assert!(matches!(out_db.decode(f, &mut buf), Some(Ok(_))));
+    }
+    assert!(expected.len() > 6 * 500, "{} output frames", expected.len());
+    eprintln!("RAV4: {} input frames, {} output frames, counters {c:?}", input.len(), expected.len());
+
+    // In-memory bus: exactly the offline frames.
+    let (mut feeder, navd_in) = MemoryBus::pair(64);
+    let (navd_out, mut sink) = MemoryBus::pair(64);
+    let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
+    let collector = tokio::spawn(async move {
+        let mut got = Vec::new();
+        while let Some(r) = sink.recv().await.unwrap() {
+            got.push(r.frame);
+        }
+        got
+    });
+    let to_send = input.clone();
+    let feed = tokio::spawn(async move {
+        for (t, f) in to_send {
+            feeder.send_at(t, &f).await.unwrap();
+        }
+    });
+    let report = run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| {}, Options::default(), |_, _| {}).await.unwrap();
+    feed.await.unwrap();
+    assert_eq!(report.stopped, Stopped::InputsEnded);
+    drop(pipe);
+    assert_eq!(collector.await.unwrap(), expected);
+
+    // cannelloni UDP: the first 20 s (the loopback rig is paced), equal to the offline replay of what arrived.
+    let t0 = input[0].0;
+    let head: Vec<(i64, Frame)> = input.into_iter().take_while(|(t, _)| t - t0 < 20_000_000_000).collect();
+    udp_output_equals_offline(&cfg, head).await;
 }
