@@ -6,12 +6,13 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use dbc::Frame;
-use dbc::candump::Reader;
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{demo_frames, here};
 use navd::config::Config;
 use navd::pipeline::Pipeline;
 use navd::service::{Options, run};
@@ -45,21 +46,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-fn here() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn demo() -> Vec<(i64, Frame)> {
-    let log = here().join("../../dbc/data/demo_drive.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        v.push((rec.t_ns, rec.frame));
-    }
-    v
-}
-
 fn pct(v: &mut [Duration], p: f64) -> Duration {
     v.sort();
     v[((v.len() - 1) as f64 * p).round() as usize]
@@ -67,7 +53,7 @@ fn pct(v: &mut [Duration], p: f64) -> Duration {
 
 fn main() {
     let cfg = Config::load(&here().join("config/demo.toml")).unwrap();
-    let frames = demo();
+    let frames = demo_frames();
 
     // Which input frames complete an output epoch (offline), and the pipeline's own time for each of them.
     let mut p = Pipeline::new(&cfg, 10.0).unwrap();

@@ -217,7 +217,7 @@ mod tests {
         let s = decode(file.as_bytes(), Path::new("v1.json")).unwrap();
         assert_eq!(s, PersistedState { version: 1, total_distance_m: 5000.5, calibration: None, saved_at_ns: 42 });
         // Version 3, or a calibration out of bounds behind a valid checksum, is refused.
-        for bad in [body.replace("\"version\": 1", "\"version\": 3"), format!("{{\"version\": 2, \"total_distance_m\": 1.0, \"calibration\": {{\"accel_bias_mps2\": [9.0, 0.0, 0.0], \"gyro_bias_radps\": [0.0, 0.0, 0.0], \"odometer_scale_error\": 0.0, \"mount_pitch_rad\": 0.0, \"mount_yaw_rad\": 0.0, \"yaw_rate_offset_radps\": 0.0}}, \"saved_at_ns\": 0}}")] {
+        for bad in [body.replace("\"version\": 1", "\"version\": 3"), "{\"version\": 2, \"total_distance_m\": 1.0, \"calibration\": {\"accel_bias_mps2\": [9.0, 0.0, 0.0], \"gyro_bias_radps\": [0.0, 0.0, 0.0], \"odometer_scale_error\": 0.0, \"mount_pitch_rad\": 0.0, \"mount_yaw_rad\": 0.0, \"yaw_rate_offset_radps\": 0.0}, \"saved_at_ns\": 0}".to_owned()] {
             let file = format!("{bad}\nfnv1a64={:016x}\n", fnv1a64(bad.as_bytes()));
             assert!(matches!(decode(file.as_bytes(), Path::new("x")), Err(LoadError::Corrupt { .. })), "{bad}");
         }

@@ -4,9 +4,9 @@
 //! ever non-finite.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
+mod common;
 
-use dbc::candump::Reader;
+use common::{demo_frames, here};
 use dbc::codec::{EncodeOptions, OutOfRange};
 use dbc::{Frame, FrameKind};
 use ecu::estimator::Rejection;
@@ -17,23 +17,8 @@ use navd::service::{Options, run};
 use navd::transport::Transport;
 use navd::transport::memory::MemoryBus;
 
-fn here() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn cfg() -> Config {
     Config::load(&here().join("config/demo.toml")).unwrap()
-}
-
-fn demo() -> Vec<(i64, Frame)> {
-    let log = here().join("../../dbc/data/demo_drive.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        v.push((rec.t_ns, rec.frame));
-    }
-    v
 }
 
 fn check_epoch(e: &Epoch) {
@@ -57,7 +42,7 @@ fn each_kind_of_bad_frame_is_counted_and_output_stays_finite() {
         check_epoch(e);
         epochs += 1;
     };
-    let frames = demo();
+    let frames = demo_frames();
     let (mut unknown, mut short, mut remote, mut backwards, mut bad_lat) = (0u64, 0u64, 0u64, 0u64, 0u64);
     let gnss_lat = db.message_by_name("GNSS_LAT_LON").unwrap();
     for (i, (t, f)) in frames.iter().enumerate() {
@@ -130,7 +115,7 @@ async fn a_flood_of_100000_frames_is_absorbed() {
         n
     });
     // One second of bus time with 100,000 frames: the demo drive's first second interleaved with junk ids.
-    let demo: Vec<(i64, Frame)> = demo().into_iter().take_while(|(t, _)| *t < 1_700_000_001_000_000_000).collect();
+    let demo: Vec<(i64, Frame)> = demo_frames().into_iter().take_while(|(t, _)| *t < 1_700_000_001_000_000_000).collect();
     // Every demo frame of that second fits in the 100,000 slots (one per 10 us).
     let demo_len = demo.len();
     let feed = tokio::spawn(async move {
@@ -171,7 +156,7 @@ fn rolling_counters_that_jump_or_repeat_are_counted_and_reported() {
     let cfg = cfg();
     let dbs = cfg.load_databases().unwrap();
     let motion = dbs[0].message_by_name("VEHICLE_MOTION").unwrap().id;
-    let frames = demo();
+    let frames = demo_frames();
     // The recorded drive steps its counters cleanly.
     let mut clean = Pipeline::with_databases(&cfg, dbs.clone(), 10.0).unwrap();
     for (t, f) in &frames {

@@ -4,11 +4,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+mod common;
+
+use common::{demo_frames, here, read_log};
 use dbc::Frame;
-use dbc::candump::Reader;
 use navd::config::Config;
 use navd::pipeline::Pipeline;
 use navd::service::{Options, Stopped, run};
@@ -16,20 +17,8 @@ use navd::transport::memory::MemoryBus;
 use navd::transport::udp::Cannelloni;
 use navd::transport::{Received, Transport};
 
-fn here() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn demo() -> (Config, Vec<(i64, Frame)>) {
-    let cfg = Config::load(&here().join("config/demo.toml")).unwrap();
-    let log = here().join("../../dbc/data/demo_drive.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        v.push((rec.t_ns, rec.frame));
-    }
-    (cfg, v)
+    (Config::load(&here().join("config/demo.toml")).unwrap(), demo_frames())
 }
 
 /// The offline replay: the pipeline fed directly, every output frame in order.
@@ -48,9 +37,17 @@ async fn in_memory_bus_output_equals_offline_replay() {
     let expected = offline(&cfg, &input);
     assert_eq!(expected.len(), 600, "10 Hz x 10 s x 6 frames");
 
+    let (got, report, epochs) = through_memory_bus(&cfg, input).await;
+    assert_eq!((report.frames_sent, report.send_errors, epochs), (600, 0, 100));
+    assert_eq!(got, expected);
+}
+
+/// Runs the service with `input` fed through an in-memory bus until it ends; its output frames (from the
+/// output in-memory bus), its report and the number of epochs.
+async fn through_memory_bus(cfg: &Config, input: Vec<(i64, Frame)>) -> (Vec<Frame>, navd::service::RunReport, u64) {
     let (mut feeder, navd_in) = MemoryBus::pair(64);
     let (navd_out, mut sink) = MemoryBus::pair(64);
-    let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
+    let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
     let collector = tokio::spawn(async move {
         let mut got = Vec::new();
         while let Some(r) = sink.recv().await.unwrap() {
@@ -67,10 +64,8 @@ async fn in_memory_bus_output_equals_offline_replay() {
     let report = run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| epochs += 1, Options::default(), |_, _| {}).await.unwrap();
     feed.await.unwrap();
     assert_eq!(report.stopped, Stopped::InputsEnded);
-    assert_eq!((report.frames_sent, report.send_errors, epochs), (600, 0, 100));
     drop(pipe);
-    let got = collector.await.unwrap();
-    assert_eq!(got, expected);
+    (collector.await.unwrap(), report, epochs)
 }
 
 /// Wraps a transport and records every frame it delivers, with its receive time.
@@ -184,15 +179,7 @@ fn rav4() -> Option<(Config, Vec<(i64, Frame)>)> {
     );
     let cfg = Config::from_toml(&text, &here()).unwrap();
     let db = cfg.load_databases().unwrap().remove(0);
-    let log = drive.join("vehicle_can.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v: Vec<(i64, Frame)> = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        if rec.iface == "can0" {
-            v.push((rec.t_ns, rec.frame));
-        }
-    }
+    let mut v = read_log(&drive.join("vehicle_can.log"), Some("can0"));
     let csv = |name: &str| -> Vec<Vec<f64>> {
         std::fs::read_to_string(drive.join(name)).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
     };
@@ -249,27 +236,9 @@ async fn rav4_can_log_with_imu_and_gnss_through_memory_and_udp_equals_offline_re
     eprintln!("RAV4: {} input frames, {} output frames, counters {c:?}", input.len(), expected.len());
 
     // In-memory bus: exactly the offline frames.
-    let (mut feeder, navd_in) = MemoryBus::pair(64);
-    let (navd_out, mut sink) = MemoryBus::pair(64);
-    let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
-    let collector = tokio::spawn(async move {
-        let mut got = Vec::new();
-        while let Some(r) = sink.recv().await.unwrap() {
-            got.push(r.frame);
-        }
-        got
-    });
-    let to_send = input.clone();
-    let feed = tokio::spawn(async move {
-        for (t, f) in to_send {
-            feeder.send_at(t, &f).await.unwrap();
-        }
-    });
-    let report = run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| {}, Options::default(), |_, _| {}).await.unwrap();
-    feed.await.unwrap();
-    assert_eq!(report.stopped, Stopped::InputsEnded);
-    drop(pipe);
-    assert_eq!(collector.await.unwrap(), expected);
+    let (got, report, _) = through_memory_bus(&cfg, input.clone()).await;
+    assert_eq!(report.send_errors, 0);
+    assert_eq!(got, expected);
 
     // cannelloni UDP: the first 20 s (the loopback rig is paced), equal to the offline replay of what arrived.
     let t0 = input[0].0;

@@ -9,27 +9,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::{demo_frames, here, send_paced};
 use dbc::Frame;
-use dbc::candump::Reader;
 use ecu::calibration::Calibration;
 use navd::config::Config;
 use navd::persist::{self, PersistedState, Restored};
 use navd::pipeline::Pipeline;
-
-fn here() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn demo_frames() -> Vec<(i64, Frame)> {
-    let log = here().join("../../dbc/data/demo_drive.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        v.push((rec.t_ns, rec.frame));
-    }
-    v
-}
 
 fn fusion_config() -> Config {
     let text = format!("estimator = \"fusion-ekf\"\n{}", std::fs::read_to_string(here().join("config/demo.toml")).unwrap());
@@ -116,22 +103,9 @@ fn run_navd(config: &Path, rig: &UdpSocket, navd_port: u16, frames: &[(i64, Fram
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(300));
-    let (t0, start) = (frames[0].0, Instant::now());
-    let mut buf = [0u8; 1472];
-    let (mut i, mut seq) = (0, 0u8);
-    while i < frames.len() && frames[i].0 - t0 < 4_000_000_000 {
-        let due = Duration::from_nanos(((frames[i].0 - t0) / 4) as u64);
-        if let Some(w) = due.checked_sub(start.elapsed()) {
-            std::thread::sleep(w.min(Duration::from_millis(5)));
-            continue;
-        }
-        let batch: Vec<Frame> = frames[i..(i + 4).min(frames.len())].iter().map(|(_, f)| *f).collect();
-        let (n, k) = navd::cannelloni::encode(seq, &batch, &mut buf);
-        seq = seq.wrapping_add(1);
-        rig.send_to(&buf[..n], ("127.0.0.1", navd_port)).unwrap();
-        i += k;
-    }
+    // 4 s of log at 4x after 300 ms for navd to open its socket.
+    let sent = send_paced(rig, navd_port, frames, 4, Instant::now(), Duration::from_millis(300), Duration::from_millis(1300));
+    assert!(sent > 100);
     std::thread::sleep(Duration::from_millis(200));
     let term = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
     assert!(term.success());

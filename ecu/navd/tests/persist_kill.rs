@@ -4,28 +4,14 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::net::UdpSocket;
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::{demo_frames, here, send_paced};
 use dbc::Frame;
-use dbc::candump::Reader;
 use navd::persist;
-
-fn here() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn demo_frames() -> Vec<(i64, Frame)> {
-    let log = here().join("../../dbc/data/demo_drive.log");
-    let mut r = Reader::new(std::io::BufReader::new(std::fs::File::open(&log).unwrap()), &log);
-    let mut v = Vec::new();
-    while let Some(rec) = r.next_record() {
-        let rec = rec.unwrap();
-        v.push((rec.t_ns, rec.frame));
-    }
-    v
-}
 
 /// xorshift64*: a fixed sequence of kill moments, the same on every run of the test.
 fn next(seed: &mut u64) -> u64 {
@@ -70,22 +56,7 @@ fn sigkill_at_random_moments_never_corrupts_the_state() {
         let life = Duration::from_millis(300 + next(&mut seed) % 700);
         let start = Instant::now();
         std::thread::sleep(Duration::from_millis(100));
-        let t0 = frames[0].0;
-        let mut buf = [0u8; 1472];
-        let mut i = 0;
-        let mut seq = 0u8;
-        while start.elapsed() < life && i < frames.len() {
-            let due = Duration::from_nanos(((frames[i].0 - t0) / 5) as u64) + Duration::from_millis(100);
-            if let Some(w) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(w.min(Duration::from_millis(5)));
-                continue;
-            }
-            let batch: Vec<Frame> = frames[i..(i + 4).min(frames.len())].iter().map(|(_, f)| *f).collect();
-            let (n, k) = navd::cannelloni::encode(seq, &batch, &mut buf);
-            seq = seq.wrapping_add(1);
-            let _ = rig.send_to(&buf[..n], ("127.0.0.1", navd_port));
-            i += k;
-        }
+        send_paced(&rig, navd_port, &frames, 5, start, Duration::from_millis(100), life);
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
         match persist::load(&state) {

@@ -247,10 +247,10 @@ impl NmeaInput {
         if !(self.latency_ms >= 0.0 && self.latency_ms <= 1000.0) {
             return Err(err("latency_ms", "must be in [0, 1000]"));
         }
-        if let Some(t) = self.timeout_ms {
-            if !(t > 0.0 && t <= 60_000.0) {
-                return Err(err("timeout_ms", "must be in (0, 60000]"));
-            }
+        if let Some(t) = self.timeout_ms
+            && !(t > 0.0 && t <= 60_000.0)
+        {
+            return Err(err("timeout_ms", "must be in (0, 60000]"));
         }
         if let NmeaSource::Tty { path, baud } = &self.source {
             if path.as_os_str().is_empty() {

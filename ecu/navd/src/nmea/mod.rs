@@ -266,11 +266,11 @@ impl NmeaDecoder {
             Err(()) => self.counters_.implausible += 1,
             Ok(t) => {
                 self.counters_.used += 1;
-                if t == self.settings.trigger {
-                    if let Some(sample) = self.complete(rx_ns) {
-                        self.counters_.samples += 1;
-                        out(sample);
-                    }
+                if t == self.settings.trigger
+                    && let Some(sample) = self.complete(rx_ns)
+                {
+                    self.counters_.samples += 1;
+                    out(sample);
                 }
             }
         }
