@@ -16,7 +16,9 @@ use crate::Error;
 use crate::config::Config;
 use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
+use crate::nmea::{NmeaCounters, NmeaDecoder};
 use crate::output::{HealthBits, OutputEncoder, Status};
+use crate::rolling::{RollingCheck, Verdict};
 
 /// One output epoch: the estimate, the input health and the six encoded output frames.
 #[derive(Debug, Clone, Copy)]
@@ -29,6 +31,8 @@ pub struct Epoch {
     pub yaw_rate_radps: f64,
     /// Lifetime distance, m (persisted base plus this trip).
     pub total_distance_m: f64,
+    /// The estimator's learned calibration, when it learns one (to persist).
+    pub calibration: Option<ecu::calibration::Calibration>,
     /// Input health.
     pub health: HealthBits,
     /// Which inputs' health changed since the previous epoch.
@@ -51,7 +55,11 @@ fn timeouts_ns(cfg: &Config, dbs: &[Database]) -> [Option<i64>; 6] {
     let i = &cfg.inputs;
     [
         i.imu.as_ref().map(|c| pick(c.accel.timeout_ms, &c.bus, &c.accel.message, 100.0)),
-        i.gnss.as_ref().map(|c| pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+        match (&i.gnss, &i.nmea) {
+            (Some(c), _) => Some(pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+            (None, Some(n)) => Some((n.timeout_ms.unwrap_or(3000.0) * 1e6) as i64),
+            (None, None) => None,
+        },
         i.wheels.as_ref().map(|c| pick(c.timeout_ms, &c.bus, &c.message, 500.0)),
         i.yaw_rate.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
         i.vehicle_speed.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
@@ -72,6 +80,15 @@ pub struct Counters {
     pub not_data: u64,
     /// Frames shorter than their DBC length (decoded zero-padded, as cantools does; counted).
     pub short_frames: u64,
+    /// Messages whose rolling counter skipped values (frames lost on the way), see [`crate::rolling`].
+    pub counter_jumps: u64,
+    /// Messages lost, summed over the jumps.
+    pub counter_lost: u64,
+    /// Messages whose rolling counter repeated the previous one (stale data sent again).
+    pub counter_repeats: u64,
+    /// Samples completed by a message with a repeated counter: reported to health, not given to the
+    /// estimator.
+    pub stale_samples: u64,
     /// Samples produced, by kind: IMU, wheels, vehicle speed, GNSS, magnetometer, yaw rate.
     pub samples: [u64; 6],
     /// Samples the estimator rejected, by [`Rejection::ALL`] order.
@@ -95,6 +112,52 @@ pub fn sample_index(s: &Sample) -> usize {
 /// Names for [`Counters::samples`].
 pub const SAMPLE_NAMES: [&str; 6] = ["imu", "wheels", "vehicle_speed", "gnss", "mag", "yaw_rate"];
 
+/// A [`Feeder`] borrowing the pipeline's fields (a macro, so the other fields stay free to borrow).
+macro_rules! feeder {
+    ($p:expr, $stale:expr) => {
+        Feeder {
+            stale: $stale,
+            est: $p.estimator.as_mut(),
+            counters: &mut $p.counters,
+            health: &mut $p.health,
+            gyro_z: &mut $p.last_gyro_z,
+            yaw_rate: &mut $p.last_yaw_rate,
+        }
+    };
+}
+
+/// Where a sample goes: counted, seen by the health monitor, then given to the estimator.
+struct Feeder<'a> {
+    /// The sample comes from a message whose rolling counter repeated: health sees it, the estimator not.
+    stale: bool,
+    est: &'a mut dyn Estimator,
+    counters: &'a mut Counters,
+    health: &'a mut HealthMonitor,
+    gyro_z: &'a mut Option<f64>,
+    yaw_rate: &'a mut Option<f64>,
+}
+
+impl Feeder<'_> {
+    fn feed(&mut self, s: &Sample) {
+        self.counters.samples[sample_index(s)] += 1;
+        self.health.on_sample(s);
+        if self.stale {
+            self.health.mark_stale(s);
+            self.counters.stale_samples += 1;
+            return;
+        }
+        match s {
+            Sample::Imu(i) => *self.gyro_z = Some(i.gyro_frd_radps[2]),
+            Sample::YawRate(y) => *self.yaw_rate = Some(y.yaw_rate_radps),
+            _ => {}
+        }
+        if let Err(r) = self.est.process(s) {
+            let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
+            self.counters.rejected[i] += 1;
+        }
+    }
+}
+
 /// The chain for one configuration.
 #[derive(Debug)]
 pub struct Pipeline {
@@ -105,6 +168,8 @@ pub struct Pipeline {
     output_period_ns: i64,
     next_output_ns: Option<i64>,
     health: HealthMonitor,
+    rolling: RollingCheck,
+    nmea: Option<NmeaDecoder>,
     encoder: OutputEncoder,
     last_gyro_z: Option<f64>,
     last_yaw_rate: Option<f64>,
@@ -135,8 +200,12 @@ impl Pipeline {
             .map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })?;
         let n = dbs.iter().map(Database::max_signals).max().unwrap_or(0);
         let health = HealthMonitor::new(timeouts_ns(cfg, &dbs));
+        let nmea = cfg.inputs.nmea.as_ref().map(|n| n.validate().map(NmeaDecoder::new)).transpose()?;
+        let names: Vec<&str> = cfg.bus.iter().map(|b| b.counter_signal.as_str()).collect();
         Ok(Self {
             health,
+            rolling: RollingCheck::new(&dbs, &names),
+            nmea,
             encoder: OutputEncoder::new()?,
             last_gyro_z: None,
             last_yaw_rate: None,
@@ -160,6 +229,11 @@ impl Pipeline {
     /// The estimator.
     pub fn estimator(&self) -> &dyn Estimator {
         self.estimator.as_ref()
+    }
+
+    /// Gives the estimator a persisted calibration (before the first frame); `false` if it takes none.
+    pub fn restore_calibration(&mut self, c: &ecu::calibration::Calibration) -> bool {
+        self.estimator.restore_calibration(c)
     }
 
     /// Health of every input at `now_ns` (the frame clock).
@@ -198,22 +272,37 @@ impl Pipeline {
         if frame.data().len() < db.messages[msg].size {
             self.counters.short_frames += 1;
         }
-        let (est, counters, health) = (&mut self.estimator, &mut self.counters, &mut self.health);
-        let (gz, yr) = (&mut self.last_gyro_z, &mut self.last_yaw_rate);
-        self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| {
-            counters.samples[sample_index(&s)] += 1;
-            health.on_sample(&s);
-            match &s {
-                Sample::Imu(i) => *gz = Some(i.gyro_frd_radps[2]),
-                Sample::YawRate(y) => *yr = Some(y.yaw_rate_radps),
-                _ => {}
+        let stale = match self.rolling.check(bus, msg, db, &self.buf) {
+            Verdict::Unchecked | Verdict::Ok => false,
+            Verdict::Jump { lost } => {
+                self.counters.counter_jumps += 1;
+                self.counters.counter_lost += u64::from(lost);
+                false
             }
-            if let Err(r) = est.process(&s) {
-                let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
-                counters.rejected[i] += 1;
+            Verdict::Repeat => {
+                self.counters.counter_repeats += 1;
+                true
             }
-        });
+        };
+        let mut feed = feeder!(self, stale);
+        self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| feed.feed(&s));
         self.emit_due(t_ns, out);
+    }
+
+    /// Bytes from the NMEA source, received at `t_ns`; the GNSS samples they complete go to the estimator
+    /// and the output epochs due by `t_ns` to `out`. Without `[inputs.nmea]` the bytes are ignored.
+    pub fn on_nmea(&mut self, t_ns: i64, bytes: &[u8], out: &mut impl FnMut(&Epoch)) {
+        let Some(mut dec) = self.nmea.take() else { return };
+        self.last_frame_ns = Some(t_ns);
+        let mut feed = feeder!(self, false);
+        dec.push(t_ns, bytes, &mut |g| feed.feed(&Sample::Gnss(g)));
+        self.nmea = Some(dec);
+        self.emit_due(t_ns, out);
+    }
+
+    /// The NMEA decoder's counters (all zero without `[inputs.nmea]`).
+    pub fn nmea_counters(&self) -> NmeaCounters {
+        self.nmea.as_ref().map(NmeaDecoder::counters).unwrap_or_default()
     }
 
     /// The service's clock tick while inputs are silent: when no frame has arrived for two output periods
@@ -248,7 +337,8 @@ impl Pipeline {
             }
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
-            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, health, health_changed, frames });
+            let calibration = self.estimator.calibration();
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, calibration, health, health_changed, frames });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;

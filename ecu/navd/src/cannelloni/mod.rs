@@ -13,7 +13,10 @@
 //! and per frame: `can_id` (4 bytes, the SocketCAN id word with `CAN_EFF_FLAG` 0x8000_0000,
 //! `CAN_RTR_FLAG` 0x4000_0000, `CAN_ERR_FLAG` 0x2000_0000), `len` (1 byte; bit 7 set marks a CAN FD
 //! frame), then for CAN FD a `flags` byte (`CANFD_BRS` 0x01, `CANFD_ESI` 0x02), then `len & 0x7F` data
-//! bytes, except for remote frames, which carry a length but no data.
+//! bytes, except for remote frames, which carry a length but no data. Other bits of the FD flags byte
+//! (`CANFD_FDF` 0x04 of newer kernels, reserved bits) are ignored; a frame with both `CAN_RTR_FLAG` and
+//! `CAN_ERR_FLAG` is refused (it is neither), and so is an error frame with `CAN_EFF_FLAG` (SocketCAN never
+//! sends one): every frame decoded re-encodes to the same bytes.
 //!
 //! Decoding never panics and never reads past the datagram: a truncated or inconsistent datagram is an
 //! [`Error::Cannelloni`] naming the frame and byte offset, and the frames before it are still delivered.
@@ -84,6 +87,14 @@ pub fn decode(buf: &[u8], mut on_frame: impl FnMut(Frame)) -> Result<Header, Err
         let id = if extended || is_error { word & 0x1FFF_FFFF & !CAN_ERR_FLAG } else { word & 0x7FF };
         if !extended && !is_error && word & 0x1FFF_F800 != 0 {
             return Err(err(Some(seq), i, at, "standard id with bits above 0x7FF"));
+        }
+        if is_error && word & CAN_RTR_FLAG != 0 {
+            // SocketCAN never sets both; accepting it would deliver a frame that re-encodes differently.
+            return Err(err(Some(seq), i, at, "both the remote and the error flag are set"));
+        }
+        if is_error && extended {
+            // SocketCAN error frames carry CAN_ERR_FLAG and the error class, never CAN_EFF_FLAG.
+            return Err(err(Some(seq), i, at, "error frame with the extended flag"));
         }
         let frame = if word & CAN_RTR_FLAG != 0 {
             if fd || len > 8 {

@@ -77,6 +77,14 @@ pub struct BusConfig {
     pub dbc: Vec<PathBuf>,
     /// Transport.
     pub transport: TransportConfig,
+    /// The rolling-counter signal checked in every message that has it (empty: no check); see
+    /// [`crate::rolling`].
+    #[serde(default = "default_counter_signal")]
+    pub counter_signal: String,
+}
+
+fn default_counter_signal() -> String {
+    "COUNTER".to_owned()
 }
 
 /// The whole file.
@@ -162,6 +170,12 @@ impl Config {
             if !(p.interval_s >= 0.01 && p.interval_s <= 3600.0) {
                 return Err(err("persist.interval_s".into(), "must be in [0.01, 3600]"));
             }
+        }
+        if let Some(n) = &self.inputs.nmea {
+            if self.inputs.gnss.is_some() {
+                return Err(err("inputs.nmea".into(), "only one GNSS input: remove [inputs.gnss] or [inputs.nmea]"));
+            }
+            n.validate()?;
         }
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
