@@ -7,4 +7,5 @@ pub mod drive;
 pub mod error;
 pub mod geo;
 pub mod plot;
+pub mod replay;
 pub mod sim;

@@ -14,6 +14,8 @@ use cosim::drive::{Drive, csv_io, import_comma, import_rtk, recorded};
 use cosim::plot;
 use cosim::sim::{Profile, SimConfig, Window, simulate};
 
+mod cli_replay;
+
 #[derive(Parser, Debug)]
 #[command(name = "cosim", version, about = "Drives, sensor simulator and the GNSS-outage benchmark")]
 struct Cli {
@@ -63,11 +65,20 @@ enum Cmd {
     Record {
         #[arg(long)]
         drive: String,
-        #[arg(long, default_value = "dbc/data/navecu_sensors.dbc")]
-        dbc: PathBuf,
+        /// The sensor DBC: `project:navecu_sensors.dbc` (embedded), `opendbc:NAME`, or a file (stored in
+        /// drive.toml relative to the drive folder).
+        #[arg(long, default_value = "project:navecu_sensors.dbc")]
+        dbc: String,
         #[arg(long)]
         out: PathBuf,
+        /// The comma2k19 source folder of the drive: its car's own CAN frames (vehicle_can.log, `can0`, the
+        /// powertrain bus) go into the log as recorded, decoded with opendbc's toyota_2017.dbc, and GNSS_TIME
+        /// gets the GPS time from the u-blox fixes' UTC.
+        #[arg(long)]
+        comma2k19_src: Option<PathBuf>,
     },
+    /// Replay a recorded drive through navd (bus transport -> pipeline -> estimator -> output frames).
+    Replay(cli_replay::ReplayArgs),
     /// The thesis's Tables 6.2/6.3 on the simulated thesis profile, every estimator (docs/thesis-table.md).
     ThesisTable(ThesisTableArgs),
 }
@@ -143,6 +154,8 @@ struct EvalArgs {
     /// Estimators shown in the plots, comma separated (default: the first).
     #[arg(long)]
     plot_estimator: Option<String>,
+    #[command(flatten)]
+    faults: cli_replay::FaultArgs,
 }
 
 fn parse_window(s: &str) -> std::result::Result<Window, String> {
@@ -183,10 +196,29 @@ fn load_drive(spec: &str) -> Result<Drive> {
     csv_io::read_drive(p).with_context(|| format!("reading drive {spec}"))
 }
 
+/// A drive with faults injected into its frames (a non-recorded drive is encoded with the sensor DBC first).
+fn load_drive_with_faults(spec: &str, f: &cosim::replay::faults::Faults) -> Result<Drive> {
+    if f.is_empty() {
+        return load_drive(spec);
+    }
+    let p = Path::new(spec);
+    let mut rec = if p.join("sensors.log").exists() {
+        recorded::open_recorded(p).with_context(|| format!("opening recorded drive {spec}"))?
+    } else {
+        recorded::Recorded::from_drive(&load_drive(spec)?)?
+    };
+    let cls = cosim::replay::faults::Classifier::new(&rec.dbs, rec.meta.vehicle.as_ref());
+    let c = cosim::replay::faults::apply(f, &mut rec.log, &cls);
+    let (d, dc) = recorded::decode(&rec, &rec.log.frames);
+    eprintln!("{spec}: faults {c:?}; frames not decoded: {dc:?}");
+    Ok(d)
+}
+
 fn eval(a: &EvalArgs) -> Result<()> {
     let t0 = Instant::now();
     let specs = if a.drive.is_empty() { vec!["sim:default:1".to_string()] } else { a.drive.clone() };
-    let drives: Vec<Drive> = specs.iter().map(|s| load_drive(s)).collect::<Result<_>>()?;
+    let faults = a.faults.faults()?;
+    let drives: Vec<Drive> = specs.iter().map(|s| load_drive_with_faults(s, &faults)).collect::<Result<_>>()?;
     let factories: Vec<Box<dyn NavFactory>> = estimators::by_names(&a.estimator)?;
     if a.estimator.trim() == "default" {
         eprintln!("note: the default set leaves out {:?} (slow); `--estimator all` includes it", estimators::SLOW);
@@ -261,13 +293,24 @@ fn main() -> Result<()> {
             eprintln!("wrote {} ({} IMU, {} GNSS, {} truth samples)", out.display(), d.imu.len(), d.gnss.len(), d.truth.len());
             Ok(())
         }
-        Some(Cmd::Record { drive, dbc, out }) => {
+        Some(Cmd::Record { drive, dbc, out, comma2k19_src }) => {
             let d = load_drive(&drive)?;
-            let dbc = std::path::absolute(&dbc).with_context(|| format!("DBC path {}", dbc.display()))?;
-            recorded::write_recorded(&d, &out, &dbc)?;
-            eprintln!("wrote recorded drive {}", out.display());
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let dbc = cosim::drive::dbc_ref::portable_ref(&dbc, &out)?;
+            let (vehicle, gps) = match &comma2k19_src {
+                Some(src) => {
+                    let (frames, gps) = import_comma::vehicle_frames_and_gps_offset(src)?;
+                    let bus = recorded::VehicleBus::toyota_rav4();
+                    (Some(recorded::VehicleFrames { bus, frames }), gps)
+                }
+                None => (None, None),
+            };
+            let n_vehicle = vehicle.as_ref().map_or(0, |v| v.frames.len());
+            recorded::write_recorded_with(&d, &out, &recorded::RecordOptions { dbc, vehicle, gps_time_offset_s: gps })?;
+            eprintln!("wrote recorded drive {} ({n_vehicle} vehicle frames as recorded)", out.display());
             Ok(())
         }
+        Some(Cmd::Replay(a)) => cli_replay::replay(&a, load_drive),
         Some(Cmd::Import { from, src, out }) => {
             let d = match from {
                 Source::Comma2k19 => import_comma::import(&src)?,

@@ -141,3 +141,26 @@ pub fn import(src: &Path) -> Result<Drive> {
         .to_string();
     Ok(d)
 }
+
+/// The car's own frames of the powertrain bus `can0` in `vehicle_can.log`, as recorded (the logger's other
+/// channels are left out), and GPS time minus the boot clock from the u-blox fixes (`utc_ms`, GPS = UTC +
+/// 18 s leap seconds; the median over the fixes, None without fixes).
+pub fn vehicle_frames_and_gps_offset(src: &Path) -> Result<(Vec<(i64, dbc::Frame)>, Option<f64>)> {
+    let log = src.join("vehicle_can.log");
+    let f = std::fs::File::open(&log).map_err(|e| CosimError::io(&log, e))?;
+    let mut rdr = dbc::candump::Reader::new(std::io::BufReader::new(f), &log);
+    let mut frames = Vec::new();
+    while let Some(rec) = rdr.next_record() {
+        let rec = rec.map_err(|e| CosimError::Invalid(format!("{}: {e}", log.display())))?;
+        if rec.iface == "can0" {
+            frames.push((rec.t_ns, rec.frame));
+        }
+    }
+    frames.sort_by_key(|(t, _)| *t);
+    const GPS_EPOCH_UNIX_S: f64 = 315_964_800.0;
+    const LEAP_S: f64 = 18.0;
+    let fixes = read_num(&src.join("gnss_ublox_fix.csv"), &["utc_ms"])?;
+    let mut off: Vec<f64> = fixes.iter().map(|(t, v)| v[0] * 1e-3 - GPS_EPOCH_UNIX_S + LEAP_S - *t as f64 * 1e-9).collect();
+    off.sort_by(f64::total_cmp);
+    Ok((frames, off.get(off.len() / 2).copied()))
+}

@@ -5,6 +5,8 @@
 //! seconds with exactly nine decimals, so a write/read round trip is lossless.
 
 pub mod csv_io;
+pub mod dbc_ref;
+pub mod frames;
 pub mod import_comma;
 pub mod import_rtk;
 pub mod recorded;

@@ -1,0 +1,94 @@
+//! The receiver's side of the ECU's output: frames of dbc/data/navecu_output.dbc decoded back into values
+//! (as any other ECU on the bus would), one row per output epoch, with the CRC of every frame checked.
+
+use std::io::Write;
+use std::path::Path;
+
+use dbc::Frame;
+
+use crate::drive::dbc_ref::OUTPUT_DBC;
+use crate::error::{CosimError, Result};
+
+/// One output epoch as received: the receive time of its first frame, every signal of the six messages in
+/// [`OutputDecoder::columns`] order (NaN where a frame was missing), and whether every CRC was right.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputRow {
+    pub t_ns: i64,
+    pub values: Vec<f64>,
+    pub crc_ok: bool,
+}
+
+/// Decodes output frames.
+#[derive(Debug)]
+pub struct OutputDecoder {
+    db: dbc::Database,
+    /// Message indices in output order (NAV_POS_LAT first).
+    msgs: Vec<usize>,
+    /// First column of each message.
+    offsets: Vec<usize>,
+    columns: Vec<String>,
+}
+
+const NAMES: [&str; 6] = ["NAV_POS_LAT", "NAV_POS_LON", "NAV_VELOCITY", "NAV_HEADING", "NAV_DISTANCE", "NAV_STATUS"];
+
+impl OutputDecoder {
+    /// From the project's output DBC.
+    pub fn new() -> Result<Self> {
+        let db = dbc::load_str(OUTPUT_DBC, "navecu_output.dbc").map_err(|e| CosimError::Invalid(format!("output DBC: {e}")))?;
+        let mut msgs = Vec::new();
+        let mut offsets = Vec::new();
+        let mut columns = Vec::new();
+        for n in NAMES {
+            let m = db.message_index(n).ok_or_else(|| CosimError::Invalid(format!("output DBC has no {n}")))?;
+            offsets.push(columns.len());
+            columns.extend(db.messages[m].signals.iter().map(|s| format!("{n}.{}", s.name)));
+            msgs.push(m);
+        }
+        Ok(Self { db, msgs, offsets, columns })
+    }
+
+    /// Column names, `MESSAGE.SIGNAL`.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Whether `f` is one of the output messages.
+    pub fn is_output(&self, f: &Frame) -> bool {
+        self.db.lookup(f.id, f.extended).is_some_and(|m| self.msgs.contains(&m))
+    }
+
+    /// Groups received frames into epochs (a new epoch starts at each NAV_POS_LAT) and decodes them; frames
+    /// of other messages are skipped.
+    pub fn decode(&self, frames: &[(i64, Frame)]) -> Vec<OutputRow> {
+        let mut rows: Vec<OutputRow> = Vec::new();
+        let mut buf = dbc::DecodeBuf::with_capacity(self.db.max_signals());
+        for (t, f) in frames {
+            let Some(Ok(m)) = self.db.decode(f, &mut buf) else { continue };
+            let Some(k) = self.msgs.iter().position(|x| *x == m) else { continue };
+            if k == 0 || rows.is_empty() {
+                rows.push(OutputRow { t_ns: *t, values: vec![f64::NAN; self.columns.len()], crc_ok: true });
+            }
+            let Some(row) = rows.last_mut() else { continue };
+            row.crc_ok &= navd::output::check_crc(f);
+            for (i, _) in self.db.messages[m].signals.iter().enumerate() {
+                row.values[self.offsets[k] + i] = buf.value(i).unwrap_or(f64::NAN);
+            }
+        }
+        rows
+    }
+
+    /// Writes rows as CSV: `t_s,crc_ok,` then the columns.
+    pub fn write_csv(&self, rows: &[OutputRow], path: &Path) -> Result<()> {
+        let io = |e| CosimError::io(path, e);
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+        writeln!(w, "t_s,crc_ok,{}", self.columns.join(",")).map_err(io)?;
+        for r in rows {
+            write!(w, "{},{}", crate::drive::ns_to_s_text(r.t_ns), u8::from(r.crc_ok)).map_err(io)?;
+            for v in &r.values {
+                write!(w, ",{v}").map_err(io)?;
+            }
+            writeln!(w).map_err(io)?;
+        }
+        w.flush().map_err(io)
+    }
+}
