@@ -217,3 +217,39 @@ fn fault_files_are_strict_toml() {
     assert_eq!(faults::parse_clock("imu:0.1:20").unwrap().drift_ppm, 20.0);
     assert_eq!(faults::parse_drop("wheels:10:").unwrap().end_s, None);
 }
+
+/// Mean along-track position error (m, estimate ahead of truth positive) of the output between `a` and `b`
+/// seconds, against the drive's truth at the same instants.
+fn along_track_m(r: &Recorded, out: &ReplayResult, a: f64, b: f64) -> f64 {
+    use cosim::geo::{Lla, LocalLevel};
+    let dec = OutputDecoder::new().unwrap();
+    let (lat, lon) = (col(&dec, "NAV_POS_LAT.LATITUDE"), col(&dec, "NAV_POS_LON.LONGITUDE"));
+    let mut sum = (0.0, 0);
+    for row in dec.decode(&out.outputs) {
+        let t = row.t_ns as f64 * 1e-9;
+        if !(a..=b).contains(&t) {
+            continue;
+        }
+        let Some(tr) = r.truth.iter().find(|x| x.t_ns == row.t_ns) else { continue };
+        let truth = Lla::from_deg(tr.lat_deg, tr.lon_deg, tr.alt_m);
+        let e = LocalLevel::new(&truth).ned(&Lla::from_deg(row.values[lat], row.values[lon], tr.alt_m));
+        let v = nalgebra::Vector3::from(tr.vel_ned_mps.unwrap());
+        sum = (sum.0 + e.dot(&v) / v.norm(), sum.1 + 1);
+    }
+    assert!(sum.1 > 50);
+    sum.0 / f64::from(sum.1)
+}
+
+#[test]
+fn a_late_gnss_clock_shows_up_as_the_along_track_error_of_speed_times_offset() {
+    // At the thesis profile's near-constant 60 km/h (115-137 s), GNSS fixes stamped 0.3 s late tell the
+    // filter it was at p(t) at t + 0.3 s: the output trails truth by v x 0.3 s = 16.7 m/s x 0.3 s = 5.0 m.
+    let r = drive();
+    let late = faults::Clock { stream: Stream::Gnss, offset_s: 0.3, drift_ppm: 0.0 };
+    let shifted = run(&r, Faults { clock: vec![late], ..Faults::default() }).1;
+    let clean = run(&r, Faults::default()).1;
+    let (e_shift, e_clean) = (along_track_m(&r, &shifted, 125.0, 137.0), along_track_m(&r, &clean, 125.0, 137.0));
+    let v = 60.0 / 3.6;
+    eprintln!("along-track error: clean {e_clean:.2} m, GNSS 0.3 s late {e_shift:.2} m (expected {:.2} m less)", v * 0.3);
+    assert!(((e_clean - e_shift) - v * 0.3).abs() < 0.2 * v * 0.3, "{e_clean} {e_shift}");
+}
