@@ -8,7 +8,7 @@ use cosim::drive::recorded;
 use cosim::replay::faults::{self, Faults};
 use cosim::replay::output::OutputDecoder;
 use cosim::replay::realtime::{RealTransport, run_realtime};
-use cosim::replay::{ReplayOptions, prepare, run_virtual, summary};
+use cosim::replay::{ReplayOptions, prepare_owned, run_virtual, summary};
 
 /// Fault injection (seeded, deterministic); times are seconds from the first frame of the log.
 #[derive(clap::Args, Debug, Default, Clone)]
@@ -89,7 +89,7 @@ pub fn replay(a: &ReplayArgs, load_drive: impl Fn(&str) -> Result<cosim::drive::
         recorded::Recorded::from_drive(&load_drive(&a.drive)?)?
     };
     let opts = ReplayOptions { estimator: a.estimator.clone(), output_hz: a.output_hz, faults: a.faults.faults()? };
-    let p = prepare(&rec, &opts)?;
+    let p = prepare_owned(rec, &opts)?;
     let (r, how) = match a.transport.as_str() {
         "memory" => (run_virtual(&p)?, "navd's in-memory bus (virtual time)".to_string()),
         "udp" => {

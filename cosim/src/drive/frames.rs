@@ -30,17 +30,23 @@ impl FrameLog {
     /// Reads the frames of the interfaces `ifaces` from a candump `-L` log; frames of other interfaces are
     /// left out (they are not on a bus of the drive). A malformed line is an error naming its line.
     pub fn read(path: &Path, ifaces: &[String]) -> Result<Self> {
-        let f = std::fs::File::open(path).map_err(|e| CosimError::io(path, e))?;
-        let mut rdr = dbc::candump::Reader::new(std::io::BufReader::new(f), path);
-        let mut frames = Vec::new();
-        while let Some(rec) = rdr.next_record() {
-            let rec = rec.map_err(|e| CosimError::Invalid(format!("{}: {e}", path.display())))?;
-            if let Some(bus) = ifaces.iter().position(|i| i == rec.iface) {
+        // One read of the whole file and a line parser over it: about twice as fast as a line reader,
+        // and the log is needed in memory anyway.
+        let text = std::fs::read_to_string(path).map_err(|e| CosimError::io(path, e))?;
+        let mut frames = Vec::with_capacity(text.len() / 36 + 16);
+        for (k, line) in text.lines().enumerate() {
+            let rec = dbc::candump::parse_line(line)
+                .map_err(|reason| CosimError::Invalid(format!("{}:{}: {reason}", path.display(), k + 1)))?;
+            if let Some(rec) = rec
+                && let Some(bus) = ifaces.iter().position(|i| i == rec.iface)
+            {
                 frames.push(TimedFrame { t_ns: rec.t_ns, bus, frame: rec.frame });
             }
         }
         let mut log = Self { ifaces: ifaces.to_vec(), frames };
-        log.sort();
+        if !log.frames.windows(2).all(|w| (w[0].t_ns, w[0].bus) <= (w[1].t_ns, w[1].bus)) {
+            log.sort();
+        }
         Ok(log)
     }
 

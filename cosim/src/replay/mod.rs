@@ -60,15 +60,20 @@ pub struct Prepared {
 /// Builds navd's configuration for `r`, applies drive.toml's IMU time offset (as a clock shift of the IMU
 /// frames) and then the faults of `o`.
 pub fn prepare(r: &Recorded, o: &ReplayOptions) -> Result<Prepared> {
-    let cfg = navcfg::navd_config(r, &o.estimator)?;
+    prepare_owned(r.clone(), o)
+}
+
+/// As [`prepare`], taking the drive (no copy of its frames).
+pub fn prepare_owned(r: Recorded, o: &ReplayOptions) -> Result<Prepared> {
+    let cfg = navcfg::navd_config(&r, &o.estimator)?;
     let cls = Classifier::new(&r.dbs, r.meta.vehicle.as_ref());
-    let mut log = r.log.clone();
+    let mut log = r.log;
     if r.meta.imu.time_offset_s != 0.0 {
         let shift = Faults { clock: vec![faults::Clock { stream: Stream::Imu, offset_s: r.meta.imu.time_offset_s, drift_ppm: 0.0 }], ..Faults::default() };
         faults::apply(&shift, &mut log, &cls);
     }
     let fc = faults::apply(&o.faults, &mut log, &cls);
-    Ok(Prepared { name: r.meta.name.clone(), cfg, dbs: r.dbs.clone(), log, output_hz: o.output_hz, faults: fc })
+    Ok(Prepared { name: r.meta.name, cfg, dbs: r.dbs, log, output_hz: o.output_hz, faults: fc })
 }
 
 /// The result of a replay.
@@ -153,6 +158,9 @@ pub fn run_offline(p: &Prepared) -> Result<ReplayResult> {
     Ok(result(&pipe, &sink, out, p, t0.elapsed().as_secs_f64()))
 }
 
+/// Frames in flight per in-memory bus: deep enough that the feeder and the receiver take turns rarely.
+const BUS_QUEUE: usize = 8192;
+
 /// As fast as possible on the log's clock through navd's in-memory buses (see the module docs).
 pub fn run_virtual(p: &Prepared) -> Result<ReplayResult> {
     let rt = tokio::runtime::Builder::new_current_thread().build().map_err(|e| CosimError::io("tokio runtime", e))?;
@@ -165,7 +173,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
     let mut rx = Vec::with_capacity(nb);
     let mut feeders = Vec::with_capacity(nb);
     for b in 0..nb {
-        let (mut tx, end) = MemoryBus::pair(1024);
+        let (mut tx, end) = MemoryBus::pair(BUS_QUEUE);
         let frames: Vec<(i64, Frame)> = p.log.frames.iter().filter(|f| f.bus == b).map(|f| (f.t_ns, f.frame)).collect();
         feeders.push(tokio::spawn(async move {
             for (t, f) in frames {
@@ -176,7 +184,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
         }));
         rx.push(end);
     }
-    let (mut out_tx, mut out_rx) = MemoryBus::pair(1024);
+    let (mut out_tx, mut out_rx) = MemoryBus::pair(BUS_QUEUE);
     let collector = tokio::spawn(async move {
         let mut got = Vec::new();
         while let Ok(Some(r)) = out_rx.recv().await {

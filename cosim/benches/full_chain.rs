@@ -1,0 +1,113 @@
+//! Full-chain replay throughput on the RAV4 recorded drive (comma2k19 segment imported and recorded with
+//! the car's own CAN frames): log parse -> frames onto navd's in-memory buses -> navd's input mapping ->
+//! estimator -> output frames encoded -> received and decoded with navecu_output.dbc. Reported as a
+//! real-time factor (log duration / wall time, one core) against baselines measured in the same run:
+//! - `estimator-only`: the same estimator fed the benchmark's decoded sample stream directly;
+//! - `pipeline-direct`: navd's pipeline fed the parsed frames directly (no bus, no log parse).
+//!
+//! Without ../shared the simulated 10-minute default drive is used instead (loudly).
+//! Run: `CARGO_TARGET_DIR=... cargo bench -p cosim --bench full_chain`.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use cosim::bench::{estimators, input_stream, replay};
+use cosim::drive::recorded::{self, RecordOptions, VehicleBus, VehicleFrames};
+use cosim::drive::{dbc_ref, import_comma};
+use cosim::replay::output::OutputDecoder;
+use cosim::replay::{ReplayOptions, prepare, prepare_owned, run_offline, run_virtual};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+const ESTIMATOR: &str = "ekf";
+
+fn recorded_drive() -> (PathBuf, String) {
+    let dir = std::env::temp_dir().join(format!("cosim-bench-full-chain-{}", std::process::id()));
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/comma2k19-rav4-seg40");
+    if src.exists() {
+        let d = import_comma::import(&src).unwrap();
+        let (frames, gps) = import_comma::vehicle_frames_and_gps_offset(&src).unwrap();
+        let o = RecordOptions {
+            dbc: dbc_ref::SENSOR_REF.into(),
+            vehicle: Some(VehicleFrames { bus: VehicleBus::toyota_rav4(), frames }),
+            gps_time_offset_s: gps,
+        };
+        recorded::write_recorded_with(&d, &dir, &o).unwrap();
+        (dir, "comma2k19-rav4-seg40 (recorded, with the car's CAN frames)".into())
+    } else {
+        eprintln!("SKIPPED: {} not found (../shared not found): using the simulated default drive", src.display());
+        let d = cosim::sim::simulate(&cosim::sim::Profile::default_drive(), &cosim::sim::SimConfig::default(), 1);
+        let dbc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../dbc/data/navecu_sensors.dbc");
+        recorded::write_recorded(&d, &dir, &dbc).unwrap();
+        (dir, "sim:default:1 (recorded)".into())
+    }
+}
+
+/// Median wall time over `n` runs, s.
+fn median_s(n: usize, mut f: impl FnMut()) -> f64 {
+    let mut v: Vec<f64> = (0..n)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[n / 2]
+}
+
+fn bench_full_chain(c: &mut Criterion) {
+    let (dir, name) = recorded_drive();
+    let opts = ReplayOptions { estimator: ESTIMATOR.into(), ..ReplayOptions::default() };
+    let rec = recorded::open_recorded(&dir).unwrap();
+    let log_s = rec.log.duration_s();
+    let drive = recorded::decode(&rec, &rec.log.frames).0;
+    let stream = input_stream(&drive);
+    let truth_t: Vec<i64> = drive.truth.iter().map(|t| t.t_ns).collect();
+    let factory = estimators::by_names(ESTIMATOR).unwrap().remove(0);
+    let prepared = prepare(&rec, &opts).unwrap();
+    let dec = OutputDecoder::new().unwrap();
+    let full = || {
+        let rec = recorded::open_recorded(&dir).unwrap();
+        let p = prepare_owned(rec, &opts).unwrap();
+        let r = run_virtual(&p).unwrap();
+        black_box(dec.decode(&r.outputs));
+    };
+    let mut g = c.benchmark_group("full_chain");
+    g.sample_size(10);
+    g.bench_function("estimator-only", |b| b.iter(|| black_box(replay(factory.as_ref(), &drive.meta, &stream, &truth_t, None, None))));
+    g.bench_function("pipeline-direct", |b| b.iter(|| black_box(run_offline(&prepared).unwrap())));
+    g.bench_function("full-chain", |b| b.iter(full));
+    g.finish();
+    let n = 15;
+    let est = median_s(n, || {
+        black_box(replay(factory.as_ref(), &drive.meta, &stream, &truth_t, None, None));
+    });
+    let pipe = median_s(n, || {
+        black_box(run_offline(&prepared).unwrap());
+    });
+    let chain = median_s(n, full);
+    let parse = median_s(n, || {
+        black_box(recorded::open_recorded(&dir).unwrap());
+    });
+    let virt = median_s(n, || {
+        black_box(run_virtual(&prepared).unwrap());
+    });
+    eprintln!("\nfull-chain replay, {name}, {ESTIMATOR}, {log_s:.1} s of log, {} frames, median of {n}:", rec.log.frames.len());
+    eprintln!("| stage | wall ms | x real time | time vs estimator-only |\n|---|---|---|---|");
+    let rows = [
+        ("estimator-only (baseline)", est),
+        ("navd pipeline fed directly", pipe),
+        ("in-memory buses + pipeline (no log parse)", virt),
+        ("log parse alone (open_recorded)", parse),
+        ("full chain (parse, bus, decode, filter, encode, decode)", chain),
+    ];
+    for (what, w) in rows {
+        eprintln!("| {what} | {:.1} | {:.0} | {:.1} |", w * 1e3, log_s / w, w / est);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+criterion_group!(benches, bench_full_chain);
+criterion_main!(benches);
