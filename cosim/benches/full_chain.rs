@@ -27,11 +27,12 @@ fn recorded_drive() -> (PathBuf, String) {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/comma2k19-rav4-seg40");
     if src.exists() {
         let d = import_comma::import(&src).unwrap();
-        let (frames, gps) = import_comma::vehicle_frames_and_gps_offset(&src).unwrap();
+        let vs = import_comma::vehicle_source(&src).unwrap();
         let o = RecordOptions {
             dbc: dbc_ref::SENSOR_REF.into(),
-            vehicle: Some(VehicleFrames { bus: VehicleBus::toyota_rav4(), frames }),
-            gps_time_offset_s: gps,
+            vehicle: Some(VehicleFrames { bus: VehicleBus::toyota_rav4(), frames: vs.frames }),
+            gps_time_offset_s: vs.gps_time_offset_s,
+            gnss_gps_time_s: Some(vs.gnss_gps_time_s),
         };
         recorded::write_recorded_with(&d, &dir, &o).unwrap();
         (dir, "comma2k19-rav4-seg40 (recorded, with the car's CAN frames)".into())

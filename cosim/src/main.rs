@@ -297,16 +297,16 @@ fn main() -> Result<()> {
             let d = load_drive(&drive)?;
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             let dbc = cosim::drive::dbc_ref::portable_ref(&dbc, &out)?;
-            let (vehicle, gps) = match &comma2k19_src {
+            let (vehicle, gps, gnss_gps) = match &comma2k19_src {
                 Some(src) => {
-                    let (frames, gps) = import_comma::vehicle_frames_and_gps_offset(src)?;
+                    let vs = import_comma::vehicle_source(src)?;
                     let bus = recorded::VehicleBus::toyota_rav4();
-                    (Some(recorded::VehicleFrames { bus, frames }), gps)
+                    (Some(recorded::VehicleFrames { bus, frames: vs.frames }), vs.gps_time_offset_s, Some(vs.gnss_gps_time_s))
                 }
-                None => (None, None),
+                None => (None, None, None),
             };
             let n_vehicle = vehicle.as_ref().map_or(0, |v| v.frames.len());
-            recorded::write_recorded_with(&d, &out, &recorded::RecordOptions { dbc, vehicle, gps_time_offset_s: gps })?;
+            recorded::write_recorded_with(&d, &out, &recorded::RecordOptions { dbc, vehicle, gps_time_offset_s: gps, gnss_gps_time_s: gnss_gps })?;
             eprintln!("wrote recorded drive {} ({n_vehicle} vehicle frames as recorded)", out.display());
             Ok(())
         }

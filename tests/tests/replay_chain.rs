@@ -57,9 +57,9 @@ fn simulated_drive_through_navd_bus_equals_the_core_offline_replay() {
 fn rav4_drive_with_its_can_frames_through_navd_bus_equals_the_core_offline_replay() {
     let Some(src) = shared_or_skip("drives/comma2k19-rav4-seg40") else { return };
     let d = import_comma::import(&src).unwrap();
-    let (frames, gps) = import_comma::vehicle_frames_and_gps_offset(&src).unwrap();
+    let vs = import_comma::vehicle_source(&src).unwrap();
     let dir = tmp("rav4");
-    let o = RecordOptions { dbc: dbc_ref::SENSOR_REF.into(), vehicle: Some(VehicleFrames { bus: VehicleBus::toyota_rav4(), frames }), gps_time_offset_s: gps };
+    let o = RecordOptions { dbc: dbc_ref::SENSOR_REF.into(), vehicle: Some(VehicleFrames { bus: VehicleBus::toyota_rav4(), frames: vs.frames }), gps_time_offset_s: vs.gps_time_offset_s, gnss_gps_time_s: Some(vs.gnss_gps_time_s) };
     recorded::write_recorded_with(&d, &dir, &o).unwrap();
     check(&dir, "ekf", 600);
     std::fs::remove_dir_all(&dir).ok();

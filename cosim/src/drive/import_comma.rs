@@ -142,10 +142,20 @@ pub fn import(src: &Path) -> Result<Drive> {
     Ok(d)
 }
 
-/// The car's own frames of the powertrain bus `can0` in `vehicle_can.log`, as recorded (the logger's other
-/// channels are left out), and GPS time minus the boot clock from the u-blox fixes (`utc_ms`, GPS = UTC +
-/// 18 s leap seconds; the median over the fixes, None without fixes).
-pub fn vehicle_frames_and_gps_offset(src: &Path) -> Result<(Vec<(i64, dbc::Frame)>, Option<f64>)> {
+/// What a recorded drive of the segment takes from the source besides the imported [`Drive`].
+#[derive(Debug, Clone)]
+pub struct VehicleSource {
+    /// The car's own frames of the powertrain bus `can0` in `vehicle_can.log`, as recorded (the logger's
+    /// other channels are left out).
+    pub frames: Vec<(i64, dbc::Frame)>,
+    /// Each u-blox fix's GPS time (`utc_ms` + 18 leap seconds), s since the GPS epoch, in import order.
+    pub gnss_gps_time_s: Vec<f64>,
+    /// Median of GPS time minus the boot clock over the fixes (None without fixes).
+    pub gps_time_offset_s: Option<f64>,
+}
+
+/// Reads [`VehicleSource`] from the segment folder `src`.
+pub fn vehicle_source(src: &Path) -> Result<VehicleSource> {
     let log = src.join("vehicle_can.log");
     let f = std::fs::File::open(&log).map_err(|e| CosimError::io(&log, e))?;
     let mut rdr = dbc::candump::Reader::new(std::io::BufReader::new(f), &log);
@@ -160,7 +170,8 @@ pub fn vehicle_frames_and_gps_offset(src: &Path) -> Result<(Vec<(i64, dbc::Frame
     const GPS_EPOCH_UNIX_S: f64 = 315_964_800.0;
     const LEAP_S: f64 = 18.0;
     let fixes = read_num(&src.join("gnss_ublox_fix.csv"), &["utc_ms"])?;
-    let mut off: Vec<f64> = fixes.iter().map(|(t, v)| v[0] * 1e-3 - GPS_EPOCH_UNIX_S + LEAP_S - *t as f64 * 1e-9).collect();
+    let gps: Vec<f64> = fixes.iter().map(|(_, v)| v[0] * 1e-3 - GPS_EPOCH_UNIX_S + LEAP_S).collect();
+    let mut off: Vec<f64> = fixes.iter().zip(&gps).map(|((t, _), g)| g - *t as f64 * 1e-9).collect();
     off.sort_by(f64::total_cmp);
-    Ok((frames, off.get(off.len() / 2).copied()))
+    Ok(VehicleSource { frames, gnss_gps_time_s: gps, gps_time_offset_s: off.get(off.len() / 2).copied() })
 }

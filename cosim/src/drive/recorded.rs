@@ -10,8 +10,9 @@
 //!
 //! Sensor-bus frames per sample:
 //! - IMU: `IMU_ACCEL` + `IMU_GYRO` (sensor frame, shared rolling `COUNTER`);
-//! - GNSS: `GNSS_TIME` (sent first: GPS week, time of week at 1 ms, leap seconds 18, from the drive clock
-//!   plus `gps_time_offset_s`, the drive clock itself when that is unknown), `GNSS_LAT_LON`,
+//! - GNSS: `GNSS_TIME` (sent first: GPS week, time of week at 1 ms, leap seconds 18: the epoch's own GPS
+//!   time when the source has one, e.g. comma2k19's UTC + 18 s, else the drive clock plus
+//!   `gps_time_offset_s`, else the drive clock itself), `GNSS_LAT_LON`,
 //!   `GNSS_ALT_QUALITY` (`FIX_TYPE` as the generic fix code, an unknown fix written as 1 single;
 //!   `H_ACC`/`V_ACC` 0 = unknown), and `GNSS_VEL_NED` when the epoch has a velocity (`VEL_VALID` = 1);
 //! - wheels: `WHEEL_SPEEDS` for a sample with the four wheels (only without a vehicle bus);
@@ -131,6 +132,9 @@ pub struct RecordOptions {
     pub vehicle: Option<VehicleFrames>,
     /// GPS time minus drive clock, s.
     pub gps_time_offset_s: Option<f64>,
+    /// Each GNSS epoch's own GPS time, s since the GPS epoch (same length as the drive's GNSS epochs);
+    /// when absent, the drive clock plus `gps_time_offset_s`.
+    pub gnss_gps_time_s: Option<Vec<f64>>,
 }
 
 fn dbc_err(e: impl std::fmt::Display) -> CosimError {
@@ -154,7 +158,13 @@ const WEEK_S: f64 = 604_800.0;
 
 /// The sensor-bus frames of `d` (bus index 0), sorted by time; the wheel and yaw-rate frames are left out
 /// when `with_vehicle_signals` is false (the car's own frames carry them).
-pub fn encode_sensor_frames(d: &Drive, db: &dbc::Database, with_vehicle_signals: bool, gps_time_offset_s: Option<f64>) -> Result<Vec<TimedFrame>> {
+pub fn encode_sensor_frames(
+    d: &Drive,
+    db: &dbc::Database,
+    with_vehicle_signals: bool,
+    gps_time_offset_s: Option<f64>,
+    gnss_gps_time_s: Option<&[f64]>,
+) -> Result<Vec<TimedFrame>> {
     let enc = Enc { db };
     let mut frames: Vec<(i64, u8, dbc::Frame)> = Vec::new();
     for (k, s) in d.imu.iter().enumerate() {
@@ -166,7 +176,11 @@ pub fn encode_sensor_frames(d: &Drive, db: &dbc::Database, with_vehicle_signals:
     }
     for (k, g) in d.gnss.iter().enumerate() {
         let c = (k % 16) as f64;
-        let gps_s = (g.t_ns as f64 * 1e-9 + gps_time_offset_s.unwrap_or(0.0)).max(0.0);
+        let gps_s = match gnss_gps_time_s.and_then(|v| v.get(k)) {
+            Some(t) => *t,
+            None => g.t_ns as f64 * 1e-9 + gps_time_offset_s.unwrap_or(0.0),
+        }
+        .max(0.0);
         let week = (gps_s / WEEK_S).floor();
         let tow = ((gps_s - week * WEEK_S) * 1000.0).floor() / 1000.0;
         frames.push((g.t_ns, 2, enc.frame("GNSS_TIME", &[("GPS_TOW", tow), ("GPS_WEEK", week), ("LEAP_SECONDS", 18.0), ("COUNTER", c)])?));
@@ -219,7 +233,7 @@ pub fn encode_sensor_frames(d: &Drive, db: &dbc::Database, with_vehicle_signals:
 pub fn write_recorded(d: &Drive, dir: &Path, dbc_path: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| CosimError::io(dir, e))?;
     let dbc = dbc_ref::portable_ref(&dbc_path.to_string_lossy(), dir)?;
-    write_recorded_with(d, dir, &RecordOptions { dbc, vehicle: None, gps_time_offset_s: None })
+    write_recorded_with(d, dir, &RecordOptions { dbc, vehicle: None, gps_time_offset_s: None, gnss_gps_time_s: None })
 }
 
 /// Writes `d` as a recorded drive into `dir` with the options `o`.
@@ -227,7 +241,7 @@ pub fn write_recorded_with(d: &Drive, dir: &Path, o: &RecordOptions) -> Result<(
     std::fs::create_dir_all(dir).map_err(|e| CosimError::io(dir, e))?;
     let db = dbc_ref::load(&o.dbc, dir)?;
     let sensor_bus = if o.vehicle.is_some() { "can1" } else { "can0" };
-    let mut log = FrameLog { ifaces: vec![sensor_bus.to_string()], frames: encode_sensor_frames(d, &db, o.vehicle.is_none(), o.gps_time_offset_s)? };
+    let mut log = FrameLog { ifaces: vec![sensor_bus.to_string()], frames: encode_sensor_frames(d, &db, o.vehicle.is_none(), o.gps_time_offset_s, o.gnss_gps_time_s.as_deref())? };
     if let Some(v) = &o.vehicle {
         if v.bus.bus == sensor_bus {
             return Err(CosimError::Invalid(format!("the vehicle bus may not be {sensor_bus}, the sensor bus")));
@@ -445,7 +459,7 @@ impl Recorded {
     /// Any drive as a recorded drive in memory (sensor bus only, encoded with the project's sensor DBC).
     pub fn from_drive(d: &Drive) -> Result<Self> {
         let db = dbc_ref::load(dbc_ref::SENSOR_REF, Path::new("."))?;
-        let frames = encode_sensor_frames(d, &db, true, None)?;
+        let frames = encode_sensor_frames(d, &db, true, None, None)?;
         let meta = RecordedToml {
             name: d.meta.name.clone(),
             dbc: dbc_ref::SENSOR_REF.into(),
