@@ -229,17 +229,17 @@ fn eval(a: &EvalArgs) -> Result<()> {
     };
     let jobs: Vec<(usize, usize)> =
         (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
-    let bar = indicatif::ProgressBar::new(jobs.len() as u64);
+    let streams: Vec<Vec<bench::Sample>> = drives.par_iter().map(bench::input_stream).collect();
+    let replays: usize = jobs.iter().map(|&(d, _)| bench::replay_count(&drives[d], &streams[d])).sum();
+    let bar = indicatif::ProgressBar::new(replays as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} drive x estimator runs {elapsed}")
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} replays (drives x estimators x windows) {elapsed} eta {eta}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let streams: Vec<Vec<bench::Sample>> = drives.par_iter().map(bench::input_stream).collect();
     let results: Vec<(usize, usize, BenchReport, Option<bench::Tracks>)> = jobs
         .par_iter()
         .map(|&(d, f)| {
-            let (r, tracks) = bench::run_with_stream(&drives[d], &streams[d], factories[f].as_ref())?;
-            bar.inc(1);
+            let (r, tracks) = bench::run_with_progress(&drives[d], &streams[d], factories[f].as_ref(), &|| bar.inc(1))?;
             let keep = a.plots.is_some() && plot_names.iter().any(|n| n == factories[f].name());
             Ok((d, f, r, keep.then_some(tracks)))
         })
@@ -279,6 +279,15 @@ fn eval(a: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
+/// A spinner for a long step without a count (import, record); drawn only on a terminal.
+fn spinner(msg: &str) -> indicatif::ProgressBar {
+    let b = indicatif::ProgressBar::new_spinner();
+    b.set_style(indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}").unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()));
+    b.set_message(msg.to_string());
+    b.enable_steady_tick(std::time::Duration::from_millis(120));
+    b
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
@@ -294,7 +303,9 @@ fn main() -> Result<()> {
             Ok(())
         }
         Some(Cmd::Record { drive, dbc, out, comma2k19_src }) => {
+            let bar = spinner(&format!("reading {drive}"));
             let d = load_drive(&drive)?;
+            bar.set_message(format!("encoding and writing {}", out.display()));
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             let dbc = cosim::drive::dbc_ref::portable_ref(&dbc, &out)?;
             let (vehicle, gps, gnss_gps) = match &comma2k19_src {
@@ -307,16 +318,20 @@ fn main() -> Result<()> {
             };
             let n_vehicle = vehicle.as_ref().map_or(0, |v| v.frames.len());
             recorded::write_recorded_with(&d, &out, &recorded::RecordOptions { dbc, vehicle, gps_time_offset_s: gps, gnss_gps_time_s: gnss_gps })?;
+            bar.finish_and_clear();
             eprintln!("wrote recorded drive {} ({n_vehicle} vehicle frames as recorded)", out.display());
             Ok(())
         }
         Some(Cmd::Replay(a)) => cli_replay::replay(&a, load_drive),
         Some(Cmd::Import { from, src, out }) => {
+            let bar = spinner(&format!("importing {}", src.display()));
             let d = match from {
                 Source::Comma2k19 => import_comma::import(&src)?,
                 Source::Rtklibexplorer => import_rtk::import(&src)?,
             };
+            bar.set_message(format!("writing {}", out.display()));
             csv_io::write_drive(&d, &out)?;
+            bar.finish_and_clear();
             eprintln!("wrote {} ({} IMU, {} GNSS, {} truth samples)", out.display(), d.imu.len(), d.gnss.len(), d.truth.len());
             Ok(())
         }

@@ -201,6 +201,26 @@ pub fn run_with_stream(
     stream: &[Sample],
     factory: &dyn NavFactory,
 ) -> Result<(BenchReport, Tracks)> {
+    run_with_progress(drive, stream, factory, &|| {})
+}
+
+/// The number of replays [`run_with_stream`] makes on a drive (the no-outage one and one per window), for
+/// progress bars; 0 when the benchmark cannot run (no truth or no GNSS).
+pub fn replay_count(drive: &Drive, stream: &[Sample]) -> usize {
+    let first_gnss = stream.iter().find_map(|s| if let Sample::Gnss(g) = s { Some(g.t_ns) } else { None });
+    match (first_gnss, drive.truth.first(), drive.truth.last()) {
+        (Some(g), Some(a), Some(b)) if drive.truth.len() >= 2 => 1 + outage_windows(g, a.t_ns, b.t_ns).len(),
+        _ => 0,
+    }
+}
+
+/// As [`run_with_stream`], calling `progress` after each replay (from the worker threads).
+pub fn run_with_progress(
+    drive: &Drive,
+    stream: &[Sample],
+    factory: &dyn NavFactory,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(BenchReport, Tracks)> {
     if drive.truth.len() < 2 {
         return Err(CosimError::Invalid(format!("drive `{}` has no truth: nothing to measure", drive.meta.name)));
     }
@@ -215,7 +235,11 @@ pub fn run_with_stream(
     let jobs: Vec<Option<Outage>> = std::iter::once(None).chain(windows.iter().copied().map(Some)).collect();
     let tracks: Vec<Track> = jobs
         .par_iter()
-        .map(|o| replay(factory, &drive.meta, stream, &truth_t, o.as_ref(), o.map(|o| o.end_ns)))
+        .map(|o| {
+            let t = replay(factory, &drive.meta, stream, &truth_t, o.as_ref(), o.map(|o| o.end_ns));
+            progress();
+            t
+        })
         .collect();
     let no_outage = metrics::drive_metrics(&ctx, &tracks[0]);
     let per_window: Vec<(Outage, WindowMetrics)> = windows
