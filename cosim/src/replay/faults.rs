@@ -156,7 +156,7 @@ impl Faults {
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(CosimError::Invalid(format!("faults: {m}")));
         for (k, d) in self.drop.iter().chain(&self.gnss_outage).enumerate() {
-            if !d.start_s.is_finite() || d.end_s.is_some_and(|e| !(e >= d.start_s)) {
+            if !d.start_s.is_finite() || d.end_s.is_some_and(|e| e.is_nan() || e < d.start_s) {
                 return bad(format!("window {k}: end must be after start"));
             }
         }
@@ -304,7 +304,7 @@ pub fn apply(faults: &Faults, log: &mut FrameLog, cls: &Classifier) -> FaultCoun
                 continue;
             }
             // One draw per candidate frame whatever happens, so the sequence only depends on the stream.
-            if !(rng.random::<f64>() < cr.rate) {
+            if rng.random::<f64>() >= cr.rate {
                 continue;
             }
             let data = f.frame.data().to_vec();

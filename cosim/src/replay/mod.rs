@@ -252,8 +252,8 @@ pub fn summary(p: &Prepared, r: &ReplayResult, how: &str) -> String {
     }
     if let Some(h) = r.health {
         let _ = writeln!(s, "\n| input health at the end | state | went bad |\n|---|---|---|");
-        for k in 0..6 {
-            let _ = writeln!(s, "| {} | {:?} | {} times |", navd::health::INPUT_NAMES[k], h[k], r.health_transitions[k]);
+        for ((name, state), went_bad) in navd::health::INPUT_NAMES.iter().zip(h).zip(r.health_transitions) {
+            let _ = writeln!(s, "| {name} | {state:?} | {went_bad} times |");
         }
     }
     if let Some(e) = r.last {
