@@ -45,17 +45,34 @@ fn recorded_drive() -> (PathBuf, String) {
     }
 }
 
-/// Median wall time over `n` runs, s.
-fn median_s(n: usize, mut f: impl FnMut()) -> f64 {
-    let mut v: Vec<f64> = (0..n)
-        .map(|_| {
-            let t = Instant::now();
-            f();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[n / 2]
+/// CPU time of this thread so far, s (Linux `/proc/thread-self/schedstat`: time on a CPU, in ns, updated at
+/// the scheduler tick here). On a shared machine the wall time of a run includes the time other processes
+/// had the core; the CPU time is what the run itself cost. `None` where it is not available.
+fn thread_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse::<f64>().ok().map(|ns| ns * 1e-9)
+}
+
+/// (median wall time of one run, CPU time per run), s: runs `f` at least `n` times and until it has used
+/// 0.5 s of CPU, so the tick resolution of the CPU clock is below 1 %.
+fn measure(n: usize, mut f: impl FnMut()) -> (f64, f64) {
+    let mut wall = Vec::new();
+    let c0 = thread_cpu_s();
+    loop {
+        let t = Instant::now();
+        f();
+        wall.push(t.elapsed().as_secs_f64());
+        let used = match (c0, thread_cpu_s()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall.iter().sum(),
+        };
+        if wall.len() >= n && used >= 0.5 {
+            let runs = wall.len() as f64;
+            wall.sort_by(f64::total_cmp);
+            let cpu = if c0.is_some() { used / runs } else { f64::NAN };
+            return (wall[wall.len() / 2], cpu);
+        }
+    }
 }
 
 fn bench_full_chain(c: &mut Criterion) {
@@ -82,21 +99,22 @@ fn bench_full_chain(c: &mut Criterion) {
     g.bench_function("full-chain", |b| b.iter(full));
     g.finish();
     let n = 15;
-    let est = median_s(n, || {
+    let est = measure(n, || {
         black_box(replay(factory.as_ref(), &drive.meta, &stream, &truth_t, None, None));
     });
-    let pipe = median_s(n, || {
+    let pipe = measure(n, || {
         black_box(run_offline(&prepared).unwrap());
     });
-    let chain = median_s(n, full);
-    let parse = median_s(n, || {
+    let chain = measure(n, full);
+    let parse = measure(n, || {
         black_box(recorded::open_recorded(&dir).unwrap());
     });
-    let virt = median_s(n, || {
+    let virt = measure(n, || {
         black_box(run_virtual(&prepared).unwrap());
     });
-    eprintln!("\nfull-chain replay, {name}, {ESTIMATOR}, {log_s:.1} s of log, {} frames, median of {n}:", rec.log.frames.len());
-    eprintln!("| stage | wall ms | x real time | time vs estimator-only |\n|---|---|---|---|");
+    eprintln!("\nfull-chain replay, {name}, {ESTIMATOR}, {log_s:.1} s of log, {} frames (wall: median of >= {n} runs):", rec.log.frames.len());
+    eprintln!("| stage | wall ms | x real time (wall) | CPU ms per run | x real time (CPU, one core) | CPU vs estimator-only |");
+    eprintln!("|---|---|---|---|---|---|");
     let rows = [
         ("estimator-only (baseline)", est),
         ("navd pipeline fed directly", pipe),
@@ -104,8 +122,8 @@ fn bench_full_chain(c: &mut Criterion) {
         ("log parse alone (open_recorded)", parse),
         ("full chain (parse, bus, decode, filter, encode, decode)", chain),
     ];
-    for (what, w) in rows {
-        eprintln!("| {what} | {:.1} | {:.0} | {:.1} |", w * 1e3, log_s / w, w / est);
+    for (what, (w, c)) in rows {
+        eprintln!("| {what} | {:.1} | {:.0} | {:.2} | {:.0} | {:.1} |", w * 1e3, log_s / w, c * 1e3, log_s / c, c / est.1);
     }
     std::fs::remove_dir_all(&dir).ok();
 }
