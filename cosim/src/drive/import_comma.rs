@@ -141,3 +141,37 @@ pub fn import(src: &Path) -> Result<Drive> {
         .to_string();
     Ok(d)
 }
+
+/// What a recorded drive of the segment takes from the source besides the imported [`Drive`].
+#[derive(Debug, Clone)]
+pub struct VehicleSource {
+    /// The car's own frames of the powertrain bus `can0` in `vehicle_can.log`, as recorded (the logger's
+    /// other channels are left out).
+    pub frames: Vec<(i64, dbc::Frame)>,
+    /// Each u-blox fix's GPS time (`utc_ms` + 18 leap seconds), s since the GPS epoch, in import order.
+    pub gnss_gps_time_s: Vec<f64>,
+    /// Median of GPS time minus the boot clock over the fixes (None without fixes).
+    pub gps_time_offset_s: Option<f64>,
+}
+
+/// Reads [`VehicleSource`] from the segment folder `src`.
+pub fn vehicle_source(src: &Path) -> Result<VehicleSource> {
+    let log = src.join("vehicle_can.log");
+    let f = std::fs::File::open(&log).map_err(|e| CosimError::io(&log, e))?;
+    let mut rdr = dbc::candump::Reader::new(std::io::BufReader::new(f), &log);
+    let mut frames = Vec::new();
+    while let Some(rec) = rdr.next_record() {
+        let rec = rec.map_err(|e| CosimError::Invalid(format!("{}: {e}", log.display())))?;
+        if rec.iface == "can0" {
+            frames.push((rec.t_ns, rec.frame));
+        }
+    }
+    frames.sort_by_key(|(t, _)| *t);
+    const GPS_EPOCH_UNIX_S: f64 = 315_964_800.0;
+    const LEAP_S: f64 = 18.0;
+    let fixes = read_num(&src.join("gnss_ublox_fix.csv"), &["utc_ms"])?;
+    let gps: Vec<f64> = fixes.iter().map(|(_, v)| v[0] * 1e-3 - GPS_EPOCH_UNIX_S + LEAP_S).collect();
+    let mut off: Vec<f64> = fixes.iter().zip(&gps).map(|((t, _), g)| g - *t as f64 * 1e-9).collect();
+    off.sort_by(f64::total_cmp);
+    Ok(VehicleSource { frames, gnss_gps_time_s: gps, gps_time_offset_s: off.get(off.len() / 2).copied() })
+}
