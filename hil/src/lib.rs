@@ -1,4 +1,19 @@
-//! Hardware-in-the-loop tools for real CAN benches.
+//! Hardware-in-the-loop tools for CAN benches (the `hil` binary): frame-in to frame-out latency of a
+//! running `navd`, bus load, recording and real-time replay of drives, and a cannelloni UDP bridge.
 //!
-//! Nothing is implemented here yet: `hil latency`, `hil busload`, `hil record` and `hil replay` are the
-//! open work of the SocketCAN issue. The crate exists so the workspace has its final shape.
+//! The arithmetic is sans-IO and tested here: bit counts with stuffing ([`bits`]), bus load
+//! ([`busload`]), latency statistics and histograms ([`histogram`], [`svg`]), stimulus/response matching
+//! ([`matching`]), the injected frames ([`stimulus`]) and the drive folder format ([`drive`]). The binary
+//! (src/main.rs and src/cmd/) does the SocketCAN and UDP IO through navd's transports; it is tested on
+//! real vcan interfaces by hil/tests/vcan.rs (tests/vcan/suite.sh).
+
+pub mod bits;
+pub mod busload;
+pub mod drive;
+pub mod error;
+pub mod histogram;
+pub mod matching;
+pub mod stimulus;
+pub mod svg;
+
+pub use error::Error;
