@@ -8,6 +8,11 @@
 # CAN and 9p modules, creates vcan0 and vcan1, mounts this host's root read-only over 9p, and runs COMMAND
 # chrooted into it, so the guest runs the host's own build and can-utils. COMMAND's exit status is returned.
 #
+# VCAN_HOST_UDP="HOSTPORT,BRIDGEPORT" (tests/vcan/suite.sh sets it): a UDP peer (navd's cannelloni transport)
+# listens on the host's 127.0.0.1:HOSTPORT and expects a bridge at 127.0.0.1:BRIDGEPORT. The command gets
+# VCAN_CANNELLONI="bridge bind,bridge peer": natively both on loopback; in the guest, QEMU user networking
+# reaches the host at 10.0.2.2 and forwards the host's 127.0.0.1:BRIDGEPORT to the guest's BRIDGEPORT.
+#
 # When neither is possible the script says why, loudly, and exits 3 - or 0 with --allow-skip.
 # Needs (Debian): qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio (.ci/run installs them).
 set -euo pipefail
@@ -41,6 +46,9 @@ if ip link add dev vcanprobe0 type vcan 2>/dev/null; then
     ip link set "$i" up
   done
   export VCAN_KERNEL="native $(uname -r)"
+  if [ -n "${VCAN_HOST_UDP:-}" ]; then
+    export VCAN_CANNELLONI="127.0.0.1:${VCAN_HOST_UDP#*,},127.0.0.1:${VCAN_HOST_UDP%,*}"
+  fi
   exec "$@"
 fi
 
@@ -58,7 +66,7 @@ command -v cpio >/dev/null || skip "cpio is not installed"
 
 # Module load order that works (dependencies first).
 mods="virtio/virtio_ring virtio/virtio virtio/virtio_pci_modern_dev virtio/virtio_pci_legacy_dev virtio/virtio_pci
-      netfs fscache 9p/9pnet 9p/9pnet_virtio 9p can can-raw can-dev vcan"
+      failover net_failover virtio_net netfs fscache 9p/9pnet 9p/9pnet_virtio 9p can can-raw can-dev vcan"
 root=$workdir/initramfs
 mkdir -p "$root"/{bin,mods,proc,sys,dev,host,tmp}
 cp "$busybox" "$root/bin/busybox"
@@ -77,6 +85,15 @@ for m in $mods; do
   echo "$base" >> "$root/mods/order"
 done
 
+# User networking with one forwarded UDP port when a host-side UDP peer is configured.
+nic=(-nic none)
+guest_udp=""
+if [ -n "${VCAN_HOST_UDP:-}" ]; then
+  bport=${VCAN_HOST_UDP#*,}
+  nic=(-nic "user,model=virtio-net-pci,hostfwd=udp:127.0.0.1:$bport-:$bport")
+  guest_udp="VCAN_CANNELLONI=0.0.0.0:$bport,10.0.2.2:${VCAN_HOST_UDP%,*}"
+fi
+
 # The command, quoted for the guest's shell, and the environment it needs.
 cmd=""
 for a in "$@"; do cmd="$cmd '${a//\'/\'\\\'\'}'"; done
@@ -92,11 +109,14 @@ mount --bind /proc /host/proc; mount --bind /sys /host/sys; mount --bind /dev /h
 mount -t tmpfs tmp /host/tmp
 mkdir -p /host/tmp/out
 mount -t 9p -o trans=virtio,version=9p2000.L out /host/tmp/out || echo "out mount failed"
+if [ -n "$guest_udp" ]; then
+  ip link set eth0 up && ip addr add 10.0.2.15/24 dev eth0 && ip route add default via 10.0.2.2 || echo "guest network failed"
+fi
 # busybox's ip cannot create vcan links: use the host's iproute2 through the chroot.
 for i in vcan0 vcan1; do chroot /host ip link add dev \$i type vcan; chroot /host ip link set \$i up; done
 echo "== vcan guest: kernel \$(uname -r), \$(chroot /host ip -o link show | grep -c vcan) vcan interfaces"
 chroot /host /usr/bin/env -i PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/tmp \
-  VCAN_KERNEL="qemu-tcg \$(uname -r)" VCAN_OUT=/tmp/out RUST_BACKTRACE=1 \
+  VCAN_KERNEL="qemu-tcg \$(uname -r)" VCAN_OUT=/tmp/out RUST_BACKTRACE=1 $guest_udp \
   /bin/sh -c "cd '$PWD' && $cmd"
 echo "VCAN-EXIT-STATUS \$?"
 sync
@@ -108,7 +128,7 @@ chmod +x "$root/init"
 mkdir -p "$workdir/out"
 echo "== vcan: no vcan on this kernel ($(uname -r)); booting $kver under qemu TCG (${timeout_s}s limit)"
 set +e
-timeout "$timeout_s" qemu-system-x86_64 -accel tcg -m 2048 -smp 2 -nographic -no-reboot -nic none \
+timeout "$timeout_s" qemu-system-x86_64 -accel tcg -m 2048 -smp 2 -nographic -no-reboot "${nic[@]}" \
   -kernel "$kernel" -initrd "$workdir/initrd.gz" \
   -virtfs local,path=/,mount_tag=host,security_model=none,readonly=on,multidevs=remap \
   -virtfs local,path="$workdir/out",mount_tag=out,security_model=none \
