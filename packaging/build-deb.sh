@@ -3,8 +3,8 @@
 #   packaging/build-deb.sh amd64|arm64 [OUT_DIR]
 # The binary is taken from $CARGO_TARGET_DIR (default: target/) at release/navd (amd64) or
 # aarch64-unknown-linux-gnu/release/navd (arm64); build it first:
-#   cargo build --release -p navd                                          # amd64
-#   cargo build --release -p navd --target aarch64-unknown-linux-gnu       # arm64 (see .cargo/config.toml)
+#   cargo build --release -p navd -p hil                                          # amd64
+#   cargo build --release -p navd -p hil --target aarch64-unknown-linux-gnu       # arm64 (see .cargo/config.toml)
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/.." && pwd)"
@@ -17,11 +17,16 @@ case "$arch" in
   *) echo "unknown arch $arch" >&2; exit 2 ;;
 esac
 [ -x "$bin" ] || { echo "no binary at $bin: build it first (see the header of this script)" >&2; exit 1; }
+# hil (bench tools: record, replay, latency, busload) ships beside navd: build it with -p hil.
+hil_bin="$(dirname "$bin")/hil"
+[ -x "$hil_bin" ] || { echo "no hil binary at $hil_bin: build it with cargo build --release -p navd -p hil" >&2; exit 1; }
 version="$(sed -n 's/^version = "\(.*\)"/\1/p' "$root/Cargo.toml" | head -1)"
 pkg="$(mktemp -d)"; trap 'rm -rf "$pkg"' EXIT; chmod 0755 "$pkg"
 
 install -D -m 0755 "$bin" "$pkg/usr/bin/navd"
 "$strip" --strip-all "$pkg/usr/bin/navd"
+install -D -m 0755 "$hil_bin" "$pkg/usr/bin/hil"
+"$strip" --strip-all "$pkg/usr/bin/hil"
 install -D -m 0644 "$here/navd.service" "$pkg/lib/systemd/system/navd.service"
 install -D -m 0644 "$here/navd.toml" "$pkg/etc/navd/navd.toml"
 install -D -m 0644 "$root/dbc/data/navecu_sensors.dbc" "$pkg/usr/share/navd/dbc/navecu_sensors.dbc"
@@ -47,6 +52,7 @@ Homepage: file:///usr/share/doc/navd/field-guide.md
 Description: navigation ECU service: IMU + wheels + GNSS + magnetometer fused from CAN
  navd reads the vehicle's CAN buses (SocketCAN or cannelloni), runs a navigation filter
  and sends position, velocity, heading, distance and status frames (navecu_output.dbc).
+ hil, the bench tools (record, replay, latency, bus load), is included.
 CTRL
 mkdir -p "$out"
 deb="$out/navd_${version}_${arch}.deb"
