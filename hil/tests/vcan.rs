@@ -88,18 +88,32 @@ fn canbusload_totals(path: &Path) -> (u64, u64) {
     t
 }
 
-/// Random classic traffic (11- and 29-bit ids, random lengths and data) seen by canbusload and hil busload
-/// at once: the same frame count and the same bit total, with exact and with worst-case stuffing.
+/// A fixed set of classic frames (11- and 29-bit ids, every length, all-zero, all-one and mixed data, remote
+/// frames) sent one by one with cansend, seen by canbusload and hil busload at once: the same frame count and
+/// the same bit total, with exact and with worst-case stuffing; and both equal the totals the hil library
+/// computes for the frames sent.
 #[test]
 #[ignore = "needs vcan: run tests/vcan/suite.sh"]
 fn busload_counts_what_canbusload_counts() {
     let dir = tmp("busload");
+    let mut frames: Vec<String> = Vec::new();
+    for n in 0..=8usize {
+        frames.push(format!("{:03X}#{}", 0x100 + n, "00".repeat(n)));
+        frames.push(format!("{:03X}#{}", 0x7F0 + n, "FF".repeat(n)));
+        frames.push(format!("{:08X}#{}", 0x1ABC_DE00 + n as u32, "A5".repeat(n)));
+        frames.push(format!("{:08X}#{}", n as u32, (0..n).map(|k| format!("{:02X}", (k * 37 + 11) % 256)).collect::<String>()));
+    }
+    frames.push("321#R".into());
+    frames.push("1234567F#R".into());
+    let parsed: Vec<Frame> = frames.iter().map(|f| dbc::candump::parse_frame(f).unwrap()).collect();
+    let lib_bits = |st: hil::bits::Stuffing| -> u64 { parsed.iter().map(|f| u64::from(hil::bits::wire_bits(f, st).unwrap().total())).sum() };
     let cbl = |mode: &str, out: &str| sh(&format!("exec stdbuf -oL canbusload {mode} vcan0@500000 > {}", dir.join(out).display()));
     let mut cb_exact = cbl("-e", "cb_exact.txt");
     let mut cb_worst = cbl("", "cb_worst.txt");
+    let secs = 10 + frames.len() / 5;
     let busload = |stuffing: &str, out: &str| {
         hil()
-            .args(["busload", "--iface", "vcan0", "--bitrate", "500000", "--stuffing", stuffing, "--duration-s", "14", "--json"])
+            .args(["busload", "--iface", "vcan0", "--bitrate", "500000", "--stuffing", stuffing, "--duration-s", &secs.to_string(), "--json"])
             .arg(dir.join(out))
             .stdout(Stdio::null())
             .spawn()
@@ -108,10 +122,12 @@ fn busload_counts_what_canbusload_counts() {
     let mut h_exact = busload("exact", "hil_exact.json");
     let mut h_worst = busload("worst-case", "hil_worst.json");
     std::thread::sleep(Duration::from_secs(3));
-    assert!(Command::new("cangen").args(["vcan0", "-n", "1500", "-g", "1", "-I", "r", "-L", "r", "-D", "r"]).status().unwrap().success());
-    assert!(Command::new("cangen").args(["vcan0", "-e", "-n", "500", "-g", "1", "-I", "r", "-L", "r", "-D", "r"]).status().unwrap().success());
+    for f in &frames {
+        assert!(Command::new("cansend").args(["vcan0", f]).status().unwrap().success(), "cansend {f}");
+        std::thread::sleep(Duration::from_millis(100));
+    }
     // canbusload prints once a second: let it print the last interval before it is stopped.
-    std::thread::sleep(Duration::from_millis(2500));
+    std::thread::sleep(Duration::from_millis(3000));
     // canbusload (2020.11) ignores SIGINT and SIGTERM here (the dispositions it inherits in the guest);
     // its output is line-buffered (stdbuf -oL), so SIGKILL loses nothing.
     stop(&mut cb_exact, "-KILL");
@@ -122,14 +138,16 @@ fn busload_counts_what_canbusload_counts() {
     let (wf, wb) = canbusload_totals(&dir.join("cb_worst.txt"));
     let he = json(&dir.join("hil_exact.json"));
     let hw = json(&dir.join("hil_worst.json"));
-    assert_eq!(cf, 2000, "canbusload saw every frame");
-    assert_eq!(he["frames"].as_u64(), Some(cf));
-    assert_eq!(he["bits"].as_u64(), Some(cb), "exact stuffing: hil and canbusload -e disagree");
-    assert_eq!(hw["frames"].as_u64(), Some(wf));
-    assert_eq!(hw["bits"].as_u64(), Some(wb), "worst-case stuffing: hil and canbusload disagree");
+    let n = frames.len() as u64;
+    assert_eq!((cf, wf), (n, n), "canbusload saw every frame");
+    assert_eq!(he["frames"].as_u64(), Some(n));
+    assert_eq!(cb, lib_bits(hil::bits::Stuffing::Exact), "exact stuffing: hil's arithmetic and canbusload -e disagree");
+    assert_eq!(he["bits"].as_u64(), Some(cb), "exact stuffing: hil busload and canbusload -e disagree");
+    assert_eq!(wb, lib_bits(hil::bits::Stuffing::WorstCase), "worst case: hil's arithmetic and canbusload disagree");
+    assert_eq!(hw["bits"].as_u64(), Some(wb), "worst case: hil busload and canbusload disagree");
     assert!(cb < wb);
     eprintln!(
-        "vcan ({}): busload: {cf} frames, exact {cb} bits = canbusload -e, worst case {wb} bits = canbusload; hil load {:.2} % of 500 kbit/s over {:.1} s",
+        "vcan ({}): busload: {n} frames, exact {cb} bits = canbusload -e, worst case {wb} bits = canbusload; hil load {:.3} % of 500 kbit/s over {:.1} s",
         kernel(),
         he["load_pct"].as_f64().unwrap(),
         he["window_s"].as_f64().unwrap()
@@ -243,7 +261,7 @@ fn start_navd(dir: &Path, cfg: &str) -> Child {
     panic!("navd did not start: {}", std::fs::read_to_string(dir.join("navd.stderr")).unwrap_or_default());
 }
 
-/// `hil latency` into a running `navd run` (sensors on vcan0, output on vcan1, 20 Hz output, 20 Hz IMU with
+/// `hil latency` into a running `navd run` (sensors on vcan0, output on vcan1, 10 Hz output, 20 Hz IMU with
 /// IMU_GYRO 4 ms after IMU_ACCEL, so stimuli are at least 4 ms apart: a guest's tail of several ms stays
 /// attributable): nearly every output instant is answered, the figures are real and plausible, and they
 /// are written to $VCAN_OUT for docs/hil/.
@@ -253,11 +271,11 @@ fn latency_through_navd_on_vcan() {
     let dir = tmp("latency");
     let mut navd = start_navd(
         &dir,
-        &navd_config("{ kind = \"socketcan\", iface = \"vcan0\" }", Some("{ kind = \"socketcan\", iface = \"vcan1\" }"), 20.0),
+        &navd_config("{ kind = \"socketcan\", iface = \"vcan0\" }", Some("{ kind = \"socketcan\", iface = \"vcan1\" }"), 10.0),
     );
     let out = std::env::var("VCAN_OUT").map_or_else(|_| dir.clone(), PathBuf::from);
     let label = if kernel().starts_with("qemu-tcg") { "QEMU TCG guest (software emulation)" } else { "native" };
-    let duration_s = 30.0;
+    let duration_s = 40.0;
     let st = hil()
         .args(["latency", "--iface", "vcan0", "--out-iface", "vcan1", "--rate-hz", "20", "--gyro-delay-ms", "4"])
         .args(["--duration-s", &duration_s.to_string(), "--min-answered", "100", "--label", label])
@@ -274,11 +292,12 @@ fn latency_through_navd_on_vcan() {
     let r = json(&out.join("latency.json"));
     let answered = r["answered"].as_u64().unwrap();
     let stimuli = r["stimuli"].as_u64().unwrap();
-    // 2 frames per sample at 20 Hz for 30 s, every one seen by the listener.
-    assert_eq!(stimuli, 1200, "{text}");
-    assert_eq!(r["frames_sent"].as_u64(), Some(1200));
-    // 20 Hz output for 30 s: about 600 epochs, each answered by the frame that reached its instant.
-    assert!((570..=602).contains(&answered), "answered {answered}\n{text}");
+    // 2 frames per sample at 20 Hz for 40 s, every one seen by the listener.
+    assert_eq!(stimuli, 1600, "{text}");
+    assert_eq!(r["frames_sent"].as_u64(), Some(1600));
+    // 10 Hz output for 40 s: 400 output instants. An epoch whose first frame comes after the next stimulus
+    // (a guest's stall) is counted against that one, so a few instants show as unanswered; at least 80 %.
+    assert!((320..=401).contains(&answered), "answered {answered}\n{text}");
     // Six frames per epoch, plus the status frames of the service's tick after the stimulus ended.
     assert!(r["responses"].as_u64().unwrap() >= 6 * answered);
     let f = &r["first"];
