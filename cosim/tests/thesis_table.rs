@@ -38,7 +38,7 @@ fn reduced_thesis_table_is_complete_and_meaningful() {
     let t = run_reduced("all");
     let mut all_names: Vec<String> =
         estimators::all().iter().map(|f| f.name().to_string()).filter(|n| !thesis::NOT_IN_TABLE.contains(&n.as_str())).collect();
-    all_names.push(thesis::UKF_TR_ROT.to_string());
+    all_names.extend(thesis::variants().unwrap().iter().map(|f| f.name().to_string()));
     assert_eq!(t.rows.len(), 2);
     for r in &t.rows {
         let names: Vec<&str> = r.cells.iter().map(|c| c.estimator.as_str()).collect();
@@ -61,7 +61,7 @@ fn reduced_thesis_table_is_complete_and_meaningful() {
     // follow it, so each of them beats that dead reckoning.
     let hold = rmse(&t, DYNAMIC, "dr-hold-velocity");
     assert!(hold > 10.0, "dr-hold-velocity should miss the acceleration: {hold}");
-    for est in ["lkf", "kgca", "ikf", "ekf", "aekf", "ukf", "pf", thesis::UKF_TR_ROT] {
+    for est in ["lkf", "kgca", "ikf", "ekf", "aekf", "ukf", "pf", thesis::UKF_TR_ROT, thesis::FUSION_EKF_STILL, thesis::FUSION_UKF_STILL] {
         let r = rmse(&t, DYNAMIC, est);
         assert!(r < hold, "{est}: RMSE {r} km/h not below dr-hold-velocity's {hold} km/h in 20-120 s");
     }
