@@ -270,3 +270,40 @@ fn gnss_latency_compensation_on_late_fixes() {
     assert!(uncompensated > on_time + 0.5, "a 0.2 s lag at ~15 m/s is ~3 m");
     assert!(compensated < on_time + 0.3, "compensated {compensated} vs {on_time}");
 }
+
+#[test]
+fn gnss_vertical_velocity_observes_the_vertical_channel() {
+    // the synthetic drive is level (true vertical velocity 0) and its receiver reports a vertical velocity
+    // of 0: with the D row the vertical velocity is observed directly, so its 1-sigma ends smaller, and the
+    // outage bounds still hold
+    let (v_off, p_off, off) = outage_metrics(FusionConfig::default());
+    let mut cfg = FusionConfig::default();
+    cfg.gnss.use_vertical_velocity = true;
+    let (v_on, p_on, on) = outage_metrics(cfg);
+    let sd = |r: &Run| r.pairs.iter().rev().find(|(t, _)| secs(t.t_ns) < 60.0).unwrap().1.std.vel_ned_mps.unwrap()[2];
+    eprintln!("vertical velocity aiding: vd sigma before the outage {:.4} -> {:.4} m/s; outage {v_off:.3} -> {v_on:.3} km/h, {p_off:.2} -> {p_on:.2} m", sd(&off), sd(&on));
+    assert!(sd(&on) < 0.8 * sd(&off));
+    assert!(v_on < 1.0 && p_on < 5.0);
+    assert!(on.f.stats().meas[MeasKind::GnssVel as usize].accepted > 50);
+}
+
+#[test]
+fn nhc_lever_arm_and_vertical_velocity_config() {
+    let t: EstimatorConfig = toml::from_str(
+        "[fusion.nhc]\nimu_from_axle_m = [1.2, 0.0, -1.0]\n[fusion.gnss]\nuse_vertical_velocity = true\nvertical_velocity_factor = 2.0\n",
+    )
+    .unwrap();
+    assert_eq!(t.fusion.nhc.imu_from_axle_m, [1.2, 0.0, -1.0]);
+    assert!(t.fusion.gnss.use_vertical_velocity && (t.fusion.gnss.vertical_velocity_factor - 2.0).abs() < 1e-12);
+    assert!(t.validate().is_ok());
+    let mut bad = t;
+    bad.fusion.nhc.imu_from_axle_m[0] = 50.0;
+    assert!(bad.validate().is_err());
+    let mut bad = t;
+    bad.fusion.gnss.vertical_velocity_factor = 0.0;
+    assert!(bad.validate().is_err());
+    // defaults: neither changes the filter
+    let d = FusionConfig::default();
+    assert_eq!(d.nhc.imu_from_axle_m, [0.0; 3]);
+    assert!(!d.gnss.use_vertical_velocity);
+}

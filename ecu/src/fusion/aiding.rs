@@ -3,8 +3,11 @@
 //! Every model gives the innovation `y = z - h(x_hat)` and the Jacobian `H = dh/d(dx)` with the error
 //! convention of [`super::state`] (true minus estimated, `C_nb = (I + [phi x]) C_nb_hat`):
 //! - GNSS position of the antenna `p + C_nb l_b`: `H_pos = I`, `H_phi = -[(C_nb l_b) x]`;
-//! - GNSS horizontal velocity `v + C_nb (w x l_b) + a dt` at the fix's time of validity
-//!   (`dt` = validity minus filter time, `gnss.latency_s` included): `H_vel = I` (N, E rows);
+//! - GNSS velocity `v + C_nb (w x l_b) + a dt` at the fix's time of validity
+//!   (`dt` = validity minus filter time, `gnss.latency_s` included): `H_vel = I` (N, E rows, and the D row
+//!   with `gnss.use_vertical_velocity`);
+//! - NHC at the rear axle: `z = (v_v - w_v x l)_{y,z} = 0` with `l` = `nhc.imu_from_axle_m` and the
+//!   bias-corrected rate `w_v` taken as known (same H as `v_v`);
 //! - vehicle-frame velocity `v_v = C_vb C_nb^T v` (wheels, NHC, ZUPT): `H_vel = C_vb C_nb^T`,
 //!   `H_phi = C_vb C_nb^T [v x]`, `H_mount = [v_v x]` (pitch, yaw columns), and for the odometer
 //!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
@@ -167,7 +170,7 @@ impl FusionEkf {
     }
 
     /// GNSS position (antenna, lever arm) and horizontal velocity, with glitch detection and reset.
-    pub(super) fn gnss_update(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+    pub(super) fn gnss_update(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>, vel_down: Option<f64>) {
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
         let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
         // GNSS time of validity (stamp minus the receiver latency) vs the filter's (last IMU) time
@@ -196,12 +199,24 @@ impl FusionEkf {
             let v_lever = c_nb * w_b.cross(&Vector3::from(self.cfg.gnss.lever_arm_m));
             // the velocity at the time of validity: v + a dt (dt < 0 for a late fix)
             let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt;
-            let yv = SVector::<f64, 2>::new(v.x - pred.x, v.y - pred.y);
-            let mut hv = SMatrix::<f64, 2, N>::zeros();
-            hv[(0, VEL)] = 1.0;
-            hv[(1, VEL + 1)] = 1.0;
             let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(0.02);
-            let accepted = self.update(MeasKind::GnssVel, yv, hv, SVector::<f64, 2>::repeat(s * s));
+            let accepted = match vel_down {
+                // 3-D: the receiver's vertical velocity too (gnss.use_vertical_velocity)
+                Some(vd) => {
+                    let yv = Vector3::new(v.x - pred.x, v.y - pred.y, vd - pred.z);
+                    let mut hv = SMatrix::<f64, 3, N>::zeros();
+                    hv.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
+                    let sz = s * self.cfg.gnss.vertical_velocity_factor;
+                    self.update(MeasKind::GnssVel, yv, hv, Vector3::new(s * s, s * s, sz * sz))
+                }
+                None => {
+                    let yv = SVector::<f64, 2>::new(v.x - pred.x, v.y - pred.y);
+                    let mut hv = SMatrix::<f64, 2, N>::zeros();
+                    hv[(0, VEL)] = 1.0;
+                    hv[(1, VEL + 1)] = 1.0;
+                    self.update(MeasKind::GnssVel, yv, hv, SVector::<f64, 2>::repeat(s * s))
+                }
+            };
             // a filter that keeps refusing the GNSS velocity has diverged (or the receiver glitches)
             if accepted {
                 self.gnss_vel_gated_run = 0;
@@ -318,7 +333,13 @@ impl FusionEkf {
         if v_v.x.abs() < self.cfg.nhc.min_speed_mps {
             return;
         }
-        let y = SVector::<f64, 2>::new(-v_v.y, -v_v.z);
+        // the constraint holds at the rear axle: v_axle = v_imu - w x l (vehicle frame)
+        let n = self.cfg.nhc;
+        // the rate low-passed like the still detector (tau `zupt.detector_tau_s`): the vibration of the
+        // instantaneous rate does not move the IMU measurably
+        let w_v = self.nom.c_bv().transpose() * (self.gyr_mean - self.nom.gyro_bias);
+        let v_axle = v_v - w_v.cross(&Vector3::from(n.imu_from_axle_m));
+        let y = SVector::<f64, 2>::new(-v_axle.y, -v_axle.z);
         let mut h = SMatrix::<f64, 2, N>::zeros();
         for (row, ax) in [(0usize, 1usize), (1, 2)] {
             for j in 0..3 {
@@ -330,7 +351,6 @@ impl FusionEkf {
                 h[(row, MNT + 1)] = s_v[(ax, 2)];
             }
         }
-        let n = self.cfg.nhc;
         let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();
         let sl = n.lateral_std_mps + n.lateral_std_per_yaw_rate_mps_per_radps * wz;
         let r = SVector::<f64, 2>::new(sl * sl, n.vertical_std_mps * n.vertical_std_mps);

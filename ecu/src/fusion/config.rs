@@ -84,6 +84,13 @@ pub struct GnssConfig {
     pub lever_arm_m: [f64; 3],
     /// Use the receiver's horizontal velocity when present.
     pub use_velocity: bool,
+    /// Also use the receiver's vertical velocity (only for receivers that report one: an importer that
+    /// writes 0 for an unknown vertical, like comma2k19's, must leave this off). It observes the vertical
+    /// channel, and with the NHC (no vertical vehicle velocity: `v_d = v_fwd tan(pitch)`) the pitch and
+    /// the gyro/accelerometer biases that turn into along-track velocity error in an outage.
+    pub use_vertical_velocity: bool,
+    /// Vertical velocity 1-sigma = this times the horizontal one (receiver Doppler geometry).
+    pub vertical_velocity_factor: f64,
     /// Horizontal position 1-sigma by fix type when the receiver gives no accuracy, m:
     /// [2-D, 3-D, DGNSS, RTK float, RTK fixed].
     pub pos_std_by_fix_m: [f64; 5],
@@ -109,6 +116,8 @@ impl Default for GnssConfig {
         Self {
             lever_arm_m: [0.0; 3],
             use_velocity: true,
+            use_vertical_velocity: false,
+            vertical_velocity_factor: 1.5,
             pos_std_by_fix_m: [10.0, 2.5, 1.0, 0.5, 0.05],
             pos_std_floor_m: 0.03,
             vertical_factor: 2.0,
@@ -167,6 +176,11 @@ pub struct NhcConfig {
     pub vertical_std_mps: f64,
     /// Added lateral 1-sigma per rad/s of yaw rate (IMU not on the rear axle, side slip), m/s per rad/s.
     pub lateral_std_per_yaw_rate_mps_per_radps: f64,
+    /// Position of the IMU from the point whose velocity the constraints hold for (the middle of the rear
+    /// axle for a front-steered car), vehicle FRD, m. The IMU then moves with `v_imu = v_axle + w x l`:
+    /// in a turn it slides sideways by `w_z l_x`, and a body pitch rate moves it vertically by `-w_y l_x`;
+    /// the constraints are applied to `v_imu - w x l`. Zero = the constraints at the IMU.
+    pub imu_from_axle_m: [f64; 3],
     /// Update period, s.
     pub update_period_s: f64,
     /// Below this estimated speed the constraints are not applied, m/s.
@@ -184,6 +198,7 @@ impl Default for NhcConfig {
             lateral_std_mps: 0.1,
             vertical_std_mps: 0.1,
             lateral_std_per_yaw_rate_mps_per_radps: 2.0,
+            imu_from_axle_m: [0.0; 3],
             update_period_s: 0.1,
             min_speed_mps: 0.5,
             gated_reset_count: 20,
@@ -397,7 +412,7 @@ impl FusionConfig {
         let g = &self.gnss;
         ensure(g.lever_arm_m.iter().all(|x| x.is_finite() && x.abs() <= 20.0), "fusion.gnss.lever_arm_m", "must be finite, within 20 m")?;
         ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
-        ensure(pos(g.vertical_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
+        ensure(pos(g.vertical_factor) && pos(g.vertical_velocity_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
         ensure(g.latency_s.is_finite() && (0.0..=1.0).contains(&g.latency_s), "fusion.gnss.latency_s", "must be within 0..1 s")?;
         ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
         let w = &self.wheels;
@@ -405,6 +420,7 @@ impl FusionConfig {
         let n = &self.nhc;
         ensure(pos(n.lateral_std_mps) && pos(n.vertical_std_mps) && pos(n.update_period_s), "fusion.nhc.*", "must be > 0")?;
         ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;
+        ensure(n.imu_from_axle_m.iter().all(|x| x.is_finite() && x.abs() <= 10.0), "fusion.nhc.imu_from_axle_m", "must be finite, within 10 m")?;
         ensure(n.gated_reset_count >= 1, "fusion.nhc.gated_reset_count", "must be >= 1")?;
         let z = &self.zupt;
         ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;

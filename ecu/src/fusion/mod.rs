@@ -99,7 +99,7 @@ pub struct FusionEkf {
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
-    gyr_mean: Vector3<f64>,
+    pub(super) gyr_mean: Vector3<f64>,
     gyr_var: Vector3<f64>,
     detector_ready: bool,
     /// Kinematic acceleration of the vehicle (FRD) from the last two GNSS velocities and the yaw rate,
@@ -370,7 +370,8 @@ impl FusionEkf {
             return Ok(());
         }
         self.t_ns = self.t_ns.max(g.t_ns);
-        self.gnss_update(g, vel);
+        let vel_d = g.vel_ned_mps.filter(|_| self.cfg.gnss.use_velocity && self.cfg.gnss.use_vertical_velocity).map(|v| v[2]);
+        self.gnss_update(g, vel, vel_d);
         self.maybe_realign(g, vel);
         Ok(())
     }
