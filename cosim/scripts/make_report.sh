@@ -17,7 +17,7 @@ $B import --from comma2k19 --src $SHARED/comma2k19-rav4-seg40 --out "$TMP/comma2
 $B import --from rtklibexplorer --src $SHARED/rtklibexplorer-drive0708 --out "$TMP/rtklibexplorer-drive0708"
 $B eval --drive "$TMP/comma2k19-rav4-seg40" --drive "$TMP/rtklibexplorer-drive0708" --drive sim:thesis:1 \
   --estimator all --json "$OUT/benchmark.json" --md "$OUT/benchmark.md" \
-  --plots "$OUT" --plot-estimator aekf,odo-gyro-dr
+  --plots "$OUT" --plot-estimator fusion-ekf/vehicle,aekf,odo-gyro-dr
 rm -f "$OUT"/*.svg  # the SVGs are regenerated on demand; only the PNGs are committed
 rm -rf "$TMP"
 echo "wrote $OUT"
