@@ -179,6 +179,27 @@ proptest! {
         let _ = parse_line(&s);
     }
 
+    /// The fast path either declines a line or gives exactly the general parser's record.
+    #[test]
+    fn canonical_fast_path_equals_the_general_parser(s in "\\(?[0-9]{0,13}\\.?[0-9]{0,10}\\)? ?[a-z0-9#\t]{0,5} ?[0-9A-Fa-fRr#_.]{0,20}( [RT])?") {
+        if let Some(fast) = parse_line_canonical(&s) {
+            prop_assert_eq!(parse_line_general(&s), Ok(Some(fast)));
+        }
+    }
+
+    /// Every line candump writes for a classic data frame takes the fast path.
+    #[test]
+    fn written_classic_frames_take_the_fast_path(id in 0u32..0x2000_0000, ext in any::<bool>(), d in proptest::collection::vec(any::<u8>(), 0..=8), t_us in 0i64..4_000_000_000_000_000, ns in any::<bool>()) {
+        let f = Frame::new(if ext { id } else { id & 0x7FF }, ext, &d, false).unwrap();
+        let mut out = Vec::new();
+        if ns { write_record_ns(&mut out, t_us * 1000 + 7, "vcan0", &f).unwrap() } else { write_record(&mut out, t_us * 1000, "vcan0", &f).unwrap() }
+        let text = String::from_utf8(out).unwrap();
+        let line = text.trim_end();
+        let fast = parse_line_canonical(line);
+        prop_assert!(fast.is_some(), "{} declined", line);
+        prop_assert_eq!(parse_line_general(line), Ok(fast));
+    }
+
     #[test]
     fn parse_line_never_panics_on_near_misses(s in "\\([0-9]{0,12}\\.[0-9]{0,10}\\) [a-z0-9]{0,5} [0-9A-Fa-fRr#_.]{0,40}( [RTX])?") {
         let _ = parse_line(&s);
@@ -204,6 +225,13 @@ fn reads_the_real_rav4_log_without_a_bad_line() {
             first = Some((rec.t_ns, rec.frame.id, rec.frame.data().to_vec()));
         }
         n += 1;
+    }
+    // Every line of the real log gives the general parser's record, and all of them take the fast path.
+    let text = std::fs::read_to_string(&path).unwrap();
+    for line in text.lines() {
+        let fast = parse_line_canonical(line);
+        assert!(fast.is_some(), "fast path declined {line:?}");
+        assert_eq!(parse_line_general(line), Ok(fast));
     }
     // Figures from ../shared/drives/README.md and the log's first line.
     assert_eq!(n, 135_468);
