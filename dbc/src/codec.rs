@@ -249,13 +249,20 @@ impl Message {
     /// Multiplexed signals are written only when their switch selects them; a missing value for a
     /// written signal without a start value is an error.
     pub fn encode(&self, values: &[Option<f64>], opts: EncodeOptions) -> Result<Frame, Error> {
-        let mut data = [0u8; MAX_DATA];
-        let n = self.signals.len();
-        let mut active = [false; MAX_SIGNALS_ENCODE];
-        let mut mux_int = [0i64; MAX_SIGNALS_ENCODE];
-        if n > active.len() {
-            return Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: format!("more than {MAX_SIGNALS_ENCODE} signals") });
+        // The per-signal state is sized for the message: zeroing 512 entries per frame cost more than
+        // encoding a typical 1-8 signal message.
+        match self.signals.len() {
+            n if n <= 32 => self.encode_with::<32>(values, opts),
+            n if n <= MAX_SIGNALS_ENCODE => self.encode_with::<MAX_SIGNALS_ENCODE>(values, opts),
+            _ => Err(Error::Encode { message: self.name.clone(), signal: String::new(), reason: format!("more than {MAX_SIGNALS_ENCODE} signals") }),
         }
+    }
+
+    /// [`Message::encode`] with room for `N >= signals.len()` signals.
+    fn encode_with<const N: usize>(&self, values: &[Option<f64>], opts: EncodeOptions) -> Result<Frame, Error> {
+        let mut data = [0u8; MAX_DATA];
+        let mut active = [false; N];
+        let mut mux_int = [0i64; N];
         for &i in &self.decode_order {
             let s = &self.signals[i];
             if let Some(c) = &s.mux
