@@ -175,12 +175,10 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
     for b in 0..nb {
         let (mut tx, end) = MemoryBus::pair(BUS_QUEUE);
         let frames: Vec<(i64, Frame)> = p.log.frames.iter().filter(|f| f.bus == b).map(|f| (f.t_ns, f.frame)).collect();
+        // One batched send (navd's `send_many_at`): the receiver takes what is queued in one go, so the
+        // tasks take turns once per queue-full, not once per frame.
         feeders.push(tokio::spawn(async move {
-            for (t, f) in frames {
-                if tx.send_at(t, &f).await.is_err() {
-                    break;
-                }
-            }
+            let _ = tx.send_many_at(&frames).await;
         }));
         rx.push(end);
     }
