@@ -5,6 +5,8 @@
 //! - `estimator-only`: the same estimator fed the benchmark's decoded sample stream directly;
 //! - `pipeline-direct`: navd's pipeline fed the parsed frames directly (no bus, no log parse).
 //!
+//! The production filter (`fusion-ekf`) gets its own estimator-only and full-chain rows.
+//!
 //! Without ../shared the simulated 10-minute default drive is used instead (loudly).
 //! Run: `CARGO_TARGET_DIR=... cargo bench -p cosim --bench full_chain`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -21,6 +23,8 @@ use cosim::replay::{ReplayOptions, prepare, prepare_owned, run_offline, run_virt
 use criterion::{Criterion, criterion_group, criterion_main};
 
 const ESTIMATOR: &str = "ekf";
+/// The production filter, reported as a second pair of rows (its own cost is most of the chain's).
+const PRODUCTION: &str = "fusion-ekf";
 
 fn recorded_drive() -> (PathBuf, String) {
     let dir = std::env::temp_dir().join(format!("cosim-bench-full-chain-{}", std::process::id()));
@@ -75,6 +79,25 @@ fn measure(n: usize, mut f: impl FnMut()) -> (f64, f64) {
     }
 }
 
+/// The wall and CPU time of the estimator-only baseline and of the full chain for `estimator`.
+fn chain_rows(dir: &Path, estimator: &str, drive: &cosim::drive::Drive, n: usize) -> ((f64, f64), (f64, f64)) {
+    let opts = ReplayOptions { estimator: estimator.into(), ..ReplayOptions::default() };
+    let stream = input_stream(drive);
+    let truth_t: Vec<i64> = drive.truth.iter().map(|t| t.t_ns).collect();
+    let factory = estimators::by_names(estimator).unwrap().remove(0);
+    let dec = OutputDecoder::new().unwrap();
+    let est = measure(n, || {
+        black_box(replay(factory.as_ref(), &drive.meta, &stream, &truth_t, None, None));
+    });
+    let chain = measure(n, || {
+        let rec = recorded::open_recorded(dir).unwrap();
+        let p = prepare_owned(rec, &opts).unwrap();
+        let r = run_virtual(&p).unwrap();
+        black_box(dec.decode(&r.outputs));
+    });
+    (est, chain)
+}
+
 fn bench_full_chain(c: &mut Criterion) {
     let (dir, name) = recorded_drive();
     let opts = ReplayOptions { estimator: ESTIMATOR.into(), ..ReplayOptions::default() };
@@ -99,28 +122,28 @@ fn bench_full_chain(c: &mut Criterion) {
     g.bench_function("full-chain", |b| b.iter(full));
     g.finish();
     let n = 15;
-    let est = measure(n, || {
-        black_box(replay(factory.as_ref(), &drive.meta, &stream, &truth_t, None, None));
-    });
+    let (est, chain) = chain_rows(&dir, ESTIMATOR, &drive, n);
     let pipe = measure(n, || {
         black_box(run_offline(&prepared).unwrap());
     });
-    let chain = measure(n, full);
     let parse = measure(n, || {
         black_box(recorded::open_recorded(&dir).unwrap());
     });
     let virt = measure(n, || {
         black_box(run_virtual(&prepared).unwrap());
     });
-    eprintln!("\nfull-chain replay, {name}, {ESTIMATOR}, {log_s:.1} s of log, {} frames (wall: median of >= {n} runs):", rec.log.frames.len());
-    eprintln!("| stage | wall ms | x real time (wall) | CPU ms per run | x real time (CPU, one core) | CPU vs estimator-only |");
+    let (prod_est, prod_chain) = chain_rows(&dir, PRODUCTION, &drive, n);
+    eprintln!("\nfull-chain replay, {name}, {log_s:.1} s of log, {} frames (wall: median of >= {n} runs):", rec.log.frames.len());
+    eprintln!("| stage | wall ms | x real time (wall) | CPU ms per run | x real time (CPU, one core) | CPU vs {ESTIMATOR} estimator-only |");
     eprintln!("|---|---|---|---|---|---|");
     let rows = [
-        ("estimator-only (baseline)", est),
-        ("navd pipeline fed directly", pipe),
-        ("in-memory buses + pipeline (no log parse)", virt),
-        ("log parse alone (open_recorded)", parse),
-        ("full chain (parse, bus, decode, filter, encode, decode)", chain),
+        (format!("{ESTIMATOR}: estimator-only (baseline)"), est),
+        (format!("{ESTIMATOR}: navd pipeline fed directly"), pipe),
+        (format!("{ESTIMATOR}: in-memory buses + pipeline (no log parse)"), virt),
+        ("log parse alone (open_recorded)".to_string(), parse),
+        (format!("{ESTIMATOR}: full chain (parse, bus, decode, filter, encode, decode)"), chain),
+        (format!("{PRODUCTION}: estimator-only"), prod_est),
+        (format!("{PRODUCTION}: full chain"), prod_chain),
     ];
     for (what, (w, c)) in rows {
         eprintln!("| {what} | {:.1} | {:.0} | {:.2} | {:.0} | {:.1} |", w * 1e3, log_s / w, c * 1e3, log_s / c, c / est.1);
