@@ -34,12 +34,18 @@ impl FrameLog {
         // and the log is needed in memory anyway.
         let text = std::fs::read_to_string(path).map_err(|e| CosimError::io(path, e))?;
         let mut frames = Vec::with_capacity(text.len() / 36 + 16);
+        // The interface of the previous line, tried first: logs come in runs of one interface.
+        let mut last: Option<(&str, usize)> = None;
         for (k, line) in text.lines().enumerate() {
             let rec = dbc::candump::parse_line(line)
                 .map_err(|reason| CosimError::Invalid(format!("{}:{}: {reason}", path.display(), k + 1)))?;
-            if let Some(rec) = rec
-                && let Some(bus) = ifaces.iter().position(|i| i == rec.iface)
-            {
+            let Some(rec) = rec else { continue };
+            let bus = match last {
+                Some((name, b)) if name == rec.iface => Some(b),
+                _ => ifaces.iter().position(|i| i == rec.iface),
+            };
+            if let Some(bus) = bus {
+                last = Some((rec.iface, bus));
                 frames.push(TimedFrame { t_ns: rec.t_ns, bus, frame: rec.frame });
             }
         }

@@ -204,6 +204,29 @@ pub fn parse_frame(tok: &str) -> Result<Frame, &'static str> {
     Frame::from_parts(id, extended, FrameKind::Classic, &buf[..n], len8).ok_or("invalid frame")
 }
 
+/// Hex digit values by byte (`0xFF`: not a hex digit), for the fast path's per-digit lookup.
+const HEX: [u8; 256] = {
+    let mut t = [0xFFu8; 256];
+    let mut i = 0;
+    while i < 256 {
+        t[i] = match i as u8 {
+            c @ b'0'..=b'9' => c - b'0',
+            c @ b'a'..=b'f' => c - b'a' + 10,
+            c @ b'A'..=b'F' => c - b'A' + 10,
+            _ => 0xFF,
+        };
+        i += 1;
+    }
+    t
+};
+
+/// [`hex_val`] by table lookup.
+#[inline]
+fn hex_lut(c: u8) -> Option<u8> {
+    let v = HEX[usize::from(c)];
+    (v != 0xFF).then_some(v)
+}
+
 /// Digits `b` as a decimal number (the caller checked they are digits and at most 12 of them).
 fn decimal(b: &[u8]) -> i64 {
     b.iter().fold(0i64, |v, &d| v * 10 + i64::from(d - b'0'))
@@ -249,7 +272,7 @@ fn parse_line_canonical(line: &str) -> Option<Record<'_>> {
     }
     let mut id: u32 = 0;
     for &c in id_s {
-        id = (id << 4) | u32::from(hex_val(c)?);
+        id = (id << 4) | u32::from(hex_lut(c)?);
     }
     let extended = match id_s.len() {
         3 if id <= 0x7FF => false,
@@ -261,7 +284,7 @@ fn parse_line_canonical(line: &str) -> Option<Record<'_>> {
     }
     let mut data = [0u8; 8];
     for (k, pair) in data_s.chunks_exact(2).enumerate() {
-        data[k] = (hex_val(pair[0])? << 4) | hex_val(pair[1])?;
+        data[k] = (hex_lut(pair[0])? << 4) | hex_lut(pair[1])?;
     }
     let frame = Frame::from_parts(id, extended, FrameKind::Classic, &data[..data_s.len() / 2], None)?;
     // `if_start..if_end` is ASCII, so it lies on char boundaries of `line`.

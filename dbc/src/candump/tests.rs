@@ -238,3 +238,10 @@ fn reads_the_real_rav4_log_without_a_bad_line() {
     assert!(ifaces.contains("can0"));
     assert_eq!(first, Some((46_408_584_930_000, 0x260, vec![0x08, 0xFF, 0xFB, 0x00, 0x00, 0x00, 0x18, 0x84])));
 }
+
+#[test]
+fn hex_table_equals_hex_val_for_every_byte() {
+    for c in 0..=255u8 {
+        assert_eq!(hex_lut(c), hex_val(c), "byte {c:#04x}");
+    }
+}
