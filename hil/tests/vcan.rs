@@ -65,6 +65,18 @@ fn stop(c: &mut Child, sig: &str) {
     panic!("process {} did not end on {sig}", c.id());
 }
 
+/// Waits at most 60 s until `path` holds `needle` (a listener is up: spawning is slow in an emulated guest).
+fn wait_for(path: &Path, needle: &str) {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < Duration::from_secs(60) {
+        if std::fs::read_to_string(path).is_ok_and(|t| t.contains(needle)) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    panic!("{} never showed {needle:?}", path.display());
+}
+
 fn frames_of(path: &Path) -> Vec<(i64, String, Frame)> {
     let text = std::fs::read_to_string(path).unwrap();
     text.lines().filter_map(|l| parse_line(l).unwrap().map(|r| (r.t_ns, r.iface.to_owned(), r.frame))).collect()
@@ -110,36 +122,74 @@ fn busload_counts_what_canbusload_counts() {
     let cbl = |mode: &str, out: &str| sh(&format!("exec stdbuf -oL canbusload {mode} vcan0@500000 > {}", dir.join(out).display()));
     let mut cb_exact = cbl("-e", "cb_exact.txt");
     let mut cb_worst = cbl("", "cb_worst.txt");
-    let secs = 10 + frames.len() / 5;
+    // canbusload 2020.11 prints an interval when the first frame after its 1 s alarm arrives, and counts
+    // that frame in the next interval (measured in the guest): the last interval is printed only by a later
+    // frame, and frames sent before its socket is open are lost (a guest on a loaded host once missed the
+    // first two). So: primers (empty 0x7FF frames) 1.2 s apart until both have printed an interval holding
+    // exactly one primer (canbusload's own bits for it), then the totals so far plus that one primer in the
+    // open interval are what came before the test frames; after them a flush primer prints the rest.
+    let single = |f: &str| -> Option<(u64, u64)> {
+        std::fs::read_to_string(dir.join(f)).ok()?.lines().find_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            (w.len() >= 5 && w[0].contains('@') && w[1] == "1").then(|| (1, w[2].parse().unwrap()))
+        })
+    };
+    let t0 = std::time::Instant::now();
+    let primer = || assert!(Command::new("cansend").args(["vcan0", "7FF#"]).status().unwrap().success());
+    let (p_exact, p_worst) = loop {
+        assert!(t0.elapsed() < Duration::from_secs(90), "canbusload never printed a primer");
+        primer();
+        std::thread::sleep(Duration::from_millis(1200));
+        if let (Some(e), Some(w)) = (single("cb_exact.txt"), single("cb_worst.txt")) {
+            break (e, w);
+        }
+    };
+    let add = |a: (u64, u64), b: (u64, u64)| (a.0 + b.0, a.1 + b.1);
+    let before = (add(canbusload_totals(&dir.join("cb_exact.txt")), p_exact), add(canbusload_totals(&dir.join("cb_worst.txt")), p_worst));
+    // Long enough for every cansend (each a process start, slow in a guest) and the tail.
+    let secs = 10 + frames.len() / 2;
     let busload = |stuffing: &str, out: &str| {
         hil()
             .args(["busload", "--iface", "vcan0", "--bitrate", "500000", "--stuffing", stuffing, "--duration-s", &secs.to_string(), "--json"])
             .arg(dir.join(out))
             .stdout(Stdio::null())
+            .stderr(std::fs::File::create(dir.join(format!("{out}.stderr"))).unwrap())
             .spawn()
             .unwrap()
     };
     let mut h_exact = busload("exact", "hil_exact.json");
     let mut h_worst = busload("worst-case", "hil_worst.json");
-    std::thread::sleep(Duration::from_secs(3));
+    wait_for(&dir.join("hil_exact.json.stderr"), "listening on vcan0");
+    wait_for(&dir.join("hil_worst.json.stderr"), "listening on vcan0");
+    std::thread::sleep(Duration::from_millis(500));
+    let t_frames = std::time::Instant::now();
     for f in &frames {
         assert!(Command::new("cansend").args(["vcan0", f]).status().unwrap().success(), "cansend {f}");
         std::thread::sleep(Duration::from_millis(100));
     }
-    // canbusload prints once a second: let it print the last interval before it is stopped.
-    std::thread::sleep(Duration::from_millis(3000));
+    let sent_in = t_frames.elapsed();
+    assert!(h_exact.wait().unwrap().success());
+    assert!(h_worst.wait().unwrap().success());
+    // hil has stopped listening: the flush primer prints canbusload's last interval.
+    std::thread::sleep(Duration::from_millis(1200));
+    primer();
+    std::thread::sleep(Duration::from_millis(500));
     // canbusload (2020.11) ignores SIGINT and SIGTERM here (the dispositions it inherits in the guest);
     // its output is line-buffered (stdbuf -oL), so SIGKILL loses nothing.
     stop(&mut cb_exact, "-KILL");
     stop(&mut cb_worst, "-KILL");
-    assert!(h_exact.wait().unwrap().success());
-    assert!(h_worst.wait().unwrap().success());
-    let (cf, cb) = canbusload_totals(&dir.join("cb_exact.txt"));
-    let (wf, wb) = canbusload_totals(&dir.join("cb_worst.txt"));
+    let minus = |a: (u64, u64), b: (u64, u64)| (a.0 - b.0, a.1 - b.1);
+    let (cf, cb) = minus(canbusload_totals(&dir.join("cb_exact.txt")), before.0);
+    let (wf, wb) = minus(canbusload_totals(&dir.join("cb_worst.txt")), before.1);
     let he = json(&dir.join("hil_exact.json"));
     let hw = json(&dir.join("hil_worst.json"));
     let n = frames.len() as u64;
-    assert_eq!((cf, wf), (n, n), "canbusload saw every frame");
+    assert_eq!(
+        (cf, wf),
+        (n, n),
+        "canbusload saw every frame (sent in {sent_in:?}, hil listened {secs} s):\n{}",
+        std::fs::read_to_string(dir.join("cb_exact.txt")).unwrap().lines().filter(|l| l.contains('@') && !l.contains(" 0 ")).collect::<Vec<_>>().join("\n")
+    );
     assert_eq!(he["frames"].as_u64(), Some(n));
     assert_eq!(cb, lib_bits(hil::bits::Stuffing::Exact), "exact stuffing: hil's arithmetic and canbusload -e disagree");
     assert_eq!(he["bits"].as_u64(), Some(cb), "exact stuffing: hil busload and canbusload -e disagree");
@@ -295,11 +345,14 @@ fn latency_through_navd_on_vcan() {
     // 2 frames per sample at 20 Hz for 40 s, every one seen by the listener.
     assert_eq!(stimuli, 1600, "{text}");
     assert_eq!(r["frames_sent"].as_u64(), Some(1600));
-    // 10 Hz output for 40 s: 400 output instants. An epoch whose first frame comes after the next stimulus
-    // (a guest's stall) is counted against that one, so a few instants show as unanswered; at least 80 %.
-    assert!((320..=401).contains(&answered), "answered {answered}\n{text}");
-    // Six frames per epoch, plus the status frames of the service's tick after the stimulus ended.
-    assert!(r["responses"].as_u64().unwrap() >= 6 * answered);
+    // 10 Hz output for 40 s: 400 output instants, six frames each (measured: exactly 2400 response frames).
+    let responses = r["responses"].as_u64().unwrap();
+    assert!(responses >= 6 * 399, "output epochs missing: {responses} frames\n{text}");
+    // An epoch whose first frame comes after the next stimulus (a guest's stall) is counted against that
+    // one, so a few instants show as unanswered; and an epoch whose six frames straddle a stimulus (a stall
+    // between two of them) answers two: the guest gave 405 answered for 400 epochs once. At least 80 %,
+    // at most 10 split epochs.
+    assert!((320..=410).contains(&answered), "answered {answered}\n{text}");
     let f = &r["first"];
     let (p50, p99, max) = (f["p50_ns"].as_i64().unwrap(), f["p99_ns"].as_i64().unwrap(), f["max_ns"].as_i64().unwrap());
     assert!(0 < p50 && p50 <= p99 && p99 <= max, "{f}");

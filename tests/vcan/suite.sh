@@ -29,7 +29,7 @@ navd="$target/debug/navd"
 status=0
 for b in $navd_bins; do
   echo "== vcan suite: $b"
-  tests/vcan/run.sh "$@" -- "$b" --ignored --test-threads=1 || status=$?
+  tests/vcan/run.sh "$@" -- "$b" --ignored --test-threads=1 --nocapture || status=$?
 done
 
 # The host side of the cannelloni test: navd on UDP with the demo inputs, output back to the bridge.
@@ -59,7 +59,7 @@ echo "== vcan suite: host navd (cannelloni on 127.0.0.1:20000) pid $host_navd"
 for b in $hil_bins; do
   echo "== vcan suite: $b"
   hs=0
-  VCAN_HOST_UDP=20000,20001 tests/vcan/run.sh "$@" -- "$b" --ignored --test-threads=1 || hs=$?
+  VCAN_HOST_UDP=20000,20001 tests/vcan/run.sh "$@" -- "$b" --ignored --test-threads=1 --nocapture || hs=$?
   [ "$hs" = 0 ] || status=$hs
 done
 kill -TERM "$host_navd"; wait "$host_navd" || true; host_navd=""
