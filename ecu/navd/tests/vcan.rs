@@ -189,7 +189,12 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
     let input = frames_of(&in_log);
     let output_t = frames_of(&out_log);
     let output: Vec<Frame> = output_t.iter().map(|(_, f)| *f).collect();
-    assert_eq!(input.len(), log_frames(&repo().join("dbc/data/demo_drive.log")).len(), "candump saw every input frame");
+    // What candump recorded on vcan0 is the drive itself: the same frames, the same count, in order.
+    let drive = log_frames(&repo().join("dbc/data/demo_drive.log"));
+    assert_eq!(input.len(), drive.len(), "candump saw every input frame");
+    for (i, ((_, g), e)) in input.iter().zip(&drive).enumerate() {
+        assert_eq!(g, e, "input frame {i} on vcan0 differs from the drive");
+    }
     let replay_cfg = format!(
         "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan0\" }}\n\n\
          [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan1\" }}\n\n{body}"
@@ -207,6 +212,10 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
     for (i, (g, e)) in output.iter().zip(&expected).enumerate() {
         assert_eq!(g, e, "output frame {i} differs");
     }
+    // The recording decodes with the repo's output DBC: every frame is one of its messages.
+    let out_db = dbc::load::load_file(&output_dbc).unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(out_db.max_signals());
+    assert!(output.iter().all(|f| matches!(out_db.decode(f, &mut buf), Some(Ok(_)))), "an output frame does not decode");
     let last_in = input.last().unwrap().0;
     for (t, _) in &output_t[expected.len()..] {
         assert!(*t > last_in + 200_000_000, "an extra output frame before the inputs went silent");
@@ -340,8 +349,12 @@ fn cangen_flood_and_malformed_frames_are_survived_and_counted() {
     };
     let (frames, unknown) = (field("frames"), field("unknown_id"));
     assert!(frames > 10_000 && unknown > 5_000, "{stopped}");
+    // The malformed cansend frames: the remote frame (cangen sends none without -R) and the 1-byte
+    // IMU_ACCEL (its DBC length is 8) are counted as such.
+    let (not_data, short) = (field("not_data"), field("short_frames"));
+    assert!(not_data >= 1 && short >= 1, "remote frame or short frame not counted: {stopped}");
     let out = frames_of(&out_log);
     assert!(out.len() > 50, "output went on: {} frames", out.len());
     assert!(out.iter().all(|(_, f)| navd::output::check_crc(f)));
-    eprintln!("vcan ({}): flood: {frames} frames in, {unknown} unknown ids, {} output frames, all CRCs good", std::env::var("VCAN_KERNEL").unwrap_or_default(), out.len());
+    eprintln!("vcan ({}): flood: {frames} frames in, {unknown} unknown ids, {not_data} not data, {short} short, {} output frames, all CRCs good", std::env::var("VCAN_KERNEL").unwrap_or_default(), out.len());
 }
