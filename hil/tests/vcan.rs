@@ -349,10 +349,11 @@ fn latency_through_navd_on_vcan() {
     let responses = r["responses"].as_u64().unwrap();
     assert!(responses >= 6 * 399, "output epochs missing: {responses} frames\n{text}");
     // An epoch whose first frame comes after the next stimulus (a guest's stall) is counted against that
-    // one, so a few instants show as unanswered; and an epoch whose six frames straddle a stimulus (a stall
-    // between two of them) answers two: the guest gave 405 answered for 400 epochs once. At least 80 %,
-    // at most 10 split epochs.
-    assert!((320..=410).contains(&answered), "answered {answered}\n{text}");
+    // one, so a few instants show as unanswered; a stimulus inside an epoch (the guest once took over 4 ms
+    // to send one) takes none of it (split_epochs, a few in a guest). At least 80 % answered, never more
+    // than the epochs.
+    assert!((320..=400).contains(&answered), "answered {answered}\n{text}");
+    assert!(r["split_epochs"].as_u64().unwrap() <= 40, "{text}");
     let f = &r["first"];
     let (p50, p99, max) = (f["p50_ns"].as_i64().unwrap(), f["p99_ns"].as_i64().unwrap(), f["max_ns"].as_i64().unwrap());
     assert!(0 < p50 && p50 <= p99 && p99 <= max, "{f}");

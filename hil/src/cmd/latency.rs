@@ -95,6 +95,8 @@ struct Report {
     unsolicited: u64,
     after_end: u64,
     max_gap_share: f64,
+    /// Stimuli that came while an epoch was being sent (not counted as answered).
+    split_epochs: u64,
     /// Stimulus to the first output frame.
     first: Option<Stats>,
     /// Stimulus to the last output frame of the epoch.
@@ -156,21 +158,30 @@ pub async fn run(a: Args) -> Result<()> {
     }
 
     let mut events = Vec::new();
+    let mut responses = Vec::new();
     while let Ok((tag, r)) = rx.try_recv() {
         let f = &r.frame;
         let is_data = matches!(f.kind, dbc::FrameKind::Classic | dbc::FrameKind::Fd { .. });
         if tag == 0 && is_data && !f.extended && stim_ids.contains(&f.id) {
             events.push(Event::Stimulus(r.t_ns));
         } else if (tag == 1 || out_iface == a.iface) && is_data && response_ids.contains(&f.id) {
-            events.push(Event::Response(r.t_ns));
+            responses.push((r.t_ns, f.id));
         }
+    }
+    // navd sends an epoch's frames in ascending id order (NAV_POS_LAT .. NAV_STATUS): a frame whose id is
+    // above the one before it continues that epoch, any other starts one.
+    responses.sort_unstable();
+    let mut prev_id = None;
+    for (t, id) in responses {
+        events.push(if prev_id.is_some_and(|p| id > p) { Event::Continuation(t) } else { Event::Response(t) });
+        prev_id = Some(id);
     }
     // After the last stimulus, navd's clock tick goes on sending status-only epochs once its inputs are
     // silent: responses after the instant the next stimulus would have come are not answers.
     let last_stim = events.iter().filter_map(|e| if let Event::Stimulus(t) = e { Some(*t) } else { None }).max();
     let cutoff = last_stim.map_or(i64::MAX, |t| t + stim.period_ns - stim.gyro_delay_ns);
     let before = events.len();
-    events.retain(|e| !matches!(e, Event::Response(t) if *t > cutoff));
+    events.retain(|e| !matches!(e, Event::Response(t) | Event::Continuation(t) if *t > cutoff));
     let after_end = (before - events.len()) as u64;
     let m = match_events(&mut events);
     let first = Stats::of(&m.first_ns);
@@ -194,14 +205,24 @@ pub async fn run(a: Args) -> Result<()> {
         unsolicited: m.unsolicited,
         after_end,
         max_gap_share: m.max_gap_share,
+        split_epochs: m.split_epochs,
         first,
         epoch,
         histogram_first: hist.clone(),
         latencies_first_ns: m.first_ns.clone(),
     };
     println!(
-        "hil latency on {} -> {} ({}): {} frames sent, {} stimuli seen, {} answered, {} unanswered, {} output frames ({} before any stimulus)",
-        a.iface, out_iface, report.kernel, sent, m.stimuli, m.first_ns.len(), m.unanswered, m.responses, m.unsolicited
+        "hil latency on {} -> {} ({}): {} frames sent, {} stimuli seen, {} answered, {} unanswered ({} inside an epoch), {} output frames ({} before any stimulus)",
+        a.iface,
+        out_iface,
+        report.kernel,
+        sent,
+        m.stimuli,
+        m.first_ns.len(),
+        m.unanswered,
+        m.split_epochs,
+        m.responses,
+        m.unsolicited
     );
     if let (Some(f), Some(e)) = (first, epoch) {
         println!(
