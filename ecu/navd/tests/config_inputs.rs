@@ -101,11 +101,23 @@ fn replay_of_the_demo_drive_tracks_its_truth() {
     }
     assert_eq!(pipe.counters.rejected.iter().sum::<u64>(), 0);
     assert_eq!(est.len(), 100, "10 Hz over 10 s");
+    // The demo: still for 3 s, then 1.5 m/s^2 along north, so at t s the truth has v = 1.5 (t - 3) and
+    // d = 0.75 (t - 3)^2.
+    let truth = |t_ns: i64| {
+        let t = ((t_ns - 1_700_000_000_000_000_000) as f64 * 1e-9 - 3.0).max(0.0);
+        (1.5 * t, 0.75 * t * t)
+    };
     let last = est.last().unwrap();
-    let t = (last.t_ns - 1_700_000_000_000_000_000) as f64 * 1e-9 - 3.0;
-    let (v_true, d_true) = (1.5 * t, 0.75 * t * t);
+    let (v_true, d_true) = truth(last.t_ns);
     assert!((last.speed_mps - v_true).abs() < 0.3, "speed {} vs {v_true}", last.speed_mps);
-    assert!((last.distance_m - d_true).abs() < 1.5, "distance {} vs {d_true}", last.distance_m);
+    // The default estimator (fusion-ekf) counts distance from its alignment on (heading from the GNSS
+    // course once the car moves; docs/fusion.md): compare with the truth distance since its first GNSS-aided
+    // estimate. (Before the first IMU sample the output says Degraded, the IMU not yet being live.)
+    let aligned = est.iter().find(|e| e.mode == ecu::estimate::Mode::GnssAided).expect("never aligned");
+    let (_, d_at_align) = truth(aligned.t_ns);
+    assert!(d_at_align < 5.0, "aligned only after {d_at_align} m");
+    let d_since = d_true - d_at_align;
+    assert!((last.distance_m - d_since).abs() < 1.5, "distance {} vs {d_since} since alignment", last.distance_m);
     for e in &est {
         assert!(e.speed_mps.is_finite() && e.distance_m.is_finite());
     }

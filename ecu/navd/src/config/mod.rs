@@ -102,7 +102,8 @@ pub struct Config {
     /// Persisted state.
     #[serde(default)]
     pub persist: Option<PersistConfig>,
-    /// Which estimator runs.
+    /// Which estimator runs; default the production fusion filter (`fusion-ekf`, docs/fusion.md), the only
+    /// one that learns a calibration for the persisted state to restore.
     #[serde(default = "default_kind")]
     pub estimator: ecu::estimators::EstimatorKind,
     /// Its settings (every key optional; defaults are the thesis's).
@@ -111,7 +112,7 @@ pub struct Config {
 }
 
 fn default_kind() -> ecu::estimators::EstimatorKind {
-    ecu::estimators::EstimatorKind::Ukf
+    ecu::estimators::EstimatorKind::FusionEkf
 }
 
 impl Config {
