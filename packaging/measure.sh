@@ -37,7 +37,7 @@ qi() { "${q[@]}" -d in_asm,exec,nochain "$@" 2>&1 >/dev/null | awk -f "$here/qem
 x_full=$(cg "$X/navd" replay); x_empty=$(cg "$X/navd" replay --drive "$w/empty.log")
 a_full=$(qi "$A/navd" replay); a_empty=$(qi "$A/navd" replay --drive "$w/empty.log")
 x_ps=$(( (x_full - x_empty) / demo_s )); a_ps=$(( (a_full - a_empty) / demo_s ))
-echo; echo "## instructions, navd replay (embedded demo, estimator ukf, IMU 100 Hz)"
+echo; echo "## instructions, navd replay (embedded demo, default estimator fusion-ekf, IMU 100 Hz)"
 echo "| | x86_64 (callgrind) | aarch64 (qemu -d exec) | aarch64 / x86_64 |"; echo "|---|---|---|---|"
 echo "| demo replay, total | $x_full | $a_full | $(awk "BEGIN{printf \"%.3f\", $a_full/$x_full}") |"
 echo "| empty log (start-up, DBC parse) | $x_empty | $a_empty | $(awk "BEGIN{printf \"%.3f\", $a_empty/$x_empty}") |"
