@@ -307,3 +307,40 @@ fn nhc_lever_arm_and_vertical_velocity_config() {
     assert_eq!(d.nhc.imu_from_axle_m, [0.0; 3]);
     assert!(!d.gnss.use_vertical_velocity);
 }
+
+/// The odometer counts from the first metre, not from alignment: GNSS withheld for the first 40 s (the car
+/// drives off at 20 s, ~190 m before the first fix), the wheels carry the distance until the filter
+/// aligns, and the trip total still matches the truth. Without wheels nothing measures that stretch, and
+/// the loss is bounded by what was driven before the first fix.
+#[test]
+fn distance_before_alignment_is_counted_from_the_wheels() {
+    let o = SynthOptions { outage_s: Some((0.0, 40.0)), ..SynthOptions::default() };
+    let (samples, truth) = generate(&o);
+    let total = truth.last().unwrap().distance_m;
+    let at_first_fix = truth.iter().find(|t| secs(t.t_ns) >= 40.0).unwrap().distance_m;
+    assert!(at_first_fix > 150.0, "the car must drive before the first fix ({at_first_fix} m)");
+    for wheels in [true, false] {
+        let mut cfg = FusionConfig::default();
+        cfg.wheels.enabled = wheels;
+        let mut f = FusionEkf::new(cfg, EstimatorConfig::default().common);
+        let mut unaligned_d = 0.0;
+        for s in &samples {
+            let _ = f.process(s);
+            if !f.is_aligned() {
+                unaligned_d = f.estimate().distance_m;
+            }
+        }
+        let e = f.estimate();
+        eprintln!("wheels {wheels}: before alignment {unaligned_d:.2} m, total {:.2} m vs truth {total:.2} m", e.distance_m);
+        assert!(e.distance_m.is_finite() && e.std.distance_m > 0.0);
+        if wheels {
+            // the wheels read 0.9 % short (scale -0.009) before the filter has learned their scale
+            assert!((unaligned_d - at_first_fix).abs() < 0.012 * at_first_fix, "{unaligned_d} vs {at_first_fix}");
+            assert!((e.distance_m - total).abs() < 0.005 * total, "{} vs {total}", e.distance_m);
+        } else {
+            assert_eq!(unaligned_d, 0.0, "no speed source before the first fix");
+            let lost = total - e.distance_m;
+            assert!(lost > 0.0 && lost < at_first_fix + 0.005 * total, "lost {lost} m of {at_first_fix}");
+        }
+    }
+}

@@ -110,14 +110,14 @@ fn replay_of_the_demo_drive_tracks_its_truth() {
     let last = est.last().unwrap();
     let (v_true, d_true) = truth(last.t_ns);
     assert!((last.speed_mps - v_true).abs() < 0.3, "speed {} vs {v_true}", last.speed_mps);
-    // The default estimator (fusion-ekf) counts distance from its alignment on (heading from the GNSS
-    // course once the car moves; docs/fusion.md): compare with the truth distance since its first GNSS-aided
-    // estimate. (Before the first IMU sample the output says Degraded, the IMU not yet being live.)
+    // The default estimator (fusion-ekf) aligns on the GNSS course once the car moves and counts the
+    // distance before that from the GNSS ground speed (the demo has no wheels), so the trip equals the
+    // truth's from the start (35.54 m of 35.61 today; it was 3.3 m short when it counted from alignment).
     let aligned = est.iter().find(|e| e.mode == ecu::estimate::Mode::GnssAided).expect("never aligned");
     let (_, d_at_align) = truth(aligned.t_ns);
     assert!(d_at_align < 5.0, "aligned only after {d_at_align} m");
-    let d_since = d_true - d_at_align;
-    assert!((last.distance_m - d_since).abs() < 1.5, "distance {} vs {d_since} since alignment", last.distance_m);
+    eprintln!("distance {:.2} m vs truth {d_true:.2} m (aligned at {d_at_align:.2} m)", last.distance_m);
+    assert!((last.distance_m - d_true).abs() < 1.0, "distance {} vs {d_true}", last.distance_m);
     for e in &est {
         assert!(e.speed_mps.is_finite() && e.distance_m.is_finite());
     }

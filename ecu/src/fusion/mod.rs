@@ -109,6 +109,9 @@ pub struct FusionEkf {
     acc_ned: Vector3<f64>,
     last_gyro: Vector3<f64>,
     wheel_speed_mps: Option<(i64, f64, bool)>,
+    /// Ground speed of the last GNSS epoch (its time, m/s): the odometer's source before alignment when
+    /// there are no wheel speeds.
+    gnss_speed_mps: Option<(i64, f64)>,
     still: bool,
     was_still: bool,
     wheel_acc: Acc,
@@ -174,6 +177,7 @@ impl FusionEkf {
             acc_ned: Vector3::zeros(),
             last_gyro: Vector3::zeros(),
             wheel_speed_mps: None,
+            gnss_speed_mps: None,
             still: false,
             was_still: false,
             wheel_acc: Acc::default(),
@@ -272,7 +276,11 @@ impl FusionEkf {
         let dt = dt_ns.map_or(0.0, |d| d as f64 * 1e-9);
         self.update_detector(&f, &w, dt);
         self.gyro_z_acc.push(s.t_ns, w.z);
-        if !self.aligned || dt <= 0.0 {
+        if dt <= 0.0 {
+            return;
+        }
+        if !self.aligned {
+            self.count_unaligned_distance(dt);
             return;
         }
         let f_n = match self.cfg.variant {
@@ -290,6 +298,28 @@ impl FusionEkf {
             self.stats.still_steps += 1;
         }
         self.apply_periodic_aiding(s.t_ns);
+    }
+
+    /// The odometer before alignment. There is no navigation solution yet, but the vehicle may already be
+    /// driving (a GNSS receiver still acquiring, or moving too slowly for a course), and the distance
+    /// driven must not be lost: integrate the wheel speed divided by the odometer scale (`z = (1 + s) v`,
+    /// the wheel model of `on_speed`) while it is fresh, else the last GNSS ground speed (at most 2 s
+    /// old). Nothing is counted while still, nor with no fresh speed at all.
+    fn count_unaligned_distance(&mut self, dt: f64) {
+        if self.still {
+            return;
+        }
+        let fresh = |t: i64, max_ns: i64| self.t_ns.saturating_sub(t) <= max_ns;
+        let (v, std) = match (self.wheel_speed_mps, self.gnss_speed_mps) {
+            (Some((t, z, _)), _) if self.cfg.wheels.enabled && fresh(t, 500_000_000) => {
+                let sf = 1.0 + self.nom.odo_scale;
+                (z.abs() / sf, self.cfg.wheels.speed_std_mps.hypot(z.abs() * self.cfg.wheels.scale_initial_std))
+            }
+            (_, Some((t, v))) if fresh(t, 2_000_000_000) => (v, self.cfg.gnss.vel_std_mps),
+            _ => return,
+        };
+        self.distance_m += v * dt;
+        self.distance_std_m += std * dt;
     }
 
     /// The EKF time update: mechanisation, then `P <- Phi P Phi^T + Q_d` with `Phi = I + F dt`.
@@ -364,6 +394,7 @@ impl FusionEkf {
             _ => 0.0,
         };
         let speed = vel.map_or(0.0, |v| v.xy().norm());
+        self.gnss_speed_mps = vel.map(|_| (g.t_ns, speed));
         self.kin_accel_frd = Vector3::new(a_fwd, speed * self.gyr_mean.z, 0.0);
         if !self.aligned {
             self.try_align(g, vel);
