@@ -71,7 +71,10 @@ fn epoch(k: usize) -> Vec<u8> {
 
 /// What the garbage above must have been counted as.
 fn check_counters(c: &NmeaCounters) {
-    assert_eq!(c.samples, EPOCHS as u64, "{c:?}");
+    // Every epoch is a sample, unless the reader stalled and got it in one read with a newer one, which
+    // supersedes it (slow hosts and emulators do; the newest is the one whose receive time is right).
+    assert_eq!(c.samples + c.superseded, EPOCHS as u64, "{c:?}");
+    assert!(c.superseded <= EPOCHS as u64 / 2, "most epochs are read on their own: {c:?}");
     assert_eq!(c.bad_checksum, (1..EPOCHS).filter(|k| k % 4 == 1).count() as u64, "{c:?}");
     // A half sentence is ended by the next `$` (or the end of the stream, which is not counted).
     assert_eq!(c.framer.half, (1..EPOCHS - 1).filter(|k| k % 4 == 2).count() as u64, "{c:?}");
@@ -115,9 +118,10 @@ async fn run_and_check(cfg: &Config, nmea: NmeaStream) {
     .await
     .unwrap();
     assert_eq!(report.stopped, Stopped::InputsEnded);
-    check_counters(&pipe.nmea_counters());
+    let n = pipe.nmea_counters();
+    check_counters(&n);
     let c = pipe.counters;
-    assert_eq!(c.samples[3], EPOCHS as u64, "every epoch reached the filter as a GNSS sample");
+    assert_eq!(c.samples[3], n.samples, "every NMEA sample reached the filter as a GNSS sample");
     assert_eq!(c.rejected.iter().sum::<u64>(), 0, "and the filter took them all: {c:?}");
     assert!(epochs >= 5, "output epochs at 10 Hz over the 1 s stream: {epochs}");
     // The filter follows the fixes: its position is the last fix's to within a metre.

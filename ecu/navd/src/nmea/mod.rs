@@ -30,6 +30,13 @@
 //! receiver's clock is not the host's. It is used to group sentences into one epoch (GGA, RMC and GST of
 //! an epoch carry the same time of day; a part with another time is from another epoch and not used) and
 //! to refuse an epoch whose time of day equals the previous one (a receiver repeating itself).
+//!
+//! A reader that stalls (a loaded host, a TCP segment holding two epochs, a USB serial adapter's buffer)
+//! receives several epochs in one read, all with one receive time. Only the newest of them is a sample:
+//! the receive time is its time (less the latency); the older ones are a second or more stale by then,
+//! and a filter that took them at that time would put the vehicle where it was a second ago. They are
+//! counted as `superseded`. Sample times are strictly increasing: a time at or before the previous
+//! sample's (two reads on one clock tick) becomes that time plus 1 ns.
 
 pub mod framer;
 #[cfg(test)]
@@ -97,6 +104,8 @@ pub struct NmeaCounters {
     pub incomplete: u64,
     /// Epochs with the same UTC time of day as the previous one.
     pub repeated: u64,
+    /// Epochs followed by a newer one in the same read (a stalled reader): only the newest is used.
+    pub superseded: u64,
     /// Samples produced.
     pub samples: u64,
 }
@@ -105,7 +114,7 @@ impl NmeaCounters {
     /// Everything dropped, over all reasons.
     pub fn dropped(&self) -> u64 {
         let f = &self.framer;
-        f.half + f.overlong + f.bad_chars + self.bad_checksum + self.malformed + self.implausible + self.invalid_fix + self.incomplete + self.repeated
+        f.half + f.overlong + f.bad_chars + self.bad_checksum + self.malformed + self.implausible + self.invalid_fix + self.incomplete + self.repeated + self.superseded
     }
 }
 
@@ -146,6 +155,10 @@ pub struct NmeaDecoder {
     vtg: Part<Motion>,
     gst: Part<Gst>,
     last_time: Option<NaiveTime>,
+    /// The newest epoch completed in the current read.
+    pending: Option<GnssSample>,
+    /// Time of the last sample given out, ns.
+    last_t_ns: Option<i64>,
     counters_: NmeaCounters,
 }
 
@@ -188,13 +201,24 @@ impl NmeaDecoder {
     }
 
     /// Bytes received at `rx_ns` (the service's receive clock); every completed epoch's sample goes to `out`.
+    /// At most one sample per read: the newest epoch it completes (module doc, # Time).
     pub fn push(&mut self, rx_ns: i64, bytes: &[u8], out: &mut impl FnMut(GnssSample)) {
         let mut framer = std::mem::take(&mut self.framer);
-        framer.push(bytes, &mut |s| self.on_sentence(rx_ns, s, out));
+        framer.push(bytes, &mut |s| self.on_sentence(rx_ns, s));
         self.framer = framer;
+        if let Some(mut sample) = self.pending.take() {
+            if let Some(p) = self.last_t_ns
+                && sample.t_ns <= p
+            {
+                sample.t_ns = p.saturating_add(1);
+            }
+            self.last_t_ns = Some(sample.t_ns);
+            self.counters_.samples += 1;
+            out(sample);
+        }
     }
 
-    fn on_sentence(&mut self, rx_ns: i64, s: &str, out: &mut impl FnMut(GnssSample)) {
+    fn on_sentence(&mut self, rx_ns: i64, s: &str) {
         let c = &mut self.counters_;
         c.sentences += 1;
         let kind = match nmea::parse_str(s) {
@@ -268,9 +292,9 @@ impl NmeaDecoder {
                 self.counters_.used += 1;
                 if t == self.settings.trigger
                     && let Some(sample) = self.complete(rx_ns)
+                    && self.pending.replace(sample).is_some()
                 {
-                    self.counters_.samples += 1;
-                    out(sample);
+                    self.counters_.superseded += 1;
                 }
             }
         }

@@ -51,19 +51,44 @@ fn one_epoch_gives_one_sample_with_quality_and_velocity() {
 
 #[test]
 fn bytes_cut_anywhere_give_the_same_samples() {
-    let stream: String = (0..20).map(|k| epoch(&format!("1015{k:02}.00"), 1)).collect();
+    // Each epoch arrives at its own time (one second apart), whole or in pieces: the same samples.
+    let epochs: Vec<String> = (0..20).map(|k| epoch(&format!("1015{k:02}.00"), 1)).collect();
+    let rx = |k: usize| 7 + k as i64 * 1_000_000_000;
     let mut whole = NmeaDecoder::default();
-    let a = run(&mut whole, 7, stream.as_bytes());
+    let a: Vec<GnssSample> = epochs.iter().enumerate().flat_map(|(k, e)| run(&mut whole, rx(k), e.as_bytes())).collect();
     assert_eq!(a.len(), 20);
+    assert!(a.iter().enumerate().all(|(k, s)| s.t_ns == rx(k)));
     for chunk in [1usize, 3, 7, 64] {
         let mut d = NmeaDecoder::default();
         let mut b = Vec::new();
-        for c in stream.as_bytes().chunks(chunk) {
-            b.extend(run(&mut d, 7, c));
+        for (k, e) in epochs.iter().enumerate() {
+            for c in e.as_bytes().chunks(chunk) {
+                b.extend(run(&mut d, rx(k), c));
+            }
         }
         assert_eq!(a, b, "chunks of {chunk}");
         assert_eq!(d.counters(), whole.counters());
     }
+}
+
+#[test]
+fn a_read_holding_several_epochs_gives_the_newest() {
+    // A reader stalled for three epochs: one read, one receive time. The newest epoch is the sample, at
+    // that time less the latency; the two older ones are stale and counted as superseded.
+    let mut d = NmeaDecoder::new(NmeaSettings { latency_ns: 50_000_000, ..Default::default() });
+    let first = run(&mut d, 1_000_000_000, epoch("101459.00", 1).as_bytes());
+    assert_eq!(first.len(), 1);
+    let backlog: String = ["101500.00", "101501.00", "101502.00"].iter().map(|t| epoch(t, 1)).collect::<String>()
+        + &epoch("101503.00", 4)[..40]; // and the start of the next one
+    let s = run(&mut d, 5_000_000_000, backlog.as_bytes());
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert_eq!(s[0].t_ns, 4_950_000_000);
+    let c = d.counters();
+    assert_eq!((c.samples, c.superseded, c.dropped()), (2, 2, 2));
+    // The rest of the next epoch, read on the same clock tick: its time is made strictly later.
+    let rest = &epoch("101503.00", 4)[40..];
+    let s = run(&mut d, 5_000_000_000, rest.as_bytes());
+    assert_eq!((s.len(), s[0].fix, s[0].t_ns), (1, GnssFix::RtkFixed, 4_950_000_001));
 }
 
 #[test]
@@ -92,9 +117,10 @@ fn every_kind_of_garbage_is_counted_by_reason() {
     all.extend_from_slice(&noise);
     all.extend_from_slice(b"$GPGGA,101506.00,5657.0000,N\r\n"); // no checksum field: half
     all.extend_from_slice(epoch("101507.00", 4).as_bytes());
+    // One read: the newest good epoch is the sample, the first good one is superseded by it.
     let s = run(&mut d, 1, &all);
-    assert_eq!(s.len(), 2, "{s:?}");
-    assert_eq!(s[1].fix, GnssFix::RtkFixed);
+    assert_eq!(s.len(), 1, "{s:?}");
+    assert_eq!(s[0].fix, GnssFix::RtkFixed);
     let c = d.counters();
     assert_eq!(c.bad_checksum, 1);
     assert_eq!(c.framer.half, 2);
@@ -105,7 +131,8 @@ fn every_kind_of_garbage_is_counted_by_reason() {
     assert_eq!(c.implausible, 1);
     assert_eq!(c.repeated, 1);
     assert_eq!(c.framer.noise_bytes, 5);
-    assert_eq!(c.samples, 2);
+    assert_eq!(c.superseded, 1);
+    assert_eq!(c.samples, 1);
     for x in &s {
         assert!(ecu::sample::Sample::Gnss(*x).is_finite());
     }
@@ -149,18 +176,19 @@ proptest! {
 
     #[test]
     fn good_epochs_survive_interleaved_noise(n in 1usize..20, noise in proptest::collection::vec(any::<u8>(), 0..40)) {
-        // Noise between complete sentences never costs a good epoch (it may only add drops).
+        // Noise between complete sentences never costs a good epoch (it may only add drops): each epoch,
+        // with noise before it, in its own read.
         let clean: Vec<u8> = noise.iter().copied().filter(|b| *b != b'$').collect();
-        let mut all = Vec::new();
-        for k in 0..n {
-            all.extend_from_slice(b"\r\n");
-            all.extend_from_slice(&clean);
-            all.extend_from_slice(b"\r\n");
-            all.extend_from_slice(epoch(&format!("1016{k:02}.00"), 1).as_bytes());
-        }
         let mut d = NmeaDecoder::default();
         let mut got = 0;
-        d.push(0, &all, &mut |_| got += 1);
+        for k in 0..n {
+            let mut read = Vec::new();
+            read.extend_from_slice(b"\r\n");
+            read.extend_from_slice(&clean);
+            read.extend_from_slice(b"\r\n");
+            read.extend_from_slice(epoch(&format!("1016{k:02}.00"), 1).as_bytes());
+            d.push(k as i64 * 1_000_000_000, &read, &mut |_| got += 1);
+        }
         prop_assert_eq!(got, n);
     }
 }
