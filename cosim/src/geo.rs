@@ -1,4 +1,8 @@
-//! WGS-84 geodesy in f64: geodetic <-> ECEF, the NED frame, radii of curvature, normal gravity, Earth rate.
+//! WGS-84 geodesy in f64 for the simulator and the benchmark. The ellipsoid, geodetic <-> ECEF, the NED
+//! rotation, the radii of curvature and the Earth and transport rates are the core's (`ecu::geodesy`,
+//! checked against pymap3d, and `ecu::fusion::earth`), re-exported under the names used here; what only
+//! the harness needs is below: the second-order normal gravity of the truth model, a local level frame
+//! for the metrics, small displacements, Euler angles and angle wrapping.
 //!
 //! Conventions (shared/notes/conventions.md): latitude/longitude in radians inside (degrees only at the
 //! CSV edge), ellipsoidal height in m, NED = north, east, down. `c_ne` is the rotation with
@@ -6,78 +10,11 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-/// WGS-84 semi-major axis (m).
-pub const WGS84_A: f64 = 6_378_137.0;
-/// WGS-84 flattening.
-pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
-/// First eccentricity squared.
-pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
-/// Earth rotation rate (rad/s), WGS-84.
-pub const OMEGA_IE: f64 = 7.292_115e-5;
-
-/// Geodetic position: latitude and longitude in rad, ellipsoidal height in m.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lla {
-    pub lat_rad: f64,
-    pub lon_rad: f64,
-    pub alt_m: f64,
-}
-
-impl Lla {
-    /// From degrees (the CSV edge).
-    pub fn from_deg(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Self {
-        Self { lat_rad: lat_deg.to_radians(), lon_rad: lon_deg.to_radians(), alt_m }
-    }
-}
-
-/// Meridian (north-south) and transverse (prime vertical) radii of curvature (m) at latitude `lat_rad`.
-pub fn radii(lat_rad: f64) -> (f64, f64) {
-    let s2 = lat_rad.sin().powi(2);
-    let d = 1.0 - WGS84_E2 * s2;
-    let r_n = WGS84_A / d.sqrt();
-    let r_m = WGS84_A * (1.0 - WGS84_E2) / (d * d.sqrt());
-    (r_m, r_n)
-}
-
-/// Geodetic -> ECEF (m).
-pub fn lla_to_ecef(p: &Lla) -> Vector3<f64> {
-    let (_, r_n) = radii(p.lat_rad);
-    let (sl, cl) = p.lat_rad.sin_cos();
-    let (so, co) = p.lon_rad.sin_cos();
-    Vector3::new(
-        (r_n + p.alt_m) * cl * co,
-        (r_n + p.alt_m) * cl * so,
-        (r_n * (1.0 - WGS84_E2) + p.alt_m) * sl,
-    )
-}
-
-/// ECEF -> geodetic, by fixed-point iteration on latitude (converges to < 1e-12 rad in a few steps for
-/// terrestrial points).
-pub fn ecef_to_lla(x: &Vector3<f64>) -> Lla {
-    let p = (x.x * x.x + x.y * x.y).sqrt();
-    let lon = x.y.atan2(x.x);
-    let mut lat = x.z.atan2(p * (1.0 - WGS84_E2));
-    let mut h = 0.0;
-    for _ in 0..8 {
-        let (_, r_n) = radii(lat);
-        let (sl, cl) = lat.sin_cos();
-        h = if cl.abs() > 1e-9 { p / cl - r_n } else { x.z.abs() - r_n * (1.0 - WGS84_E2) };
-        lat = x.z.atan2(p * (1.0 - WGS84_E2 * r_n / (r_n + h)));
-        let _ = sl;
-    }
-    Lla { lat_rad: lat, lon_rad: lon, alt_m: h }
-}
-
-/// Rotation ECEF -> NED at (lat, lon): `v_ned = c_ne * v_ecef`.
-pub fn c_ne(lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
-    let (sl, cl) = lat_rad.sin_cos();
-    let (so, co) = lon_rad.sin_cos();
-    Matrix3::new(
-        -sl * co, -sl * so, cl, //
-        -so, co, 0.0, //
-        -cl * co, -cl * so, -sl,
-    )
-}
+pub use ecu::fusion::earth::{OMEGA_IE_RADPS as OMEGA_IE, omega_ie_ned, radii};
+pub use ecu::geodesy::{
+    Geodetic as Lla, WGS84_A, WGS84_E2, WGS84_F, ecef_to_geodetic as ecef_to_lla, ecef_to_ned_rotation as c_ne,
+    geodetic_to_ecef as lla_to_ecef,
+};
 
 /// Normal gravity magnitude (m/s^2) on WGS-84 (Somigliana, with the free-air height correction), i.e.
 /// gravitation plus the centrifugal term of Earth rotation, pointing along +down of NED.
@@ -88,19 +25,9 @@ pub fn normal_gravity(lat_rad: f64, alt_m: f64) -> f64 {
         + 3.0 / (WGS84_A * WGS84_A) * alt_m * alt_m)
 }
 
-/// Earth rotation rate resolved in NED (rad/s).
-pub fn omega_ie_ned(lat_rad: f64) -> Vector3<f64> {
-    Vector3::new(OMEGA_IE * lat_rad.cos(), 0.0, -OMEGA_IE * lat_rad.sin())
-}
-
 /// Transport rate (rotation of NED w.r.t. ECEF) for velocity `vel_ned` (rad/s, resolved in NED).
 pub fn omega_en_ned(p: &Lla, vel_ned: &Vector3<f64>) -> Vector3<f64> {
-    let (r_m, r_n) = radii(p.lat_rad);
-    Vector3::new(
-        vel_ned.y / (r_n + p.alt_m),
-        -vel_ned.x / (r_m + p.alt_m),
-        -vel_ned.y * p.lat_rad.tan() / (r_n + p.alt_m),
-    )
+    ecu::fusion::earth::omega_en_ned(p.lat_rad, p.alt_m, vel_ned)
 }
 
 /// A local level (tangent plane) frame fixed at a reference point: positions as NED offsets from the

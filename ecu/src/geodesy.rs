@@ -23,6 +23,13 @@ pub struct Geodetic {
     pub alt_m: f64,
 }
 
+impl Geodetic {
+    /// From degrees (the CSV edge).
+    pub fn from_deg(lat_deg: f64, lon_deg: f64, alt_m: f64) -> Self {
+        Self { lat_rad: lat_deg.to_radians(), lon_rad: lon_deg.to_radians(), alt_m }
+    }
+}
+
 /// Prime-vertical radius of curvature N(lat) = a / sqrt(1 - e^2 sin^2 lat).
 pub fn prime_vertical_radius(lat_rad: f64) -> f64 {
     let s = lat_rad.sin();
