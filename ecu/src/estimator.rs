@@ -92,7 +92,7 @@ impl RejectionCounts {
 
 /// The interface every estimator implements. Sans-IO: samples in, estimate out; time comes only from
 /// the samples. Deterministic; no allocation per call.
-pub trait Estimator: Send + core::fmt::Debug {
+pub trait Estimator: EstimatorClone + Send + core::fmt::Debug {
     /// Short name, as in [`crate::estimators::EstimatorKind`] (e.g. `"ukf"`).
     fn name(&self) -> &'static str;
     /// Feed one sample. `Err` means it was rejected (and counted); the state stays finite.
@@ -109,6 +109,27 @@ pub trait Estimator: Send + core::fmt::Debug {
     /// `false` when this estimator learns none or the values are implausible (default: not taken).
     fn restore_calibration(&mut self, _c: &crate::calibration::Calibration) -> bool {
         false
+    }
+}
+
+/// A copy of a boxed estimator in its current state: the outage benchmark replays a drive once and forks
+/// the estimator at each outage start instead of replaying every window from the beginning (the state is
+/// plain data, so the fork continues exactly as a replay from the start would). Implemented for every
+/// `Clone` estimator; not used in the per-sample path.
+pub trait EstimatorClone {
+    /// The copy.
+    fn clone_box(&self) -> Box<dyn Estimator>;
+}
+
+impl<T: Estimator + Clone + 'static> EstimatorClone for T {
+    fn clone_box(&self) -> Box<dyn Estimator> {
+        Box::new(self.clone())
+    }
+}
+
+impl Clone for Box<dyn Estimator> {
+    fn clone(&self) -> Self {
+        self.clone_box()
     }
 }
 

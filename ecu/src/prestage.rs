@@ -89,7 +89,7 @@ impl Stage {
 }
 
 /// An estimator with the accelerometer pre-stage.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct PreStaged {
     inner: Box<dyn Estimator>,
     stages: [Stage; 3],

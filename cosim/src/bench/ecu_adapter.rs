@@ -58,7 +58,7 @@ pub fn to_ecu(s: &Sample) -> Option<ecu::Sample> {
 }
 
 /// One core estimator in the benchmark.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct EcuNav {
     inner: Box<dyn ecu::Estimator>,
 }
@@ -114,7 +114,7 @@ impl EcuFactory {
 }
 
 /// A placeholder that never estimates (only if a validated configuration later fails to build).
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 struct NoNav;
 
 impl Nav for NoNav {

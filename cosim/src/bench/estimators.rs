@@ -241,7 +241,7 @@ impl NavFactory for FusionVehicleFactory {
 }
 
 /// An estimator that never estimates (a configuration that failed to build).
-#[derive(Debug, Default)]
+#[derive(Debug, Clone, Default)]
 struct NoEstimate;
 
 impl Nav for NoEstimate {

@@ -11,6 +11,12 @@
 //! - Metrics per window: see [`metrics`]. Plus one replay without outage for the whole-drive position RMSE
 //!   and distance.
 //!
+//! Up to a window's start its replay is the no-outage replay, sample for sample, so [`run_with_progress`]
+//! replays the drive once and forks the estimator ([`NavClone`]) just before the first sample at each
+//! window start; each fork then goes on with that window's GNSS withheld. Estimators are plain data and
+//! deterministic, so this gives the estimates of [`replay`] from the start exactly (a test compares them),
+//! in about a fifth of the work on a 10-minute drive.
+//!
 //! The input stream handed to estimators is in the VEHICLE frame: IMU and magnetometer samples are rotated
 //! by drive.toml's `to_vehicle` and IMU times shifted by `time_offset_s` (the best-known mounting is part
 //! of the drive, not of the estimator).
@@ -74,9 +80,22 @@ pub struct NavEstimate {
 /// A navigation estimator under test: samples in (time ordered), estimates out. `estimate(t)` may
 /// propagate the state from its last sample to `t` without changing it (the benchmark asks at truth
 /// epochs, after feeding every sample with a time <= t).
-pub trait Nav: Send {
+pub trait Nav: NavClone + Send {
     fn feed(&mut self, s: &Sample);
     fn estimate(&self, t_ns: i64) -> Option<NavEstimate>;
+}
+
+/// A copy of an estimator in its current state, for the fork at a window start. Every `Clone` [`Nav`]
+/// has it.
+pub trait NavClone {
+    /// The copy.
+    fn fork(&self) -> Box<dyn Nav>;
+}
+
+impl<T: Nav + Clone + 'static> NavClone for T {
+    fn fork(&self) -> Box<dyn Nav> {
+        Box::new(self.clone())
+    }
 }
 
 /// Builds fresh estimators (one per replay) for a drive.
@@ -168,25 +187,100 @@ pub fn replay(
     until_ns: Option<i64>,
 ) -> Track {
     let mut nav = factory.build(meta);
-    let mut k = 0;
     let mut out = Vec::with_capacity(truth_t_ns.len());
-    for &t in truth_t_ns {
+    advance(nav.as_mut(), stream, truth_t_ns, &mut Cursor::default(), outage, until_ns, None, &mut out);
+    out
+}
+
+/// Where a replay stands: the next sample of the stream, the next truth epoch to estimate at.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cursor {
+    k: usize,
+    i: usize,
+}
+
+/// The replay loop from `at`: feeds every sample up to each truth epoch (GNSS inside `outage` withheld),
+/// then estimates there, up to `until_ns`. With `stop_before_ns`, returns `true` as soon as the next
+/// sample to feed is at or after that time (the fork point; the estimate of the epoch in progress is not
+/// taken yet). `false`: the truth or `until_ns` ran out.
+#[allow(clippy::too_many_arguments)]
+fn advance(
+    nav: &mut dyn Nav,
+    stream: &[Sample],
+    truth_t_ns: &[i64],
+    at: &mut Cursor,
+    outage: Option<&Outage>,
+    until_ns: Option<i64>,
+    stop_before_ns: Option<i64>,
+    out: &mut Track,
+) -> bool {
+    while let Some(&t) = truth_t_ns.get(at.i) {
         if until_ns.is_some_and(|u| t > u) {
-            break;
+            return false;
         }
-        while let Some(s) = stream.get(k) {
+        while let Some(s) = stream.get(at.k) {
             if s.t_ns() > t {
                 break;
+            }
+            if stop_before_ns.is_some_and(|f| s.t_ns() >= f) {
+                return true;
             }
             let withheld = matches!(s, Sample::Gnss(g) if outage.is_some_and(|o| g.t_ns >= o.start_ns && g.t_ns <= o.end_ns));
             if !withheld {
                 nav.feed(s);
             }
-            k += 1;
+            at.k += 1;
         }
         out.push(nav.estimate(t));
+        at.i += 1;
     }
-    out
+    false
+}
+
+/// An estimator forked at a window start, and where its replay stands.
+type Fork = (Box<dyn Nav>, Cursor);
+
+/// The no-outage track and one track per window, by one replay forked at the window starts (module doc).
+fn forked_tracks(
+    factory: &dyn NavFactory,
+    meta: &DriveToml,
+    stream: &[Sample],
+    truth_t_ns: &[i64],
+    windows: &[Outage],
+    progress: &(dyn Fn() + Sync),
+) -> (Track, Vec<Track>) {
+    let mut starts: Vec<i64> = windows.iter().map(|o| o.start_ns).collect();
+    starts.sort_unstable();
+    starts.dedup();
+    let mut nav = factory.build(meta);
+    let mut at = Cursor::default();
+    let mut full = Vec::with_capacity(truth_t_ns.len());
+    let mut forks: Vec<(i64, Fork)> = Vec::with_capacity(starts.len());
+    for &start in &starts {
+        advance(nav.as_mut(), stream, truth_t_ns, &mut at, None, None, Some(start), &mut full);
+        forks.push((start, (nav.fork(), at)));
+    }
+    advance(nav.as_mut(), stream, truth_t_ns, &mut at, None, None, None, &mut full);
+    progress();
+    // one fork per window (windows of every length share a start), moved into its worker
+    let jobs: Vec<(Outage, Option<Fork>)> = windows
+        .iter()
+        .map(|o| (*o, forks.iter().find(|(s, _)| *s == o.start_ns).map(|(_, (f, at))| (f.fork(), *at))))
+        .collect();
+    let tracks = jobs
+        .into_par_iter()
+        .map(|(o, fork)| {
+            let mut tr: Track = Vec::new();
+            if let Some((mut nav, mut at)) = fork {
+                // what the window's replay estimated before its start, as the no-outage one did
+                tr.extend(full[..at.i].iter().zip(truth_t_ns).take_while(|(_, t)| **t <= o.end_ns).map(|(e, _)| *e));
+                advance(nav.as_mut(), stream, truth_t_ns, &mut at, Some(&o), Some(o.end_ns), None, &mut tr);
+            }
+            progress();
+            tr
+        })
+        .collect();
+    (full, tracks)
 }
 
 /// Runs the whole benchmark of one estimator on one drive (windows in parallel).
@@ -232,25 +326,15 @@ pub fn run_with_progress(
     let (t_first, t_last) = (truth_t[0], truth_t[truth_t.len() - 1]);
     let windows = outage_windows(first_gnss, t_first, t_last);
     let ctx = metrics::TruthCtx::new(&drive.truth);
-    let jobs: Vec<Option<Outage>> = std::iter::once(None).chain(windows.iter().copied().map(Some)).collect();
-    let tracks: Vec<Track> = jobs
-        .par_iter()
-        .map(|o| {
-            let t = replay(factory, &drive.meta, stream, &truth_t, o.as_ref(), o.map(|o| o.end_ns));
-            progress();
-            t
-        })
-        .collect();
-    let no_outage = metrics::drive_metrics(&ctx, &tracks[0]);
+    let (full, tracks) = forked_tracks(factory, &drive.meta, stream, &truth_t, &windows, progress);
+    let no_outage = metrics::drive_metrics(&ctx, &full);
     let per_window: Vec<(Outage, WindowMetrics)> = windows
         .iter()
-        .zip(&tracks[1..])
+        .zip(&tracks)
         .map(|(o, tr)| (*o, metrics::window_metrics(&ctx, tr, o)))
         .collect();
     let report = report::summarise(&drive.meta.name, factory.name(), &no_outage, &per_window);
-    let mut it = tracks.into_iter();
-    let full = it.next().unwrap_or_default();
-    Ok((report, Tracks { no_outage: full, windows: windows.into_iter().zip(it).collect(), per_window }))
+    Ok((report, Tracks { no_outage: full, windows: windows.into_iter().zip(tracks).collect(), per_window }))
 }
 
 /// Tracks of one benchmark run, for the plots.

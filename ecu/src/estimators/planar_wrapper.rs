@@ -12,7 +12,7 @@ use crate::sample::{Sample, Stream};
 use nalgebra::{SMatrix, Vector2, Vector3};
 
 /// What the shell needs from a core.
-pub trait PlanarCore: core::fmt::Debug + Send {
+pub trait PlanarCore: core::fmt::Debug + Clone + Send + 'static {
     /// Propagate over `dt`; `Err(NumericalFailure)` on a numerical failure (state kept finite).
     fn predict(&mut self, dt: f64, u: &PlanarInput) -> Result<(), Rejection>;
     /// GNSS velocity update; `Err` on a numerical failure (state unchanged).
