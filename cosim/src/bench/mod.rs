@@ -237,9 +237,6 @@ fn advance(
     false
 }
 
-/// An estimator forked at a window start, and where its replay stands.
-type Fork = (Box<dyn Nav>, Cursor);
-
 /// The no-outage track and one track per window, by one replay forked at the window starts (module doc).
 fn forked_tracks(
     factory: &dyn NavFactory,
@@ -249,38 +246,34 @@ fn forked_tracks(
     windows: &[Outage],
     progress: &(dyn Fn() + Sync),
 ) -> (Track, Vec<Track>) {
-    let mut starts: Vec<i64> = windows.iter().map(|o| o.start_ns).collect();
-    starts.sort_unstable();
-    starts.dedup();
+    // Windows by start: the replay stops before each start and forks once per window there (windows of
+    // every length share a start; at a start already reached `advance` stops at once).
+    let mut by_start: Vec<usize> = (0..windows.len()).collect();
+    by_start.sort_by_key(|&w| windows[w].start_ns);
     let mut nav = factory.build(meta);
     let mut at = Cursor::default();
     let mut full = Vec::with_capacity(truth_t_ns.len());
-    let mut forks: Vec<(i64, Fork)> = Vec::with_capacity(starts.len());
-    for &start in &starts {
-        advance(nav.as_mut(), stream, truth_t_ns, &mut at, None, None, Some(start), &mut full);
-        forks.push((start, (nav.fork(), at)));
+    let mut forks: Vec<(usize, Box<dyn Nav>, Cursor)> = Vec::with_capacity(windows.len());
+    for w in by_start {
+        advance(nav.as_mut(), stream, truth_t_ns, &mut at, None, None, Some(windows[w].start_ns), &mut full);
+        forks.push((w, nav.fork(), at));
     }
     advance(nav.as_mut(), stream, truth_t_ns, &mut at, None, None, None, &mut full);
     progress();
-    // one fork per window (windows of every length share a start), moved into its worker
-    let jobs: Vec<(Outage, Option<Fork>)> = windows
-        .iter()
-        .map(|o| (*o, forks.iter().find(|(s, _)| *s == o.start_ns).map(|(_, (f, at))| (f.fork(), *at))))
-        .collect();
-    let tracks = jobs
+    let mut tracks: Vec<(usize, Track)> = forks
         .into_par_iter()
-        .map(|(o, fork)| {
-            let mut tr: Track = Vec::new();
-            if let Some((mut nav, mut at)) = fork {
-                // what the window's replay estimated before its start, as the no-outage one did
-                tr.extend(full[..at.i].iter().zip(truth_t_ns).take_while(|(_, t)| **t <= o.end_ns).map(|(e, _)| *e));
-                advance(nav.as_mut(), stream, truth_t_ns, &mut at, Some(&o), Some(o.end_ns), None, &mut tr);
-            }
+        .map(|(w, mut nav, mut at)| {
+            let o = windows[w];
+            // what the window's replay estimated before its start, as the no-outage one did
+            let mut tr: Track =
+                full[..at.i].iter().zip(truth_t_ns).take_while(|(_, t)| **t <= o.end_ns).map(|(e, _)| *e).collect();
+            advance(nav.as_mut(), stream, truth_t_ns, &mut at, Some(&o), Some(o.end_ns), None, &mut tr);
             progress();
-            tr
+            (w, tr)
         })
         .collect();
-    (full, tracks)
+    tracks.sort_unstable_by_key(|(w, _)| *w);
+    (full, tracks.into_iter().map(|(_, tr)| tr).collect())
 }
 
 /// Runs the whole benchmark of one estimator on one drive (windows in parallel).
