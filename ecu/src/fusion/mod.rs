@@ -300,6 +300,15 @@ impl FusionEkf {
         self.apply_periodic_aiding(s.t_ns);
     }
 
+    /// The last wheel speed (m/s as measured) and whether every wheel was still, when wheels are used and
+    /// it is under 0.5 s old.
+    fn fresh_wheel_speed(&self) -> Option<(f64, bool)> {
+        match self.wheel_speed_mps {
+            Some((t, z, still)) if self.cfg.wheels.enabled && (self.t_ns - t) < 500_000_000 => Some((z, still)),
+            _ => None,
+        }
+    }
+
     /// The odometer before alignment. There is no navigation solution yet, but the vehicle may already be
     /// driving (a GNSS receiver still acquiring, or moving too slowly for a course), and the distance
     /// driven must not be lost: integrate the wheel speed divided by the odometer scale (`z = (1 + s) v`,
@@ -309,13 +318,12 @@ impl FusionEkf {
         if self.still {
             return;
         }
-        let fresh = |t: i64, max_ns: i64| self.t_ns.saturating_sub(t) <= max_ns;
-        let (v, std) = match (self.wheel_speed_mps, self.gnss_speed_mps) {
-            (Some((t, z, _)), _) if self.cfg.wheels.enabled && fresh(t, 500_000_000) => {
+        let (v, std) = match (self.fresh_wheel_speed(), self.gnss_speed_mps) {
+            (Some((z, _)), _) => {
                 let sf = 1.0 + self.nom.odo_scale;
                 (z.abs() / sf, self.cfg.wheels.speed_std_mps.hypot(z.abs() * self.cfg.wheels.scale_initial_std))
             }
-            (_, Some((t, v))) if fresh(t, 2_000_000_000) => (v, self.cfg.gnss.vel_std_mps),
+            (None, Some((t, v))) if self.t_ns.saturating_sub(t) <= 2_000_000_000 => (v, self.cfg.gnss.vel_std_mps),
             _ => return,
         };
         self.distance_m += v * dt;
@@ -351,10 +359,7 @@ impl FusionEkf {
         self.gyr_mean += dg * a;
         let quiet = self.acc_var.sum().sqrt() < self.cfg.zupt.accel_std_max_mps2
             && self.gyr_var.sum().sqrt() < self.cfg.zupt.gyro_std_max_radps;
-        let wheels_still = match self.wheel_speed_mps {
-            Some((t, _, still)) if self.cfg.wheels.enabled && (self.t_ns - t) < 500_000_000 => still,
-            _ => true,
-        };
+        let wheels_still = self.fresh_wheel_speed().is_none_or(|(_, still)| still);
         let slow = !self.aligned || self.nom.vel_ned.norm() < 1.0;
         self.was_still = self.still;
         self.still = quiet && wheels_still && slow;
