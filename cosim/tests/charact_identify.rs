@@ -66,19 +66,35 @@ fn recovers_quantization_and_white() {
 }
 
 #[test]
-fn toml_block_roundtrips_and_rejects_unknown_keys() {
-    use cosim::charact::noise_toml::{AccelAxisNoise, ImuNoise, NoiseDoc};
-    let truth = SynthNoise { white_n: 1e-3, bias_instability_b: 3e-4, random_walk_k: 2e-5, ..Default::default() };
-    let y = generate(&truth, 1 << 16, 100.0, 1);
-    let fit = identify(&oadev_octave(&y, 100.0).unwrap(), &IdentifyConfig::default()).unwrap();
-    let doc = NoiseDoc { imu_noise: ImuNoise { accel_x: Some(AccelAxisNoise::from_fit(&fit)), ..Default::default() } };
-    let text = toml::to_string(&doc).unwrap();
-    assert!(text.contains("[imu_noise.accel_x]"), "{text}");
-    assert!(text.contains("velocity_random_walk_mps2_per_rthz = "), "{text}");
-    let back: NoiseDoc = toml::from_str(&text).unwrap();
-    assert_eq!(back, doc);
-    let bad = "[imu_noise.accel_x]\nvelocity_random_walk = 1.0\n";
-    assert!(toml::from_str::<NoiseDoc>(bad).is_err());
+fn filter_block_takes_the_fitted_white_noise_and_rejects_foreign_files() {
+    use cosim::charact::filter_block::{SensorKind, filter_keys, previous_keys, render};
+    let fit_of = |n: f64, seed: u64| {
+        let y = generate(&SynthNoise { white_n: n, ..Default::default() }, 1 << 16, 100.0, seed);
+        identify(&oadev_octave(&y, 100.0).unwrap(), &IdentifyConfig::default()).unwrap()
+    };
+    let fits = [fit_of(6e-4, 1), fit_of(8e-4, 2), fit_of(1e-4, 3)];
+    let keys = filter_keys(SensorKind::Gyro, &fits);
+    let get = |k: &str| keys.iter().find(|x| x.key == k).map(|x| x.value);
+    let xy = get("gyro_arw_radps_per_sqrt_hz").unwrap();
+    let rms = ((6e-4f64 * 6e-4 + 8e-4 * 8e-4) / 2.0).sqrt();
+    assert!((xy - rms).abs() < 0.1 * rms, "x/y ARW {xy} vs {rms}");
+    let z = get("gyro_arw_z_radps_per_sqrt_hz").unwrap();
+    assert!((z - 1e-4).abs() < 0.1e-4, "z ARW {z}");
+    // no Gauss-Markov term was fitted: no GM key (a bias instability is not a GM process)
+    assert!(get("gyro_bias_gm_std_radps").is_none());
+    let text = render(SensorKind::Gyro, &["test".into()], &keys, &Default::default());
+    let back = toml::from_str::<ecu::FilterFile>(&text).unwrap().filter;
+    assert!((back.fusion.imu.gyro_arw_radps_per_sqrt_hz - xy).abs() < 1e-4 * xy);
+    // a later accel run keeps the gyro keys
+    let prev = previous_keys(std::path::Path::new("noise.toml"), &text).unwrap();
+    let acc = filter_keys(SensorKind::Accel, &[fit_of(1e-3, 4)]);
+    let both = render(SensorKind::Accel, &[], &acc, &prev);
+    let back = toml::from_str::<ecu::FilterFile>(&both).unwrap().filter;
+    assert!((back.fusion.imu.gyro_arw_radps_per_sqrt_hz - xy).abs() < 1e-4 * xy);
+    assert!((back.fusion.imu.accel_vrw_mps2_per_sqrt_hz - 1e-3).abs() < 1e-4);
+    // a whole configuration is not overwritten
+    let err = previous_keys(std::path::Path::new("navd.toml"), "[[bus]]\nname = \"a\"\n").unwrap_err();
+    assert!(err.to_string().contains("holds more than a navcal"), "{err}");
 }
 
 #[test]

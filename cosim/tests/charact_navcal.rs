@@ -1,10 +1,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-//! End-to-end: the navcal binary on a synthetic CSV writes a TOML block the filter config parses,
-//! and the plot files.
+//! End-to-end: the navcal binary on a synthetic CSV writes the `[filter.fusion.imu]` block that navd's
+//! configuration accepts as it is (appended to a navd config, `Config::load` takes it and the filter gets
+//! the fitted values), and the plot files.
 
 use std::process::Command;
 
-use cosim::charact::noise_toml::NoiseDoc;
 use cosim::charact::synth::{SynthNoise, generate};
 
 #[test]
@@ -31,13 +31,42 @@ fn identify_writes_parsable_toml_and_plots() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let doc: NoiseDoc = toml::from_str(&std::fs::read_to_string(&toml_path).unwrap()).unwrap();
-    let ax = doc.imu_noise.accel_x.unwrap();
-    let n = ax.velocity_random_walk_mps2_per_rthz.unwrap();
-    let ns = ax.velocity_random_walk_mps2_per_rthz_1sigma.unwrap();
-    assert!((n - 1e-3).abs() < 3.0 * ns, "N {n} +- {ns}");
-    let ay = doc.imu_noise.accel_y.unwrap();
-    assert!((ay.velocity_random_walk_mps2_per_rthz.unwrap() - 2e-3).abs() < 3.0 * ay.velocity_random_walk_mps2_per_rthz_1sigma.unwrap());
+    let block = std::fs::read_to_string(&toml_path).unwrap();
+    // navd takes the file as it is, appended to its configuration
+    let demo = concat!(env!("CARGO_MANIFEST_DIR"), "/../ecu/navd/config/demo.toml");
+    let mut navd_toml = std::fs::read_to_string(demo).unwrap().replace("../../../dbc/data/", concat!(env!("CARGO_MANIFEST_DIR"), "/../dbc/data/"));
+    navd_toml.push('\n');
+    navd_toml.push_str(&block);
+    let navd_path = dir.join("navd.toml");
+    std::fs::write(&navd_path, &navd_toml).unwrap();
+    let cfg = navd::config::Config::load(&navd_path).unwrap_or_else(|e| panic!("navd rejects navcal's block: {e}\n{block}"));
+    let vrw = cfg.filter.fusion.imu.accel_vrw_mps2_per_sqrt_hz;
+    let rms = ((1e-3f64 * 1e-3 + 2e-3 * 2e-3) / 2.0).sqrt();
+    assert!((vrw - rms).abs() < 0.1 * rms, "accel VRW {vrw} vs the RMS of the axes' N {rms}\n{block}");
+    // stdout without --toml is valid TOML too (everything but the block is a comment)
+    let out = Command::new(env!("CARGO_BIN_EXE_navcal"))
+        .args(["identify", "--input"])
+        .arg(&csv)
+        .args(["--columns", "ax,ay", "--time-column", "t_s", "--kind", "gyro"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let table: toml::Table = toml::from_str(&stdout).unwrap_or_else(|e| panic!("stdout is not TOML: {e}\n{stdout}"));
+    assert!(table["filter"]["fusion"]["imu"].get("gyro_arw_radps_per_sqrt_hz").is_some(), "{stdout}");
+    assert!(stdout.contains("gyro x (column ax)"), "{stdout}");
+    // the accel run and a gyro run into one file: both kinds' keys, navd still takes it
+    let out = Command::new(env!("CARGO_BIN_EXE_navcal"))
+        .args(["identify", "--input"])
+        .arg(&csv)
+        .args(["--columns", "ax,ay", "--time-column", "t_s", "--kind", "gyro", "--toml"])
+        .arg(&toml_path)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let both: toml::Table = toml::from_str(&std::fs::read_to_string(&toml_path).unwrap()).unwrap();
+    let imu = &both["filter"]["fusion"]["imu"];
+    assert!(imu.get("accel_vrw_mps2_per_sqrt_hz").is_some() && imu.get("gyro_arw_radps_per_sqrt_hz").is_some(), "{both}");
     assert!(dir.join("allan.png").exists() && dir.join("allan.svg").exists());
     std::fs::remove_dir_all(&dir).ok();
 }

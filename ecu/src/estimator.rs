@@ -110,6 +110,66 @@ pub trait Estimator: EstimatorClone + Send + core::fmt::Debug {
     fn restore_calibration(&mut self, _c: &crate::calibration::Calibration) -> bool {
         false
     }
+    /// Still periods whose specific force was far from what a level, correctly mounted IMU reads
+    /// ([0, 0, -g] in FRD), for estimators that check it (default: not checked).
+    fn still_force_anomaly(&self) -> Option<StillForceAnomaly> {
+        None
+    }
+}
+
+/// What the still detector saw when the specific force at rest was far from [0, 0, -g] (vehicle FRD): a
+/// wrong `to_vehicle`, a faulty accelerometer, or a vehicle parked on a steep slope.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StillForceAnomaly {
+    /// Still periods that started with such a force.
+    pub periods: u64,
+    /// Mean specific force at the start of the last one, vehicle FRD, m/s^2.
+    pub last_f_frd_mps2: [f64; 3],
+    /// Local gravity there, m/s^2.
+    pub gravity_mps2: f64,
+}
+
+impl StillForceAnomaly {
+    /// The axis (0 = x forward, 1 = y right, 2 = z down) and sign of the largest component of the still
+    /// specific force. A correctly mounted, level IMU reads (2, -1): the reaction to gravity points up, -z.
+    pub fn dominant_axis(&self) -> (usize, f64) {
+        let f = self.last_f_frd_mps2;
+        let i = (0..3).max_by(|&a, &b| f[a].abs().total_cmp(&f[b].abs())).unwrap_or(2);
+        (i, if f[i] >= 0.0 { 1.0 } else { -1.0 })
+    }
+
+    /// A correction for the mounting: the smallest rotation among the 24 axis-aligned ones that turns the
+    /// measured still force's dominant axis onto -z, to pre-multiply the configured `to_vehicle` with
+    /// (`to_vehicle_new = R to_vehicle`). `None` when the force is already on -z. Gravity alone cannot
+    /// tell a rotation about the vertical: the heading of the mounting must still be checked by driving
+    /// straight (the GNSS course against the forward axis).
+    pub fn axis_correction(&self) -> Option<[[f64; 3]; 3]> {
+        let (axis, sign) = self.dominant_axis();
+        if axis == 2 && sign < 0.0 {
+            return None;
+        }
+        let mut best: Option<([[f64; 3]; 3], f64)> = None;
+        for perm in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
+            for signs in 0..8u8 {
+                let mut r = [[0.0; 3]; 3];
+                for (row, &col) in perm.iter().enumerate() {
+                    r[row][col] = if signs & (1 << row) != 0 { -1.0 } else { 1.0 };
+                }
+                let det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0])
+                    + r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+                // R maps the sensor's dominant axis (unit vector e_axis * sign) to -z
+                if det < 0.5 || r[2][axis] * sign > -0.5 {
+                    continue;
+                }
+                // the smallest rotation (largest trace); between equals, the one that keeps the forward axis
+                let score = 10.0 * (r[0][0] + r[1][1] + r[2][2]) + r[0][0];
+                if best.is_none_or(|(_, t)| score > t) {
+                    best = Some((r, score));
+                }
+            }
+        }
+        best.map(|(r, _)| r)
+    }
 }
 
 /// A copy of a boxed estimator in its current state: the outage benchmark replays a drive once and forks

@@ -23,6 +23,6 @@ pub mod sample;
 
 pub use error::{Error, Result};
 pub use estimate::{Estimate, EstimateStd, Mode};
-pub use estimator::{Estimator, InputGuard, Rejection, RejectionCounts};
-pub use estimators::{EstimatorConfig, EstimatorKind, build};
+pub use estimator::{Estimator, InputGuard, Rejection, RejectionCounts, StillForceAnomaly};
+pub use estimators::{EstimatorConfig, EstimatorKind, FilterFile, build};
 pub use sample::{GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};

@@ -125,4 +125,13 @@ impl Estimator for PreStaged {
     fn rejections(&self) -> &RejectionCounts {
         self.inner.rejections()
     }
+    fn still_force_anomaly(&self) -> Option<crate::estimator::StillForceAnomaly> {
+        self.inner.still_force_anomaly()
+    }
+    fn calibration(&self) -> Option<crate::calibration::Calibration> {
+        self.inner.calibration()
+    }
+    fn restore_calibration(&mut self, c: &crate::calibration::Calibration) -> bool {
+        self.inner.restore_calibration(c)
+    }
 }

@@ -8,7 +8,7 @@
 //! FUSION_DRIVES=/tmp/fusion-rtk,/tmp/fusion-comma FUSION_JSON=docs/fusion/benchmark.json \
 //!   FUSION_MD=docs/fusion/benchmark.md cargo test --release -p ecu --test fusion_eval -- --ignored --nocapture
 //! ```
-//! Per-vehicle configuration: `docs/fusion/configs/<drive name>.toml` (an `EstimatorConfig` TOML), when present.
+//! Per-vehicle configuration: `docs/fusion/configs/<drive name>.toml` (navd's `[filter]` table, `ecu::FilterFile`), when present.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod fusion_drive;
@@ -270,7 +270,7 @@ fn fusion_outage_benchmark() {
         let cfg_dir = std::env::var("FUSION_CONFIG_DIR").map_or_else(|_| root.join("docs/fusion/configs"), std::path::PathBuf::from);
         let cfg_path = cfg_dir.join(format!("{}.toml", d.name));
         let base: EstimatorConfig = match std::fs::read_to_string(&cfg_path) {
-            Ok(t) => toml::from_str(&t).expect("per-vehicle config parses"),
+            Ok(t) => toml::from_str::<ecu::FilterFile>(&t).expect("per-vehicle config parses").filter,
             Err(_) => EstimatorConfig::default(),
         };
         eprintln!("{}: config {}", d.name, if cfg_path.exists() { cfg_path.display().to_string() } else { "default".into() });

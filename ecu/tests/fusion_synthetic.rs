@@ -144,6 +144,32 @@ fn still_imu_far_from_gravity_is_reported() {
 }
 
 #[test]
+fn upside_down_imu_is_diagnosed_with_a_correction() {
+    // an IMU mounted upside down with the identity to_vehicle: at rest it reads +g on z
+    let mut f = FusionEkf::new(FusionConfig::default(), EstimatorConfig::default().common);
+    for k in 0..600i64 {
+        let s = Sample::Imu(ImuSample { t_ns: k * 10_000_000, accel_frd_mps2: [0.05, -0.02, 9.80], gyro_frd_radps: [0.0; 3] });
+        f.process(&s).unwrap();
+    }
+    let a = f.still_force_anomaly().expect("a still period far from [0, 0, -g] is reported");
+    assert_eq!(a.periods, 1);
+    assert!((a.last_f_frd_mps2[2] - 9.80).abs() < 0.05, "{:?}", a.last_f_frd_mps2);
+    assert!((a.gravity_mps2 - 9.8).abs() < 0.05);
+    assert_eq!(a.dominant_axis(), (2, 1.0));
+    // the smallest axis-aligned correction that keeps the forward axis: a 180 deg roll
+    let r = a.axis_correction().unwrap();
+    assert_eq!(r, [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]);
+    // an IMU whose forward axis points down (pitched 90 deg): a 90 deg pitch turns +x onto -z... applied to f
+    let g = ecu::StillForceAnomaly { periods: 1, last_f_frd_mps2: [9.8, 0.0, 0.0], gravity_mps2: 9.8 };
+    let r = g.axis_correction().unwrap();
+    let fixed: Vec<f64> = (0..3).map(|i| (0..3).map(|j| r[i][j] * g.last_f_frd_mps2[j]).sum()).collect();
+    assert!((fixed[2] + 9.8).abs() < 1e-12 && fixed[0].abs() < 1e-12 && fixed[1].abs() < 1e-12, "{fixed:?}");
+    // a correct mounting needs no correction
+    let ok = ecu::StillForceAnomaly { periods: 1, last_f_frd_mps2: [0.3, 0.1, -9.7], gravity_mps2: 9.8 };
+    assert!(ok.axis_correction().is_none());
+}
+
+#[test]
 fn config_toml_units_and_validation() {
     let text = r#"
 [fusion.imu]

@@ -200,8 +200,9 @@ pub fn fusion_ukf() -> Result<super::thesis::Named<EcuFactory>> {
 }
 
 /// The production fusion filter with its per-vehicle configuration: at build time, the drive's
-/// `docs/fusion/configs/<drive name>.toml` of this repository (an `ecu::EstimatorConfig` TOML, noise from
-/// the drive's Allan analysis, receiver latency, lever arm), else the default configuration.
+/// `docs/fusion/configs/<drive name>.toml` of this repository (the `[filter]` table of a navd
+/// configuration, an `ecu::EstimatorConfig`: noise from the drive's Allan analysis, receiver latency,
+/// lever arm; what `navcal identify` writes goes in as it is), else the default configuration.
 #[derive(Debug, Clone, Copy)]
 pub struct FusionVehicleFactory {
     pub name: &'static str,
@@ -214,8 +215,8 @@ impl FusionVehicleFactory {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/fusion/configs").join(format!("{drive_name}.toml"));
         let (mut cfg, from) = match std::fs::read_to_string(&path) {
             Ok(text) => {
-                let c: ecu::EstimatorConfig = toml::from_str(&text).map_err(|e| CosimError::Invalid(format!("{}: {e}", path.display())))?;
-                (c, Some(path))
+                let c: ecu::FilterFile = toml::from_str(&text).map_err(|e| CosimError::Toml { path: path.clone(), msg: e.to_string() })?;
+                (c.filter, Some(path))
             }
             Err(_) => (ecu::EstimatorConfig::default(), None),
         };

@@ -16,9 +16,9 @@ use cosim::charact::align::{PreFilter, static_alignment};
 use cosim::charact::allan::{OverlappingAllan, octave_ms};
 use cosim::charact::allan_ci::{confidence_interval, dominant_noise, edf_simple};
 use cosim::charact::frames::{frame_stats, mode_value};
-use cosim::charact::identify::{IdentifyConfig, NoiseFit, TermSet, identify};
+use cosim::charact::identify::{IdentifyConfig, NoiseFit, Term, TermSet, identify};
 use cosim::charact::magcal::fit_ellipsoid;
-use cosim::charact::noise_toml::{AccelAxisNoise, GyroAxisNoise, ImuNoise, NoiseDoc};
+use cosim::charact::filter_block::{SensorKind, filter_keys, poor_fit, previous_keys, render};
 use cosim::charact::plot::{AllanCurve, plot_allan};
 use cosim::charact::sixpos::{SixPositions, six_position};
 use ecu::attitude::{AttitudeKfConfig, dcm_from_quat, quat_from_euler};
@@ -99,7 +99,8 @@ struct AllanArgs {
 enum Cmd {
     /// Overlapping Allan deviation per column (octave taus), optional plot.
     Allan(AllanArgs),
-    /// Allan deviation plus noise-term fit; writes the [imu_noise] TOML block.
+    /// Allan deviation plus noise-term fit; writes the `[filter.fusion.imu]` block that navd's and cosim's
+    /// configurations read as it is (stdout is then valid TOML: everything else is a comment).
     Identify {
         #[command(flatten)]
         allan: AllanArgs,
@@ -118,7 +119,8 @@ enum Cmd {
         /// Smallest averaging factor used in the fit.
         #[arg(long, default_value_t = 4)]
         min_m: u64,
-        /// Write the TOML block here (else printed).
+        /// Write the TOML block here (else printed). An existing navcal file keeps the other sensor's keys
+        /// (run once with --kind gyro and once with --kind accel into the same file).
         #[arg(long)]
         toml: Option<PathBuf>,
     },
@@ -198,6 +200,9 @@ enum Cmd {
         min_spread: f64,
     },
 }
+
+/// Axis names of the first three data columns, in the order given.
+const AXIS: [&str; 3] = ["x", "y", "z"];
 
 /// Two-sided probability of a 1-sigma interval.
 const ONE_SIGMA: f64 = 0.682_689_492_137_085_9;
@@ -281,7 +286,7 @@ fn load(inp: &Input) -> Result<Loaded> {
 
 fn curves(a: &AllanArgs, data: &Loaded) -> Result<Vec<AllanCurve>> {
     let mut out = Vec::new();
-    for (name, col) in data.names.iter().zip(&data.columns) {
+    for (i, (name, col)) in data.names.iter().zip(&data.columns).enumerate() {
         let ms = match a.m_max {
             Some(m) => octave_ms(col.len() as u64).into_iter().filter(|x| *x <= m).collect(),
             None => octave_ms(col.len() as u64),
@@ -290,9 +295,26 @@ fn curves(a: &AllanArgs, data: &Loaded) -> Result<Vec<AllanCurve>> {
         for &v in col {
             acc.push(v);
         }
-        out.push(AllanCurve { label: format!("{:?} {name}", a.kind).to_lowercase(), points: acc.result(), fit: None });
+        let kind = format!("{:?}", a.kind).to_lowercase();
+        let label = match AXIS.get(i) {
+            Some(axis) => format!("{kind} {axis} (column {name})"),
+            None => format!("{kind} column {name}"),
+        };
+        out.push(AllanCurve { label, points: acc.result(), fit: None });
     }
     Ok(out)
+}
+
+/// The power-law noise type in words (for the Allan table's confidence column).
+fn noise_name(p: cosim::charact::allan_ci::PowerLaw) -> &'static str {
+    use cosim::charact::allan_ci::PowerLaw;
+    match p {
+        PowerLaw::WhitePm => "white-phase",
+        PowerLaw::FlickerPm => "flicker-phase",
+        PowerLaw::WhiteFm => "white-rate",
+        PowerLaw::FlickerFm => "flicker-rate",
+        PowerLaw::RandomWalkFm => "random-walk-rate",
+    }
 }
 
 fn unit(kind: Kind) -> &'static str {
@@ -309,7 +331,7 @@ fn finish_allan(a: &AllanArgs, curves: &[AllanCurve], title: &str) -> Result<()>
             None => {
                 println!("# {}: tau_s adev n rel_err(simple)", c.label);
                 for p in &c.points {
-                    println!("{:.6e} {:.6e} {} {:.3e}", p.tau_s, p.adev, p.n, p.rel_err);
+                    println!("#  {:.6e} {:.6e} {} {:.3e}", p.tau_s, p.adev, p.n, p.rel_err);
                 }
             }
             Some(fit) => {
@@ -320,7 +342,7 @@ fn finish_allan(a: &AllanArgs, curves: &[AllanCurve], title: &str) -> Result<()>
                     let noise = dominant_noise(fit, p.tau_s);
                     let edf = edf_simple(n_phase, p.m as f64, noise);
                     let (lo, hi) = confidence_interval(p.adev, edf, ONE_SIGMA);
-                    println!("{:.6e} {:.6e} {} {:.3e} {noise:?} {edf:.1} {lo:.6e} {hi:.6e}", p.tau_s, p.adev, p.n, p.rel_err);
+                    println!("#  {:.6e} {:.6e} {} {:.3e} {} {edf:.1} {lo:.6e} {hi:.6e}", p.tau_s, p.adev, p.n, p.rel_err, noise_name(noise));
                     rows.push(serde_json::json!({"tau_s": p.tau_s, "noise": noise, "edf": edf, "lo": lo, "hi": hi}));
                 }
                 edf_json.push(serde_json::json!({"label": c.label, "edf_ci": rows}));
@@ -329,21 +351,43 @@ fn finish_allan(a: &AllanArgs, curves: &[AllanCurve], title: &str) -> Result<()>
     }
     if let Some(prefix) = &a.plot {
         plot_allan(prefix, title, unit(a.kind), curves)?;
-        println!("wrote {0}.png and {0}.svg", prefix.display());
+        println!("# wrote {0}.png and {0}.svg", prefix.display());
     }
     if let Some(path) = &a.json {
         let v: Vec<_> = curves.iter().map(|c| serde_json::json!({"label": c.label, "points": c.points, "fit": c.fit})).collect();
         let v = serde_json::json!({"curves": v, "edf_confidence": edf_json});
         std::fs::write(path, serde_json::to_string_pretty(&v)?)?;
-        println!("wrote {}", path.display());
+        println!("# wrote {}", path.display());
     }
     Ok(())
 }
 
-fn print_fit(label: &str, fit: &NoiseFit) {
-    println!("# {label}: {} points, tau {:.3e}..{:.3e} s, chi2 {:.2} dof {}", fit.n_points, fit.tau_min_s, fit.tau_max_s, fit.chi2, fit.dof);
+fn fit_lines(label: &str, fit: &NoiseFit) -> Vec<String> {
+    let mut v = vec![format!(
+        "{label}: {} Allan points, tau {:.3e} to {:.3e} s, chi2 {:.2} for {} degrees of freedom",
+        fit.n_points, fit.tau_min_s, fit.tau_max_s, fit.chi2, fit.dof
+    )];
     for t in &fit.terms {
-        println!("#   {:?} = {:.4e} +- {:.2e} (1 sigma)", t.term, t.value, t.sigma);
+        v.push(format!("  {} = {:.4e} +- {:.2e} (1 sigma)", term_name(t.term), t.value, t.sigma));
+    }
+    v
+}
+
+/// IEEE Std 952 names of the terms, with their units for a rate signal u (rad/s or m/s^2).
+fn term_name(t: Term) -> &'static str {
+    match t {
+        Term::Quantization => "quantization Q (u s)",
+        Term::White => "white noise N (u/sqrt(Hz))",
+        Term::BiasInstability => "bias instability B (u)",
+        Term::RandomWalk => "rate random walk K (u/s/sqrt(Hz))",
+        Term::GaussMarkovSigma => "Gauss-Markov sigma (u)",
+        Term::GaussMarkovTau => "Gauss-Markov time (s)",
+    }
+}
+
+fn print_fit(label: &str, fit: &NoiseFit) {
+    for l in fit_lines(label, fit) {
+        println!("# {l}");
     }
 }
 
@@ -377,29 +421,51 @@ fn main() -> Result<()> {
                 min_m,
                 ..Default::default()
             };
-            let mut noise = ImuNoise::default();
-            for (i, c) in cs.iter_mut().enumerate() {
+            if cs.len() > 3 {
+                eprintln!("warning: {} columns given; only the first three (x, y, z) go into the TOML block", cs.len());
+            }
+            let kind = match allan.kind {
+                Kind::Accel => SensorKind::Accel,
+                Kind::Gyro => SensorKind::Gyro,
+            };
+            let mut header = vec![format!(
+                "navcal identify --kind {}: {}, {:.2} Hz, {} samples per axis",
+                format!("{:?}", allan.kind).to_lowercase(),
+                allan.input.input.display(),
+                data.rate_hz,
+                data.columns.first().map_or(0, Vec::len)
+            )];
+            let mut fits = Vec::new();
+            for c in cs.iter_mut() {
                 let fit = identify(&c.points, &cfg)?;
                 print_fit(&c.label, &fit);
-                match (allan.kind, i) {
-                    (Kind::Accel, 0) => noise.accel_x = Some(AccelAxisNoise::from_fit(&fit)),
-                    (Kind::Accel, 1) => noise.accel_y = Some(AccelAxisNoise::from_fit(&fit)),
-                    (Kind::Accel, 2) => noise.accel_z = Some(AccelAxisNoise::from_fit(&fit)),
-                    (Kind::Gyro, 0) => noise.gyro_x = Some(GyroAxisNoise::from_fit(&fit)),
-                    (Kind::Gyro, 1) => noise.gyro_y = Some(GyroAxisNoise::from_fit(&fit)),
-                    (Kind::Gyro, 2) => noise.gyro_z = Some(GyroAxisNoise::from_fit(&fit)),
-                    _ => eprintln!("note: only three columns go into the TOML block"),
+                header.extend(fit_lines(&c.label, &fit));
+                if poor_fit(&fit) {
+                    eprintln!(
+                        "warning: {}: the noise model fits poorly (chi2 {:.1} for {} degrees of freedom, about {} expected): \
+                         the recording may not be still throughout, or it needs more terms (--gauss-markov, --quantization)",
+                        c.label, fit.chi2, fit.dof, fit.dof
+                    );
                 }
+                fits.push(fit.clone());
                 c.fit = Some(fit);
             }
             finish_allan(&allan, &cs, &format!("Allan deviation and fitted terms: {}", allan.input.input.display()))?;
-            let text = toml::to_string(&NoiseDoc { imu_noise: noise })?;
+            let keys = filter_keys(kind, &fits);
+            if keys.is_empty() {
+                bail!("no white-noise term was identified on any axis: nothing to write into [filter.fusion.imu]");
+            }
             match toml {
                 Some(p) => {
-                    std::fs::write(&p, &text)?;
-                    println!("wrote {}", p.display());
+                    let previous = match std::fs::read_to_string(&p) {
+                        Ok(text) => previous_keys(&p, &text)?,
+                        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Default::default(),
+                        Err(e) => return Err(e).with_context(|| format!("reading {}", p.display())),
+                    };
+                    std::fs::write(&p, render(kind, &header, &keys, &previous)).with_context(|| format!("writing {}", p.display()))?;
+                    println!("# wrote {}", p.display());
                 }
-                None => println!("{text}"),
+                None => print!("{}", render(kind, &header, &keys, &Default::default())),
             }
         }
         Cmd::Frames { input, frame_len, mode_bin, csv } => {

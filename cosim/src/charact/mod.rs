@@ -6,10 +6,10 @@
 pub mod align;
 pub mod allan;
 pub mod allan_ci;
+pub mod filter_block;
 pub mod frames;
 pub mod identify;
 pub mod magcal;
-pub mod noise_toml;
 pub mod plot;
 pub mod sixpos;
 pub mod synth;

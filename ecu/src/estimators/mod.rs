@@ -163,6 +163,17 @@ pub struct EstimatorConfig {
     pub fusion: crate::fusion::FusionConfig,
 }
 
+/// A per-vehicle filter file: the `[filter]` table of navd's configuration and nothing else (what
+/// `navcal identify` writes, what docs/fusion/configs holds, what cosim's `*/vehicle` estimators read).
+/// One schema: the same keys, at the same path, in every file a tool writes and the service reads.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct FilterFile {
+    /// The estimator settings, as navd's `[filter]`.
+    #[serde(default)]
+    pub filter: EstimatorConfig,
+}
+
 impl EstimatorConfig {
     /// Validate every section.
     pub fn validate(&self) -> Result<()> {

@@ -43,6 +43,8 @@ pub struct FusionStats {
     pub glitch_resets: u64,
     /// Still periods whose specific force was far from [0, 0, -g] (bad mounting or a faulty IMU).
     pub still_accel_anomalies: u64,
+    /// The mean specific force (vehicle FRD, m/s^2) at the start of the last such still period.
+    pub last_still_accel_anomaly_frd_mps2: Option<[f64; 3]>,
     /// IMU steps taken while still (ZUPT active).
     pub still_steps: u64,
     /// Velocity-variance inflations after `nhc.gated_reset_count` consecutive gated NHC updates.
@@ -369,6 +371,7 @@ impl FusionEkf {
             let lim = deg(self.cfg.mounting.still_tilt_warning_deg);
             if (self.acc_mean.norm() - g).abs() > self.cfg.mounting.still_accel_tolerance_mps2 || roll.abs() > lim || pitch.abs() > lim {
                 self.stats.still_accel_anomalies += 1;
+                self.stats.last_still_accel_anomaly_frd_mps2 = Some(self.acc_mean.into());
             }
         }
     }
@@ -490,6 +493,15 @@ impl FusionEkf {
 }
 
 impl Estimator for FusionEkf {
+    fn still_force_anomaly(&self) -> Option<crate::estimator::StillForceAnomaly> {
+        let f = self.stats.last_still_accel_anomaly_frd_mps2?;
+        Some(crate::estimator::StillForceAnomaly {
+            periods: self.stats.still_accel_anomalies,
+            last_f_frd_mps2: f,
+            gravity_mps2: earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m),
+        })
+    }
+
     fn name(&self) -> &'static str {
         match self.cfg.variant {
             FilterVariant::Ekf => "fusion-ekf",
