@@ -4,7 +4,7 @@
 //! (IMU rotated by `to_vehicle` and shifted by `time_offset_s`, GNSS decimated to the epoch nearest each
 //! whole second, four wheels when present else the vehicle speed), and computes the metrics of
 //! shared/notes/outage-benchmark.md. Cross-checked against `cosim eval` on the default configuration
-//! (docs/fusion-benchmark.md).
+//! (docs/fusion.md, "Results on the real drives").
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
 use ecu::geodesy::{Geodetic, LocalNed};
