@@ -12,18 +12,13 @@ use navd::units::{Quantity, si_factor};
 /// The `shared` folder beside the checkout (`../shared`), where the real drives and DBC files live.
 /// Its data may not be copied into the repository, so tests read it from there.
 pub fn shared_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("..").join("shared")
+    shared_data::root()
 }
 
-/// `shared/<sub>` when it exists; otherwise a loud SKIPPED line and `None`.
+/// `shared/<sub>` when it exists; otherwise a loud SKIPPED line and `None` (a failure in CI: the
+/// `shared-data` crate's rule).
 pub fn shared_or_skip(sub: &str) -> Option<PathBuf> {
-    let p = shared_dir().join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (../shared not found)", p.display());
-        None
-    }
+    shared_data::path(sub, sub)
 }
 
 fn rotate(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {

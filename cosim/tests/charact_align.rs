@@ -56,11 +56,10 @@ fn synthetic_motionnode_still_reaches_0_03_deg() {
 
 #[test]
 fn rtklibexplorer_first_still_seconds() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/rtklibexplorer-drive0708/imu_1934.csv");
-    let Ok(text) = std::fs::read_to_string(path) else {
-        eprintln!("SKIPPED: rtklibexplorer_first_still_seconds: ../shared not found ({path})");
+    let Some(path) = shared_data::path("rtklibexplorer_first_still_seconds", "drives/rtklibexplorer-drive0708/imu_1934.csv") else {
         return;
     };
+    let text = std::fs::read_to_string(&path).expect("imu_1934.csv of the rtklibexplorer drive");
     // ax, ay, az in g; gx, gy, gz in deg/s; tick ms. Mounting [180, 0, 180] deg: v_frd = diag(-1, 1, -1) v_sensor.
     let mut accel = Vec::new();
     let mut t0 = None;

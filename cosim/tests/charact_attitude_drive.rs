@@ -23,16 +23,12 @@ fn rms(v: &[f64]) -> f64 {
 
 #[test]
 fn comma2k19_roll_pitch_against_reference() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/comma2k19-rav4-seg40/");
-    let (Some(acc), Some(gyr), Some(spd), Some(gt)) = (
-        read_csv(&format!("{dir}imu_accel.csv")),
-        read_csv(&format!("{dir}imu_gyro.csv")),
-        read_csv(&format!("{dir}can_speed.csv")),
-        read_csv(&format!("{dir}gt_pose_ecef.csv")),
-    ) else {
-        eprintln!("SKIPPED: comma2k19_roll_pitch_against_reference: ../shared not found ({dir})");
+    let Some(dir) = shared_data::path("comma2k19_roll_pitch_against_reference", "drives/comma2k19-rav4-seg40") else {
         return;
     };
+    let dir = format!("{}/", dir.display());
+    let file = |name: &str| read_csv(&format!("{dir}{name}")).unwrap_or_else(|| panic!("{name} of the comma2k19 drive"));
+    let (acc, gyr, spd, gt) = (file("imu_accel.csv"), file("imu_gyro.csv"), file("can_speed.csv"), file("gt_pose_ecef.csv"));
     let (x, y, z) = (gt[0][3], gt[0][4], gt[0][5]);
     let lon = y.atan2(x);
     let lat = (z / ((x * x + y * y).sqrt() * (1.0 - 6.694_379_990_14e-3))).atan();

@@ -99,11 +99,10 @@ fn filter_block_takes_the_fitted_white_noise_and_rejects_foreign_files() {
 
 #[test]
 fn rtklibexplorer_still_terms() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/rtklibexplorer-drive0708/imu_1934.csv");
-    let Ok(text) = std::fs::read_to_string(path) else {
-        eprintln!("SKIPPED: rtklibexplorer_still_terms: ../shared not found ({path})");
+    let Some(path) = shared_data::path("rtklibexplorer_still_terms", "drives/rtklibexplorer-drive0708/imu_1934.csv") else {
         return;
     };
+    let text = std::fs::read_to_string(&path).expect("imu_1934.csv of the rtklibexplorer drive");
     // first 15 s are still (engine running): columns ax, ay, az [g], gx, gy, gz [deg/s], tick [ms]
     let mut cols = vec![Vec::new(); 6];
     let mut t0 = None;

@@ -72,11 +72,12 @@ fn read_csv(path: &str) -> Option<Vec<Vec<f64>>> {
 
 #[test]
 fn comma2k19_heading_rmse() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared/drives/comma2k19-rav4-seg40/");
-    let (Some(mag), Some(gt)) = (read_csv(&format!("{dir}imu_mag.csv")), read_csv(&format!("{dir}gt_pose_ecef.csv"))) else {
-        eprintln!("SKIPPED: comma2k19_heading_rmse: ../shared not found ({dir})");
+    let Some(dir) = shared_data::path("comma2k19_heading_rmse", "drives/comma2k19-rav4-seg40") else {
         return;
     };
+    let dir = format!("{}/", dir.display());
+    let mag = read_csv(&format!("{dir}imu_mag.csv")).expect("imu_mag.csv of the comma2k19 drive");
+    let gt = read_csv(&format!("{dir}gt_pose_ecef.csv")).expect("gt_pose_ecef.csv of the comma2k19 drive");
     // reference: ECEF->camera quaternion; R_ned_from_cam = R_ned_from_ecef * R(q) (q gives ECEF-from-camera
     // as a rotation matrix; checked against the u-blox course, ~2 deg)
     let (x, y, z) = (gt[0][3], gt[0][4], gt[0][5]);

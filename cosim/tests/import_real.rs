@@ -9,13 +9,7 @@ use cosim::drive::{Drive, import_comma, import_rtk};
 use nalgebra::{Matrix3, Vector3};
 
 fn shared(sub: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives").join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (../shared not found)", p.display());
-        None
-    }
+    shared_data::path(&format!("drive {sub}"), &format!("drives/{sub}"))
 }
 
 fn round_trip(d: &Drive, tag: &str) {

@@ -3,7 +3,7 @@
 //! real drives (the latter loudly skipped without ../shared).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use cosim::drive::recorded::{read_recorded, write_recorded};
 use cosim::drive::{Drive, import_comma, import_rtk};
@@ -77,13 +77,7 @@ fn check(d: &Drive, tag: &str) {
 }
 
 fn shared(sub: &str) -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives").join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (../shared not found)", p.display());
-        None
-    }
+    shared_data::path(&format!("drive {sub}"), &format!("drives/{sub}"))
 }
 
 #[test]

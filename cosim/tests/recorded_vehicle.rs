@@ -5,18 +5,15 @@
 //! decode (can_wheel_speed.csv) to the DBC's resolution.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::Path;
 
 use cosim::drive::recorded::{self, RecordOptions, VehicleBus, VehicleFrames};
 use cosim::drive::{dbc_ref, import_comma};
 
 #[test]
 fn rav4_log_carries_the_cars_frames_as_recorded_and_gnss_time() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/comma2k19-rav4-seg40");
-    if !src.exists() {
-        eprintln!("SKIPPED: {} not found (../shared not found)", src.display());
+    let Some(src) = shared_data::path("rav4_log_carries_the_cars_frames", "drives/comma2k19-rav4-seg40") else {
         return;
-    }
+    };
     let d = import_comma::import(&src).unwrap();
     let vs = import_comma::vehicle_source(&src).unwrap();
     let dir = std::env::temp_dir().join(format!("cosim-rec-vehicle-{}", std::process::id()));

@@ -18,8 +18,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 const G: f64 = 9.80665;
 
 fn dir() -> Option<std::path::PathBuf> {
-    let d = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/rtklibexplorer-drive0708");
-    d.is_dir().then_some(d)
+    shared_data::path("rtklib_drive", "drives/rtklibexplorer-drive0708")
 }
 
 /// Days from 1970-01-01 of a civil date (H. Hinnant's algorithm).
@@ -40,7 +39,7 @@ struct Truth {
 fn load() -> Option<(Vec<Sample>, Vec<Truth>)> {
     let d = dir()?;
     // IMU
-    let text = std::fs::read_to_string(d.join("imu_1934_gpst.csv")).ok()?;
+    let text = std::fs::read_to_string(d.join("imu_1934_gpst.csv")).expect("imu_1934_gpst.csv of the rtklibexplorer drive");
     let mut raw: Vec<(f64, Vector3<f64>, Vector3<f64>)> = Vec::new();
     for line in text.lines().skip(1) {
         let v: Vec<f64> = line.split(',').filter_map(|x| x.trim().parse().ok()).collect();
@@ -72,7 +71,7 @@ fn load() -> Option<(Vec<Sample>, Vec<Truth>)> {
     assert!(f_check.x.abs() < 0.05 && f_check.y.abs() < 0.05 && f_check.z < -9.5, "levelling failed: {f_check:?}");
     eprintln!("rtklib drive0708: residual mounting roll {:.2} deg, pitch {:.2} deg, yaw {:.2} deg", roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees());
     // GNSS
-    let pos = std::fs::read_to_string(d.join("gnss_1934_sf.pos")).ok()?;
+    let pos = std::fs::read_to_string(d.join("gnss_1934_sf.pos")).expect("gnss_1934_sf.pos of the rtklibexplorer drive");
     let mut gnss = Vec::new();
     let mut truth = Vec::new();
     for line in pos.lines().filter(|l| !l.starts_with('%')) {
@@ -122,7 +121,6 @@ fn load() -> Option<(Vec<Sample>, Vec<Truth>)> {
 #[test]
 fn every_estimator_runs_on_rtklib_drive0708() {
     let Some((samples, truth)) = load() else {
-        eprintln!("SKIPPED: rtklib_drive: ../shared not found (../shared/drives/rtklibexplorer-drive0708)");
         return;
     };
     let start = truth[0].t;

@@ -129,12 +129,10 @@ fn fmpy_filter_fmu_equals_core_replay_on_the_simulated_default_drive() {
 
 #[test]
 fn fmpy_filter_fmu_equals_core_replay_on_the_comma2k19_drive() {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../../shared/drives/comma2k19-rav4-seg40");
-    if !Path::new(dir).is_dir() {
-        eprintln!("SKIPPED: fmpy_filter_fmu_equals_core_replay_on_the_comma2k19_drive: ../shared not found ({dir})");
+    let Some(dir) = shared_data::path("fmpy_filter_fmu_equals_core_replay_on_the_comma2k19_drive", "drives/comma2k19-rav4-seg40") else {
         return;
-    }
-    let spec = format!("comma:{dir}");
+    };
+    let spec = format!("comma:{}", dir.display());
     let (n, _) = compare(&spec, EstimatorKind::FusionEkf, "filter_comma_fusion-ekf.csv");
     assert!(n > 4_000);
     let (n, _) = compare(&spec, EstimatorKind::Ekf, "filter_comma_ekf.csv");
