@@ -10,6 +10,7 @@ pub mod error;
 pub mod health;
 pub mod inputs;
 pub mod nmea;
+pub mod nmea_out;
 pub mod notify;
 pub mod output;
 pub mod persist;

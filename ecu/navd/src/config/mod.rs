@@ -102,6 +102,9 @@ pub struct Config {
     /// Persisted state.
     #[serde(default)]
     pub persist: Option<PersistConfig>,
+    /// Other outputs: `[outputs.nmea]`, NMEA 0183 for gpsd (see `crate::nmea_out`).
+    #[serde(default)]
+    pub outputs: crate::nmea_out::Outputs,
     /// Which estimator runs; default the production fusion filter (`fusion-ekf`, docs/fusion.md), the only
     /// one that learns a calibration for the persisted state to restore.
     #[serde(default = "default_kind")]
@@ -178,6 +181,7 @@ impl Config {
             }
             n.validate()?;
         }
+        self.outputs.validate(self.output.as_ref().map_or(10.0, |o| o.rate_hz))?;
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
 

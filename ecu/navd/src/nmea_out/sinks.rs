@@ -1,0 +1,307 @@
+//! Where the sentences go (IO). Every sink is written without waiting: the filter's loop hands a sentence
+//! set to each sink and moves on, whatever the consumers do.
+//!
+//! - pty: a pseudo-terminal pair; the slave's path is published as a symlink (`link`), which gpsd and
+//!   trackers open like a serial receiver. navd keeps the slave open itself (so the pty exists while no one
+//!   reads, and a consumer can close and reopen it). When the consumer does not read and the pty's queue
+//!   is full, the stale sentences queued there are discarded (`tcflush` of the slave's input) and the new
+//!   set is written: a consumer that comes back reads the newest position, not a backlog of old ones.
+//! - serial: a tty device in raw mode at the configured baud rate; a full output queue is discarded
+//!   likewise (`tcflush` of the output) before the new set is written.
+//! - UDP: one datagram per sentence set to the target; a failed send is counted, never retried.
+//! - TCP: a server; each client has its own task reading a broadcast channel that holds the last 4 sets.
+//!   A slow client falls behind in its own task, loses the oldest sets (counted as `lagged`) and goes on
+//!   with the newest; the filter never waits for it. More clients than `max_clients` are refused.
+
+use std::io::Write;
+use std::os::fd::{AsFd, OwnedFd};
+use std::os::unix::fs::OpenOptionsExt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use nix::fcntl::{FcntlArg, OFlag, fcntl};
+use nix::sys::termios::{self, FlushArg, SetArg};
+use tokio::io::AsyncWriteExt;
+use tokio::sync::broadcast;
+
+use super::config::{PtySink, SerialSink, TcpSink, UdpSink};
+use crate::Error;
+
+/// What happened to the sets given to one sink.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SinkCounters {
+    /// Sets written whole.
+    pub sent: u64,
+    /// Times a full queue of stale sentences was discarded to make room for the newest.
+    pub flushed: u64,
+    /// Sets not written (queue still full, or a write error).
+    pub dropped: u64,
+}
+
+fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
+    move |source| Error::Io { what, source }
+}
+
+fn nix_err(what: String) -> impl FnOnce(nix::Error) -> Error {
+    move |e| Error::Io { what, source: std::io::Error::from(e) }
+}
+
+fn raw_mode(fd: impl AsFd, speed: Option<termios::BaudRate>) -> nix::Result<()> {
+    let mut t = termios::tcgetattr(&fd)?;
+    termios::cfmakeraw(&mut t);
+    if let Some(s) = speed {
+        termios::cfsetspeed(&mut t, s)?;
+    }
+    termios::tcsetattr(&fd, SetArg::TCSANOW, &t)
+}
+
+/// Writes `bytes` to a non-blocking file; when it would block, `make_room` discards the stale queue and
+/// the whole set is written again once (a set is never left half written on purpose).
+fn write_or_flush(f: &mut std::fs::File, bytes: &[u8], c: &mut SinkCounters, make_room: impl Fn() -> nix::Result<()>) -> std::io::Result<()> {
+    for attempt in 0..2 {
+        match f.write(bytes) {
+            Ok(n) if n == bytes.len() => {
+                c.sent += 1;
+                return Ok(());
+            }
+            Ok(_) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(e) => {
+                c.dropped += 1;
+                return Err(e);
+            }
+        }
+        if attempt == 0 {
+            make_room().map_err(std::io::Error::from)?;
+            c.flushed += 1;
+        }
+    }
+    c.dropped += 1;
+    Ok(())
+}
+
+/// The pseudo-terminal sink.
+#[derive(Debug)]
+pub struct PtyOut {
+    master: std::fs::File,
+    slave: OwnedFd,
+    slave_path: PathBuf,
+    link: PathBuf,
+    /// Counters.
+    pub counters: SinkCounters,
+}
+
+impl PtyOut {
+    /// Opens a pty pair (raw mode) and points `link` at its slave.
+    pub fn open(cfg: &PtySink) -> Result<Self, Error> {
+        let what = format!("NMEA output pty {}", cfg.link.display());
+        let pair = nix::pty::openpty(None, None).map_err(nix_err(what.clone()))?;
+        raw_mode(&pair.slave, None).map_err(nix_err(what.clone()))?;
+        let slave_path = nix::unistd::ttyname(&pair.slave).map_err(nix_err(what.clone()))?;
+        let flags = fcntl(&pair.master, FcntlArg::F_GETFL).map_err(nix_err(what.clone()))?;
+        fcntl(&pair.master, FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK)).map_err(nix_err(what.clone()))?;
+        replace_symlink(&slave_path, &cfg.link).map_err(io_err(what))?;
+        Ok(Self { master: std::fs::File::from(pair.master), slave: pair.slave, slave_path, link: cfg.link.clone(), counters: SinkCounters::default() })
+    }
+
+    /// The pty slave's own path (`/dev/pts/N`).
+    pub fn slave_path(&self) -> &Path {
+        &self.slave_path
+    }
+
+    /// Writes one set without waiting.
+    pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        let slave = &self.slave;
+        write_or_flush(&mut self.master, bytes, &mut self.counters, || termios::tcflush(slave, FlushArg::TCIFLUSH))
+    }
+}
+
+impl Drop for PtyOut {
+    fn drop(&mut self) {
+        // Remove the link only while it still points at this pty (another navd may have taken it over).
+        if std::fs::read_link(&self.link).is_ok_and(|t| t == self.slave_path) {
+            let _ = std::fs::remove_file(&self.link);
+        }
+    }
+}
+
+/// Points `link` at `target`, replacing a symlink already there; any other file there is an error.
+fn replace_symlink(target: &Path, link: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(link) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::remove_file(link)?,
+        Ok(_) => return Err(std::io::Error::new(std::io::ErrorKind::AlreadyExists, "a file that is not a symlink is in the way")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(e),
+    }
+    std::os::unix::fs::symlink(target, link)
+}
+
+/// The serial device sink.
+#[derive(Debug)]
+pub struct SerialOut {
+    dev: std::fs::File,
+    /// Counters.
+    pub counters: SinkCounters,
+}
+
+impl SerialOut {
+    /// Opens the device (raw, configured baud rate, not as controlling terminal, non-blocking).
+    pub fn open(cfg: &SerialSink) -> Result<Self, Error> {
+        let what = format!("NMEA output serial {}", cfg.path.display());
+        let dev = std::fs::OpenOptions::new()
+            .write(true)
+            .custom_flags((OFlag::O_NONBLOCK | OFlag::O_NOCTTY).bits())
+            .open(&cfg.path)
+            .map_err(io_err(what.clone()))?;
+        let speed = crate::transport::nmea::baud_rate(cfg.baud);
+        if speed.is_none() {
+            return Err(Error::Config { key: "outputs.nmea.serial.baud".into(), reason: format!("{} is not a supported baud rate", cfg.baud) });
+        }
+        raw_mode(&dev, speed).map_err(nix_err(what))?;
+        Ok(Self { dev, counters: SinkCounters::default() })
+    }
+
+    /// Writes one set without waiting.
+    pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        let dev = self.dev.try_clone()?;
+        write_or_flush(&mut self.dev, bytes, &mut self.counters, || termios::tcflush(&dev, FlushArg::TCOFLUSH))
+    }
+}
+
+/// The UDP sink.
+#[derive(Debug)]
+pub struct UdpOut {
+    socket: std::net::UdpSocket,
+    target: std::net::SocketAddr,
+    /// Counters.
+    pub counters: SinkCounters,
+}
+
+impl UdpOut {
+    /// A non-blocking socket on an ephemeral port that may send to broadcast addresses.
+    pub fn open(cfg: &UdpSink) -> Result<Self, Error> {
+        let what = format!("NMEA output UDP to {}", cfg.target);
+        let local: std::net::SocketAddr = if cfg.target.is_ipv4() { ([0, 0, 0, 0], 0).into() } else { (std::net::Ipv6Addr::UNSPECIFIED, 0).into() };
+        let socket = std::net::UdpSocket::bind(local).map_err(io_err(what.clone()))?;
+        socket.set_nonblocking(true).map_err(io_err(what.clone()))?;
+        socket.set_broadcast(true).map_err(io_err(what))?;
+        Ok(Self { socket, target: cfg.target, counters: SinkCounters::default() })
+    }
+
+    /// Sends one set as one datagram.
+    pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        match self.socket.send_to(bytes, self.target) {
+            Ok(_) => {
+                self.counters.sent += 1;
+                Ok(())
+            }
+            Err(e) => {
+                self.counters.dropped += 1;
+                Err(e)
+            }
+        }
+    }
+}
+
+/// Counters the TCP tasks share.
+#[derive(Debug, Default)]
+pub struct TcpShared {
+    /// Clients connected now.
+    pub clients: AtomicUsize,
+    /// Clients accepted since start.
+    pub accepted: AtomicU64,
+    /// Clients refused (over `max_clients`).
+    pub refused: AtomicU64,
+    /// Sets a slow client did not get (it fell more than the channel's depth behind).
+    pub lagged: AtomicU64,
+}
+
+/// The TCP server sink.
+#[derive(Debug)]
+pub struct TcpOut {
+    tx: broadcast::Sender<Arc<[u8]>>,
+    local: std::net::SocketAddr,
+    accept: tokio::task::JoinHandle<()>,
+    /// Shared counters.
+    pub shared: Arc<TcpShared>,
+    /// Sets handed to the clients' channel.
+    pub counters: SinkCounters,
+}
+
+/// Sets kept for a client that is behind.
+const TCP_DEPTH: usize = 4;
+
+impl TcpOut {
+    /// Binds the listener and starts accepting (inside a tokio runtime).
+    pub async fn open(cfg: &TcpSink) -> Result<Self, Error> {
+        let listener = tokio::net::TcpListener::bind(cfg.bind).await.map_err(io_err(format!("NMEA output TCP server {}", cfg.bind)))?;
+        let local = listener.local_addr().map_err(io_err(format!("NMEA output TCP server {}", cfg.bind)))?;
+        let (tx, _) = broadcast::channel(TCP_DEPTH);
+        let shared = Arc::new(TcpShared::default());
+        let accept = tokio::spawn(accept_loop(listener, tx.clone(), shared.clone(), cfg.max_clients));
+        Ok(Self { tx, local, accept, shared, counters: SinkCounters::default() })
+    }
+
+    /// The address the server listens on (the bound port when `bind` asked for port 0).
+    pub fn local_addr(&self) -> std::net::SocketAddr {
+        self.local
+    }
+
+    /// Hands one set to every client's task.
+    pub fn send(&mut self, bytes: &[u8]) {
+        // No client connected is not an error: the set is simply not needed.
+        if self.tx.receiver_count() > 0 {
+            let _ = self.tx.send(Arc::from(bytes));
+            self.counters.sent += 1;
+        }
+    }
+}
+
+impl Drop for TcpOut {
+    fn drop(&mut self) {
+        self.accept.abort();
+    }
+}
+
+async fn accept_loop(listener: tokio::net::TcpListener, tx: broadcast::Sender<Arc<[u8]>>, shared: Arc<TcpShared>, max_clients: usize) {
+    loop {
+        let (stream, peer) = match listener.accept().await {
+            Ok(x) => x,
+            Err(e) => {
+                tracing::warn!(error = %e, "NMEA TCP accept failed");
+                tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+                continue;
+            }
+        };
+        if shared.clients.load(Ordering::Relaxed) >= max_clients {
+            shared.refused.fetch_add(1, Ordering::Relaxed);
+            tracing::warn!(peer = %peer, max_clients, "NMEA TCP client refused: too many clients");
+            drop(stream);
+            continue;
+        }
+        shared.clients.fetch_add(1, Ordering::Relaxed);
+        shared.accepted.fetch_add(1, Ordering::Relaxed);
+        tracing::info!(peer = %peer, "NMEA TCP client connected");
+        let _ = stream.set_nodelay(true);
+        tokio::spawn(serve_client(stream, peer, tx.subscribe(), shared.clone()));
+    }
+}
+
+async fn serve_client(mut stream: tokio::net::TcpStream, peer: std::net::SocketAddr, mut rx: broadcast::Receiver<Arc<[u8]>>, shared: Arc<TcpShared>) {
+    loop {
+        match rx.recv().await {
+            Ok(set) => {
+                if let Err(e) = stream.write_all(&set).await {
+                    tracing::info!(peer = %peer, error = %e, "NMEA TCP client gone");
+                    break;
+                }
+            }
+            Err(broadcast::error::RecvError::Lagged(n)) => {
+                shared.lagged.fetch_add(n, Ordering::Relaxed);
+            }
+            Err(broadcast::error::RecvError::Closed) => break,
+        }
+    }
+    shared.clients.fetch_sub(1, Ordering::Relaxed);
+}
