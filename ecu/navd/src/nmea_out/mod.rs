@@ -73,6 +73,12 @@ pub struct NmeaOutCounters {
     pub udp: SinkCounters,
     /// TCP sink (sets handed to the clients' channel).
     pub tcp: SinkCounters,
+    /// TCP clients connected now.
+    pub tcp_clients: usize,
+    /// TCP clients refused (over `max_clients`).
+    pub tcp_refused: u64,
+    /// Sets TCP clients lost by falling behind (summed over clients).
+    pub tcp_lagged: u64,
 }
 
 /// The NMEA output: schedule, encoder, reused buffer and sinks. Disabled (does nothing) without
@@ -175,10 +181,16 @@ impl NmeaOut {
     pub fn counters(&self) -> NmeaOutCounters {
         let Some(a) = &self.inner else { return NmeaOutCounters::default() };
         let mut c = a.counters;
-        c.pty = a.pty.as_ref().map(|s| s.counters).unwrap_or_default();
-        c.serial = a.serial.as_ref().map(|s| s.counters).unwrap_or_default();
+        c.pty = a.pty.as_ref().map(PtyOut::counters).unwrap_or_default();
+        c.serial = a.serial.as_ref().map(SerialOut::counters).unwrap_or_default();
         c.udp = a.udp.as_ref().map(|s| s.counters).unwrap_or_default();
-        c.tcp = a.tcp.as_ref().map(|s| s.counters).unwrap_or_default();
+        if let Some(t) = &a.tcp {
+            use std::sync::atomic::Ordering::Relaxed;
+            c.tcp = t.counters;
+            c.tcp_clients = t.shared.clients.load(Relaxed);
+            c.tcp_refused = t.shared.refused.load(Relaxed);
+            c.tcp_lagged = t.shared.lagged.load(Relaxed);
+        }
         c
     }
 
@@ -207,6 +219,8 @@ impl NmeaOut {
             udp_sent = c.udp.sent,
             udp_dropped = c.udp.dropped,
             tcp_sent = c.tcp.sent,
+            tcp_refused = c.tcp_refused,
+            tcp_lagged = c.tcp_lagged,
             "NMEA output stopped"
         );
     }

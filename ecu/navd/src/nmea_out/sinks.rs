@@ -3,11 +3,12 @@
 //!
 //! - pty: a pseudo-terminal pair; the slave's path is published as a symlink (`link`), which gpsd and
 //!   trackers open like a serial receiver. navd keeps the slave open itself (so the pty exists while no one
-//!   reads, and a consumer can close and reopen it). When the consumer does not read and the pty's queue
-//!   is full, the stale sentences queued there are discarded (`tcflush` of the slave's input) and the new
-//!   set is written: a consumer that comes back reads the newest position, not a backlog of old ones.
-//! - serial: a tty device in raw mode at the configured baud rate; a full output queue is discarded
-//!   likewise (`tcflush` of the output) before the new set is written.
+//!   reads, and a consumer can close and reopen it). A set the pty took only part of is finished at the
+//!   next epoch; when the queue stays full (no one reads), the stale sentences queued there are discarded
+//!   (`tcflush` of the slave's input) and the new set is written: a consumer that comes back reads the
+//!   newest position, not a backlog of old ones.
+//! - serial: a tty device in raw mode at the configured baud rate; a full output queue is handled likewise
+//!   (`tcflush` of the output: what is queued but not yet on the line).
 //! - UDP: one datagram per sentence set to the target; a failed send is counted, never retried.
 //! - TCP: a server; each client has its own task reading a broadcast channel that holds the last 4 sets.
 //!   A slow client falls behind in its own task, loses the oldest sets (counted as `lagged`) and goes on
@@ -56,40 +57,83 @@ fn raw_mode(fd: impl AsFd, speed: Option<termios::BaudRate>) -> nix::Result<()> 
     termios::tcsetattr(&fd, SetArg::TCSANOW, &t)
 }
 
-/// Writes `bytes` to a non-blocking file; when it would block, `make_room` discards the stale queue and
-/// the whole set is written again once (a set is never left half written on purpose).
-fn write_or_flush(f: &mut std::fs::File, bytes: &[u8], c: &mut SinkCounters, make_room: impl Fn() -> nix::Result<()>) -> std::io::Result<()> {
-    for attempt in 0..2 {
-        match f.write(bytes) {
-            Ok(n) if n == bytes.len() => {
-                c.sent += 1;
-                return Ok(());
-            }
-            Ok(_) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
-            Err(e) => {
-                c.dropped += 1;
-                return Err(e);
-            }
-        }
-        if attempt == 0 {
-            make_room().map_err(std::io::Error::from)?;
-            c.flushed += 1;
+/// A non-blocking file written one set at a time. A set the kernel took only part of (its queue nearly
+/// full) is finished first at the next epoch, so sentences are not cut while the reader keeps up. When the
+/// queue stays full (the reader stalled), `make_room` discards the stale queue and the newest set is
+/// written instead: a reader that had already taken the first part of a cut set sees one half sentence,
+/// which its framer drops (no checksum), and then whole sentences again.
+#[derive(Debug)]
+struct SetWriter {
+    file: std::fs::File,
+    /// The rest of a set the kernel took only part of.
+    pending: Vec<u8>,
+    counters: SinkCounters,
+}
+
+fn would_block(e: &std::io::Error) -> bool {
+    e.kind() == std::io::ErrorKind::WouldBlock
+}
+
+impl SetWriter {
+    fn new(file: std::fs::File) -> Self {
+        Self { file, pending: Vec::with_capacity(2 * super::config::MAX_EPOCH_BYTES), counters: SinkCounters::default() }
+    }
+
+    /// Writes what it can of `bytes` now; `Ok(n)` bytes taken (0 when the queue is full).
+    fn write_now(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        match self.file.write(bytes) {
+            Ok(n) => Ok(n),
+            Err(e) if would_block(&e) => Ok(0),
+            Err(e) => Err(e),
         }
     }
-    c.dropped += 1;
-    Ok(())
+
+    fn send(&mut self, bytes: &[u8], make_room: impl Fn(&std::fs::File) -> nix::Result<()>) -> std::io::Result<()> {
+        let result = self.send_inner(bytes, &make_room);
+        if result.is_err() {
+            self.counters.dropped += 1;
+            self.pending.clear();
+        }
+        result
+    }
+
+    fn send_inner(&mut self, bytes: &[u8], make_room: &impl Fn(&std::fs::File) -> nix::Result<()>) -> std::io::Result<()> {
+        if !self.pending.is_empty() {
+            let n = match self.file.write(&self.pending) {
+                Ok(n) => n,
+                Err(e) if would_block(&e) => 0,
+                Err(e) => return Err(e),
+            };
+            self.pending.drain(..n);
+            if !self.pending.is_empty() {
+                make_room(&self.file).map_err(std::io::Error::from)?;
+                self.counters.flushed += 1;
+                self.pending.clear();
+            }
+        }
+        let mut n = self.write_now(bytes)?;
+        if n == 0 {
+            make_room(&self.file).map_err(std::io::Error::from)?;
+            self.counters.flushed += 1;
+            n = self.write_now(bytes)?;
+            if n == 0 {
+                self.counters.dropped += 1;
+                return Ok(());
+            }
+        }
+        self.pending.extend_from_slice(&bytes[n..]);
+        self.counters.sent += 1;
+        Ok(())
+    }
 }
 
 /// The pseudo-terminal sink.
 #[derive(Debug)]
 pub struct PtyOut {
-    master: std::fs::File,
+    master: SetWriter,
     slave: OwnedFd,
     slave_path: PathBuf,
     link: PathBuf,
-    /// Counters.
-    pub counters: SinkCounters,
 }
 
 impl PtyOut {
@@ -102,7 +146,7 @@ impl PtyOut {
         let flags = fcntl(&pair.master, FcntlArg::F_GETFL).map_err(nix_err(what.clone()))?;
         fcntl(&pair.master, FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK)).map_err(nix_err(what.clone()))?;
         replace_symlink(&slave_path, &cfg.link).map_err(io_err(what))?;
-        Ok(Self { master: std::fs::File::from(pair.master), slave: pair.slave, slave_path, link: cfg.link.clone(), counters: SinkCounters::default() })
+        Ok(Self { master: SetWriter::new(std::fs::File::from(pair.master)), slave: pair.slave, slave_path, link: cfg.link.clone() })
     }
 
     /// The pty slave's own path (`/dev/pts/N`).
@@ -113,7 +157,13 @@ impl PtyOut {
     /// Writes one set without waiting.
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
         let slave = &self.slave;
-        write_or_flush(&mut self.master, bytes, &mut self.counters, || termios::tcflush(slave, FlushArg::TCIFLUSH))
+        // What the master wrote is the slave's input: discard the part no one has read.
+        self.master.send(bytes, |_| termios::tcflush(slave, FlushArg::TCIFLUSH))
+    }
+
+    /// Counters.
+    pub fn counters(&self) -> SinkCounters {
+        self.master.counters
     }
 }
 
@@ -140,9 +190,7 @@ fn replace_symlink(target: &Path, link: &Path) -> std::io::Result<()> {
 /// The serial device sink.
 #[derive(Debug)]
 pub struct SerialOut {
-    dev: std::fs::File,
-    /// Counters.
-    pub counters: SinkCounters,
+    dev: SetWriter,
 }
 
 impl SerialOut {
@@ -159,13 +207,18 @@ impl SerialOut {
             return Err(Error::Config { key: "outputs.nmea.serial.baud".into(), reason: format!("{} is not a supported baud rate", cfg.baud) });
         }
         raw_mode(&dev, speed).map_err(nix_err(what))?;
-        Ok(Self { dev, counters: SinkCounters::default() })
+        Ok(Self { dev: SetWriter::new(dev) })
     }
 
     /// Writes one set without waiting.
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        let dev = self.dev.try_clone()?;
-        write_or_flush(&mut self.dev, bytes, &mut self.counters, || termios::tcflush(&dev, FlushArg::TCOFLUSH))
+        // Discard what is queued for the line but not yet transmitted.
+        self.dev.send(bytes, |f| termios::tcflush(f, FlushArg::TCOFLUSH))
+    }
+
+    /// Counters.
+    pub fn counters(&self) -> SinkCounters {
+        self.dev.counters
     }
 }
 
