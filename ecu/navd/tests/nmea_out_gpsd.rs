@@ -355,7 +355,7 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     assert!(matched >= 40 && dr_seen >= 10 && gnss_seen >= 20 && ep_checked >= 40, "{matched} {dr_seen} {gnss_seen} {ep_checked}");
 
     // Every sentence through pynmea2.
-    let py = Command::new("python3").arg(here().join("scripts/check_nmea_out.py")).arg(dir.join("capture.nmea")).output().unwrap();
+    let py = Command::new("timeout").args(["60", "python3"]).arg(here().join("scripts/check_nmea_out.py")).arg(dir.join("capture.nmea")).output().unwrap();
     let out = String::from_utf8_lossy(&py.stdout);
     if !py.status.success() && String::from_utf8_lossy(&py.stderr).contains("No module named") {
         eprintln!("SKIPPED: pynmea2 is not installed: the pynmea2 check did not run");

@@ -229,3 +229,41 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     eprintln!("serial: {} bytes read, sink {:?}", serial_bytes.len(), c.serial);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_readme_example_is_a_valid_configuration() {
+    let readme = std::fs::read_to_string(here().join("README.md")).unwrap();
+    let start = readme.find("```toml\n[outputs.nmea]").expect("README has the [outputs.nmea] example") + 8;
+    let block = &readme[start..start + readme[start..].find("```").unwrap()];
+    let v: toml::Value = toml::from_str(block).unwrap();
+    let c: NmeaOutConfig = v["outputs"]["nmea"].clone().try_into().unwrap();
+    c.validate().unwrap();
+    assert!(c.pty.is_some() && c.tcp.is_some() && c.udp.is_some() && c.serial.is_some(), "the example shows every sink");
+}
+
+#[test]
+fn check_config_names_the_wrong_nmea_key() {
+    let dir = std::env::temp_dir().join(format!("navd-nmea-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let demo = std::fs::read_to_string(here().join("config/demo.toml")).unwrap();
+    let sensors = here().join("../../dbc/data/navecu_sensors.dbc");
+    let demo = demo.replace("\"../../../dbc/data/navecu_sensors.dbc\"", &format!("{sensors:?}"));
+    let run = |extra: &str| {
+        let p = dir.join("navd.toml");
+        std::fs::write(&p, format!("{demo}\n{extra}")).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_navd")).args(["check-config", "--config"]).arg(&p).output().unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
+    };
+    let (code, _) = run("[outputs.nmea]\npty = { link = \"/run/navd/gnss0\" }\n");
+    assert_eq!(code, Some(0));
+    let (code, out) = run("[outputs.nmea]\ntalker = \"G\"\npty = { link = \"/run/navd/gnss0\" }\n");
+    assert_ne!(code, Some(0));
+    assert!(out.contains("outputs.nmea.talker"), "{out}");
+    let (code, out) = run("[outputs.nmea]\nrate_hz = 1.0\n");
+    assert!(code != Some(0) && out.contains("configures no sink"), "{out}");
+    let (code, out) = run("[outputs.nmea]\nbaud = 9600\npty = { link = \"/run/navd/gnss0\" }\n");
+    assert!(code != Some(0) && out.contains("baud"), "unknown key: {out}");
+    let (code, out) = run("[output]\nbus = \"sensor\"\nrate_hz = 2.0\n[outputs.nmea]\nrate_hz = 5.0\nudp = { target = \"127.0.0.1:10110\" }\n");
+    assert!(code != Some(0) && out.contains("outputs.nmea.rate_hz"), "faster than the estimates: {out}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -197,7 +197,7 @@ impl NmeaOutConfig {
         if !(self.course_min_speed_mps >= 0.0 && self.course_min_speed_mps <= 10.0) {
             return Err(err("course_min_speed_mps", "must be in [0, 10] m/s".into()));
         }
-        if !(self.geoid_separation_m.abs() <= 150.0) {
+        if self.geoid_separation_m.is_nan() || self.geoid_separation_m.abs() > 150.0 {
             return Err(err("geoid_separation_m", "must be in [-150, 150] m (the geoid is within about 110 m of the ellipsoid)".into()));
         }
         if self.pty.is_none() && self.tcp.is_none() && self.udp.is_none() && self.serial.is_none() {
