@@ -85,6 +85,9 @@ fn main() -> Result<()> {
             let dbs = cfg.load_databases()?;
             Pipeline::with_databases(&cfg, dbs, 10.0)?;
             println!("{}: ok ({} buses, estimator {:?})", config.display(), cfg.bus.len(), cfg.estimator);
+            if let Some(n) = &cfg.outputs.nmea {
+                println!("{}", n.describe());
+            }
             Ok(())
         }
         Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {

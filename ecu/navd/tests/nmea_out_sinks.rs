@@ -254,8 +254,12 @@ fn check_config_names_the_wrong_nmea_key() {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_navd")).args(["check-config", "--config"]).arg(&p).output().unwrap();
         (o.status.code(), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
     };
-    let (code, _) = run("[outputs.nmea]\npty = { link = \"/run/navd/gnss0\" }\n");
-    assert_eq!(code, Some(0));
+    let (code, out) = run("[outputs.nmea]\npty = { link = \"/run/navd/gnss0\" }\n");
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("NMEA output: GGA RMC VTG GST ZDA at 1 Hz, talker GN; RMC not valid beyond 15 m (1 sigma) or 60 s of dead reckoning; to pty at /run/navd/gnss0"),
+        "{out}"
+    );
     let (code, out) = run("[outputs.nmea]\ntalker = \"G\"\npty = { link = \"/run/navd/gnss0\" }\n");
     assert_ne!(code, Some(0));
     assert!(out.contains("outputs.nmea.talker"), "{out}");

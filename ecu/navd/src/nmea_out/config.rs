@@ -173,6 +173,33 @@ fn default_course_speed() -> f64 {
 pub const MAX_EPOCH_BYTES: usize = 340;
 
 impl NmeaOutConfig {
+    /// One line in words for `navd check-config`: sentences, rate, talker, limits and sinks.
+    pub fn describe(&self) -> String {
+        let kinds: Vec<String> = self.sentences.iter().map(|k| format!("{k:?}").to_uppercase()).collect();
+        let mut sinks = Vec::new();
+        if let Some(p) = &self.pty {
+            sinks.push(format!("pty at {}", p.link.display()));
+        }
+        if let Some(t) = &self.tcp {
+            sinks.push(format!("TCP server on {} (at most {} clients)", t.bind, t.max_clients));
+        }
+        if let Some(u) = &self.udp {
+            sinks.push(format!("UDP to {}", u.target));
+        }
+        if let Some(s) = &self.serial {
+            sinks.push(format!("serial {} at {} baud", s.path.display(), s.baud));
+        }
+        format!(
+            "NMEA output: {} at {} Hz, talker {}; RMC not valid beyond {} m (1 sigma) or {} s of dead reckoning; to {}",
+            kinds.join(" "),
+            self.rate_hz,
+            self.talker,
+            self.max_h_sigma_m,
+            self.max_dead_reckoning_s,
+            sinks.join(", ")
+        )
+    }
+
     /// Checks the values; errors name the key (`outputs.nmea.talker`).
     pub fn validate(&self) -> Result<(), Error> {
         let err = |key: &str, reason: String| Error::Config { key: format!("outputs.nmea.{key}"), reason };
