@@ -4,8 +4,9 @@
 //!   coarser of the two resolutions;
 //! - all four sinks at once, fed 30,000 sets in a tight loop: a TCP client that never reads does not stop
 //!   the loop (it only lags), a reading client and the UDP peer get whole sets and the newest one, the serial
-//!   device (a pty the test made) is set to its baud rate and gets the newest set, and the pty sink with no
-//!   reader discards its stale queue so a late reader gets the newest sets only.
+//!   device (a pty the test made) is set to its baud rate and gets the newest set; the pty sink writes
+//!   nothing while no one has it open (a late reader finds no stale sets), gives an open reader exactly the
+//!   sets sent meanwhile, discards a stalled reader's full queue and what a closed reader left behind.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::io::Read;
@@ -158,43 +159,73 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     assert_eq!((out.counters().tcp_clients, out.counters().tcp_refused), (2, 1));
 
     let base = *demo_epochs().iter().rev().find(|e| e.estimate.mode == Mode::GnssAided).expect("the demo drive has aided epochs");
-    let n = 30_000i64;
-    for k in 0..n {
+    let epoch = |k: i64| {
         let mut e = base;
         e.t_ns = base.t_ns + k * 100_000_000;
         e.estimate.mode = Mode::GnssAided;
-        out.on_epoch(&e);
+        e
+    };
+    // The GGA time field of set k.
+    let time_of = |k: i64| {
+        let mut s = Vec::new();
+        let e = epoch(k);
+        Encoder::new(EncoderSettings::from_config(&cfg)).encode(e.t_ns, &e.estimate, Some(e.t_ns), &mut s);
+        sentences(&s)[0].split(',').nth(1).unwrap().to_owned()
+    };
+    let n = 30_000i64;
+    for k in 0..n {
+        out.on_epoch(&epoch(k));
         if k % 64 == 0 {
             tokio::task::yield_now().await;
         }
     }
-    let last_time = {
-        let mut s = Vec::new();
-        Encoder::new(EncoderSettings::from_config(&cfg)).encode(base.t_ns + (n - 1) * 100_000_000, &base.estimate, Some(base.t_ns + (n - 1) * 100_000_000), &mut s);
-        sentences(&s)[0].split(',').nth(1).unwrap().to_owned()
-    };
     let c = out.counters();
     eprintln!("counters after {n} sets: {c:?}");
     assert_eq!(c.sets, n as u64);
     assert!(c.tcp_lagged > 0, "the client that never reads lost sets instead of holding up the loop");
-    assert!(c.pty.flushed > 0 && c.pty.sent > 0, "the pty without reader discarded stale sentences: {:?}", c.pty);
 
-    // The pty, opened late: only the newest sets are queued.
-    let mut late = std::fs::OpenOptions::new().read(true).custom_flags(nix::libc::O_NONBLOCK | nix::libc::O_NOCTTY).open(&link).unwrap();
-    let mut queued = Vec::new();
-    let mut b = [0u8; 65536];
-    while let Ok(k) = late.read(&mut b) {
-        if k == 0 {
-            break;
+    // The pty: no one had it open, so nothing was written and nothing is queued for the first reader.
+    assert_eq!((c.pty.no_reader, c.pty.sent), (n as u64, 0), "{:?}", c.pty);
+    let open_pty = || std::fs::OpenOptions::new().read(true).custom_flags(nix::libc::O_NONBLOCK | nix::libc::O_NOCTTY).open(&link).unwrap();
+    let read_all = |f: &mut std::fs::File| {
+        let (mut v, mut b) = (Vec::new(), [0u8; 65536]);
+        while let Ok(k) = f.read(&mut b) {
+            if k == 0 {
+                break;
+            }
+            v.extend_from_slice(&b[..k]);
         }
-        queued.extend_from_slice(&b[..k]);
+        v
+    };
+    let mut late = open_pty();
+    assert!(read_all(&mut late).is_empty(), "no stale sets for a reader that opens late");
+    for k in n..n + 3 {
+        out.on_epoch(&epoch(k));
     }
-    // The queue may begin inside a sentence (discarding happens at byte granularity): framed from the first `$`.
-    let q = sentences(&queued);
+    let got = sentences(&read_all(&mut late));
+    let ggas: Vec<&str> = got.iter().filter(|s| s.starts_with("GNGGA")).map(|s| s.split(',').nth(1).unwrap()).collect();
+    assert_eq!(ggas, [time_of(n), time_of(n + 1), time_of(n + 2)], "exactly the sets sent while it was open");
+    // A reader that has the pty open but stalls: the full queue's stale sentences are discarded.
+    let before = out.counters().pty;
+    for k in n + 3..n + 2003 {
+        out.on_epoch(&epoch(k));
+    }
+    let after = out.counters().pty;
+    let queued = read_all(&mut late);
+    let (q, cuts) = sentences_and_cuts(&queued);
     let q_sets = q.iter().filter(|s| s.starts_with("GNGGA")).count();
-    eprintln!("pty read late: {} bytes queued, {q_sets} sets, the first from {:?}", queued.len(), q.first().map(|s| &s[..16.min(s.len())]));
-    assert!(q.last().unwrap().starts_with("GNZDA") && q.iter().rev().find(|s| s.starts_with("GNGGA")).unwrap().split(',').nth(1).unwrap() == last_time);
-    assert!((q_sets as i64) < n / 10, "{q_sets} sets queued: stale ones were discarded");
+    eprintln!("pty with a stalled reader: {} flushes, {} bytes queued ({q_sets} sets, {cuts} cut), {:?}", after.flushed - before.flushed, queued.len(), after);
+    assert!(after.flushed > before.flushed && q_sets < 200 && cuts as u64 <= after.flushed);
+    assert_eq!(q.iter().rev().find(|s| s.starts_with("GNGGA")).unwrap().split(',').nth(1).unwrap(), time_of(n + 2002), "the newest set is there");
+    // Partly read, then closed: what it left is discarded at the next set, the next reader starts clean.
+    out.on_epoch(&epoch(n + 2003));
+    drop(late);
+    out.on_epoch(&epoch(n + 2004));
+    let mut again = open_pty();
+    assert!(read_all(&mut again).is_empty(), "the previous reader's leftovers were discarded");
+    drop(again);
+    // The newest set of all, for the other sinks.
+    let last_time = time_of(n + 2004);
 
     // TCP: the reading client has whole sets in time order, ending with the newest.
     let got = reader.await.unwrap();

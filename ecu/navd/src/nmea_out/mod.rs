@@ -214,6 +214,7 @@ impl NmeaOut {
             pty_sent = c.pty.sent,
             pty_flushed = c.pty.flushed,
             pty_dropped = c.pty.dropped,
+            pty_no_reader = c.pty.no_reader,
             serial_sent = c.serial.sent,
             serial_dropped = c.serial.dropped,
             udp_sent = c.udp.sent,

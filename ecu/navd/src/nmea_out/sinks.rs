@@ -2,11 +2,12 @@
 //! set to each sink and moves on, whatever the consumers do.
 //!
 //! - pty: a pseudo-terminal pair; the slave's path is published as a symlink (`link`), which gpsd and
-//!   trackers open like a serial receiver. navd keeps the slave open itself (so the pty exists while no one
-//!   reads, and a consumer can close and reopen it). A set the pty took only part of is finished at the
-//!   next epoch; when the queue stays full (no one reads), the stale sentences queued there are discarded
-//!   (`tcflush` of the slave's input) and the new set is written: a consumer that comes back reads the
-//!   newest position, not a backlog of old ones.
+//!   trackers open like a serial receiver. navd holds only the master: while no process has the slave
+//!   open the master polls as hung up, and no set is written (counted as `no_reader`); when the last
+//!   consumer closes, what it left unread is discarded, so the next one starts with new sets. A set the pty
+//!   took only part of is finished at the next epoch; when the queue stays full (a consumer that has the
+//!   pty open but does not read), the stale sentences queued there are discarded (`tcflush` of the slave's
+//!   input) and the new set is written.
 //! - serial: a tty device in raw mode at the configured baud rate; a full output queue is handled likewise
 //!   (`tcflush` of the output: what is queued but not yet on the line).
 //! - UDP: one datagram per sentence set to the target; a failed send is counted, never retried.
@@ -15,7 +16,7 @@
 //!   with the newest; the filter never waits for it. More clients than `max_clients` are refused.
 
 use std::io::Write;
-use std::os::fd::{AsFd, OwnedFd};
+use std::os::fd::AsFd;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -38,6 +39,8 @@ pub struct SinkCounters {
     pub flushed: u64,
     /// Sets not written (queue still full, or a write error).
     pub dropped: u64,
+    /// Sets not written because no process had the pty open (pty only).
+    pub no_reader: u64,
 }
 
 fn io_err(what: String) -> impl FnOnce(std::io::Error) -> Error {
@@ -88,7 +91,7 @@ impl SetWriter {
         }
     }
 
-    fn send(&mut self, bytes: &[u8], make_room: impl Fn(&std::fs::File) -> nix::Result<()>) -> std::io::Result<()> {
+    fn send(&mut self, bytes: &[u8], make_room: impl Fn(&std::fs::File) -> std::io::Result<()>) -> std::io::Result<()> {
         let result = self.send_inner(bytes, &make_room);
         if result.is_err() {
             self.counters.dropped += 1;
@@ -97,7 +100,7 @@ impl SetWriter {
         result
     }
 
-    fn send_inner(&mut self, bytes: &[u8], make_room: &impl Fn(&std::fs::File) -> nix::Result<()>) -> std::io::Result<()> {
+    fn send_inner(&mut self, bytes: &[u8], make_room: &impl Fn(&std::fs::File) -> std::io::Result<()>) -> std::io::Result<()> {
         if !self.pending.is_empty() {
             let n = match self.file.write(&self.pending) {
                 Ok(n) => n,
@@ -106,14 +109,14 @@ impl SetWriter {
             };
             self.pending.drain(..n);
             if !self.pending.is_empty() {
-                make_room(&self.file).map_err(std::io::Error::from)?;
+                make_room(&self.file)?;
                 self.counters.flushed += 1;
                 self.pending.clear();
             }
         }
         let mut n = self.write_now(bytes)?;
         if n == 0 {
-            make_room(&self.file).map_err(std::io::Error::from)?;
+            make_room(&self.file)?;
             self.counters.flushed += 1;
             n = self.write_now(bytes)?;
             if n == 0 {
@@ -131,9 +134,28 @@ impl SetWriter {
 #[derive(Debug)]
 pub struct PtyOut {
     master: SetWriter,
-    slave: OwnedFd,
     slave_path: PathBuf,
     link: PathBuf,
+    /// Someone had the slave open at the last set.
+    reader: bool,
+}
+
+/// Discards what is queued in the pty for its reader (the slave's input), through a short-lived fd of the
+/// slave's own (TCIFLUSH acts on the slave side).
+fn flush_pty_queue(slave_path: &Path) -> std::io::Result<()> {
+    let f = std::fs::OpenOptions::new().read(true).write(true).custom_flags((OFlag::O_NONBLOCK | OFlag::O_NOCTTY).bits()).open(slave_path)?;
+    termios::tcflush(&f, FlushArg::TCIFLUSH).map_err(std::io::Error::from)
+}
+
+/// Whether any process has the pty's slave open: with none, the master polls as hung up (POLLHUP).
+fn pty_has_reader(master: &std::fs::File) -> bool {
+    use nix::poll::{PollFd, PollFlags, PollTimeout, poll};
+    let mut fds = [PollFd::new(master.as_fd(), PollFlags::POLLOUT)];
+    match poll(&mut fds, PollTimeout::ZERO) {
+        Ok(_) => !fds[0].revents().is_some_and(|r| r.contains(PollFlags::POLLHUP)),
+        // Cannot tell: write, as a serial line would.
+        Err(_) => true,
+    }
 }
 
 impl PtyOut {
@@ -141,12 +163,15 @@ impl PtyOut {
     pub fn open(cfg: &PtySink) -> Result<Self, Error> {
         let what = format!("NMEA output pty {}", cfg.link.display());
         let pair = nix::pty::openpty(None, None).map_err(nix_err(what.clone()))?;
+        // Raw mode stays with the pty after this fd closes: every later opener gets raw bytes.
         raw_mode(&pair.slave, None).map_err(nix_err(what.clone()))?;
         let slave_path = nix::unistd::ttyname(&pair.slave).map_err(nix_err(what.clone()))?;
         let flags = fcntl(&pair.master, FcntlArg::F_GETFL).map_err(nix_err(what.clone()))?;
         fcntl(&pair.master, FcntlArg::F_SETFL(OFlag::from_bits_truncate(flags) | OFlag::O_NONBLOCK)).map_err(nix_err(what.clone()))?;
         replace_symlink(&slave_path, &cfg.link).map_err(io_err(what))?;
-        Ok(Self { master: SetWriter::new(std::fs::File::from(pair.master)), slave: pair.slave, slave_path, link: cfg.link.clone() })
+        // navd does not keep the slave open: that way the master shows whether a consumer has it open.
+        drop(pair.slave);
+        Ok(Self { master: SetWriter::new(std::fs::File::from(pair.master)), slave_path, link: cfg.link.clone(), reader: false })
     }
 
     /// The pty slave's own path (`/dev/pts/N`).
@@ -154,11 +179,23 @@ impl PtyOut {
         &self.slave_path
     }
 
-    /// Writes one set without waiting.
+    /// Writes one set without waiting; with no consumer on the pty, writes nothing (counted as
+    /// `no_reader`) and discards what the last consumer left unread, so the next one starts with new sets.
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
-        let slave = &self.slave;
+        let reader = pty_has_reader(&self.master.file);
+        if !reader {
+            if self.reader {
+                self.master.pending.clear();
+                flush_pty_queue(&self.slave_path)?;
+            }
+            self.reader = false;
+            self.master.counters.no_reader += 1;
+            return Ok(());
+        }
+        self.reader = true;
+        let path = &self.slave_path;
         // What the master wrote is the slave's input: discard the part no one has read.
-        self.master.send(bytes, |_| termios::tcflush(slave, FlushArg::TCIFLUSH))
+        self.master.send(bytes, |_| flush_pty_queue(path))
     }
 
     /// Counters.
@@ -213,7 +250,7 @@ impl SerialOut {
     /// Writes one set without waiting.
     pub fn send(&mut self, bytes: &[u8]) -> std::io::Result<()> {
         // Discard what is queued for the line but not yet transmitted.
-        self.dev.send(bytes, |f| termios::tcflush(f, FlushArg::TCOFLUSH))
+        self.dev.send(bytes, |f| termios::tcflush(f, FlushArg::TCOFLUSH).map_err(std::io::Error::from))
     }
 
     /// Counters.
