@@ -182,11 +182,15 @@ fn the_buffer_is_reused() {
     let cap = buf.capacity();
     for k in 0..10_000i64 {
         let mut e = estimate(if k % 3 == 0 { Mode::DeadReckoning { since_ns: 0 } } else { Mode::GnssAided });
-        e.lat_lon_alt = Some([-89.999_999_f64.to_radians(), -179.999_999_f64.to_radians(), -1234.56]);
-        e.speed_mps = 99.9;
+        e.lat_lon_alt = Some([-89.999_999_f64.to_radians(), -179.999_999_f64.to_radians(), if k % 2 == 0 { -1234.56 } else { 9999.99 }]);
+        e.speed_mps = 299.9;
         e.std.pos_ned_m = Some([9999.0, 9999.0, 9999.0]);
         enc.encode(k, &e, Some(UTC + k * 1_000_000_000), &mut buf);
         assert!(buf.len() <= super::config::MAX_EPOCH_BYTES, "{} bytes", buf.len());
+        if k % 1000 == 0 {
+            // Extreme values still fit NMEA's 82 characters per sentence (checked in `bodies`).
+            assert_eq!(bodies(&buf).len(), 5);
+        }
     }
     assert_eq!(buf.capacity(), cap, "no reallocation");
 }
