@@ -1,7 +1,7 @@
 //! navd's NMEA output read by the real consumer, gpsd: `navd run` gets the real RAV4 drive (comma2k19
 //! segment 40: the car's CAN log plus the drive's IMU and u-blox GNSS as sensor frames) over cannelloni UDP
-//! at its own pace, with a GNSS outage carved out of it; its NMEA goes to a pty (opened by `gpsd -b`) and a
-//! TCP server (read by this test). `gpspipe -w` gives gpsd's TPV reports, which must equal what navd sent:
+//! at its own pace, with a GNSS outage carved out of it; its NMEA goes to a pty and a TCP server, both
+//! opened by one `gpsd -b` as two devices (the TCP server is also read by this test). `gpspipe -w` gives gpsd's TPV reports, which must equal what navd sent:
 //! position to 1e-7 minute, speed to 0.001 kn, track to 0.01 deg, and gpsd's GST report equal to navd's
 //! GST (gpsd 3.22 puts GST in its own report, not in TPV epx/epy: see below); gpsd's status must be dead
 //! reckoning (5) while navd sends quality 6 and GNSS (no status key, or 1) outside. Every captured sentence is then parsed with pynmea2 (`scripts/check_nmea_out.py`).
@@ -248,6 +248,8 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
         Command::new("timeout")
             .args(["80", "gpsd", "-N", "-n", "-b", "-S", &gpsd_port.to_string()])
             .arg(&link)
+            // The TCP sink as a second device of the same gpsd.
+            .arg(format!("tcp://{addr}"))
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -307,14 +309,17 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     assert!(outside >= 20 && outside_aided * 10 >= outside * 7, "{outside_aided} of {outside}");
 
     // What gpsd reported, TPV by TPV, against the set with the same time.
-    let (mut matched, mut dr_seen, mut gnss_seen, mut ep_checked) = (0, 0, 0, 0);
+    // Per gpsd device (the pty link, the TCP sink): TPV matched, GNSS status, dead-reckoning status.
+    let mut per_device: HashMap<String, [usize; 3]> = HashMap::new();
+    let mut ep_checked = 0;
     for t in tpv.iter().copied() {
         let Some(time) = t["time"].as_str() else { continue };
         // "2026-12-16T22:30:15.500Z" -> "223015.50"
         let key = time.get(11..22).unwrap().replace(':', "");
         let Some(s) = sets.get(&key) else { continue };
         let (Some(lat), Some(lon)) = (t["lat"].as_f64(), t["lon"].as_f64()) else { continue };
-        matched += 1;
+        let counts = per_device.entry(t["device"].as_str().unwrap_or("?").to_owned()).or_default();
+        counts[0] += 1;
         let res = 1e-7 / 60.0 + 1e-9;
         assert!((lat - s.lat.unwrap()).abs() <= res && (lon - s.lon.unwrap()).abs() <= res, "{time}: {lat}, {lon} vs {s:?}");
         if let (Some(v), Some(kn)) = (t["speed"].as_f64(), s.speed_kn) {
@@ -327,11 +332,11 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
         match t["status"].as_i64() {
             Some(5) => {
                 assert_eq!(s.quality, 6, "{time}: gpsd says dead reckoning, navd sent {s:?}");
-                dr_seen += 1;
+                counts[2] += 1;
             }
             None | Some(1) => {
                 assert_eq!(s.quality, 1, "{time}: gpsd says GNSS fix, navd sent {s:?}");
-                gnss_seen += 1;
+                counts[1] += 1;
             }
             Some(x) => panic!("{time}: gpsd status {x} for {s:?}"),
         }
@@ -351,8 +356,13 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
         }
         ep_checked += 1;
     }
-    eprintln!("gpsd: {matched} TPV matched to navd's sets, {gnss_seen} with GNSS status, {dr_seen} dead reckoning; {ep_checked} gpsd GST reports equal navd's GST");
-    assert!(matched >= 40 && dr_seen >= 10 && gnss_seen >= 20 && ep_checked >= 40, "{matched} {dr_seen} {gnss_seen} {ep_checked}");
+    for dev in [link.display().to_string(), format!("tcp://{addr}")] {
+        let [matched, gnss_seen, dr_seen] = per_device.get(&dev).copied().unwrap_or_default();
+        eprintln!("gpsd on {dev}: {matched} TPV matched to navd's sets, {gnss_seen} with GNSS status, {dr_seen} dead reckoning");
+        assert!(matched >= 40 && dr_seen >= 10 && gnss_seen >= 20, "{dev}: {matched} {gnss_seen} {dr_seen} ({per_device:?})");
+    }
+    eprintln!("{ep_checked} gpsd GST reports equal navd's GST");
+    assert!(ep_checked >= 40, "{ep_checked}");
 
     // Every sentence through pynmea2.
     let py = Command::new("timeout").args(["60", "python3"]).arg(here().join("scripts/check_nmea_out.py")).arg(dir.join("capture.nmea")).output().unwrap();
