@@ -205,31 +205,7 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     assert!(check.status.success(), "check-config: {}", String::from_utf8_lossy(&check.stderr));
 
     let mut reaper = Reaper(Vec::new());
-    let mut navd = Command::new("timeout")
-        .args(["90", env!("CARGO_BIN_EXE_navd"), "run", "--config"])
-        .arg(dir.join("navd.toml"))
-        .env("RUST_LOG", "info")
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = navd.stderr.take().unwrap();
-    reaper.0.push(navd);
-    // The TCP sink's port, from navd's log (it binds port 0).
-    let (tx, rx) = mpsc::channel();
-    let log = std::thread::spawn(move || {
-        let mut all = String::new();
-        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
-            if line.contains("NMEA output TCP server listening") {
-                let addr = line.split("addr=").nth(1).unwrap().split_whitespace().next().unwrap().to_owned();
-                let _ = tx.send(addr);
-            }
-            all.push_str(&line);
-            all.push('\n');
-        }
-        all
-    });
-    let addr = rx.recv_timeout(Duration::from_secs(20)).expect("navd did not start its NMEA TCP server");
+    let (addr, log) = start_navd(&dir.join("navd.toml"), &mut reaper);
     assert!(std::fs::read_link(&link).is_ok(), "the pty link {} exists", link.display());
     let mut tcp = TcpStream::connect(&addr).unwrap();
     tcp.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
@@ -279,10 +255,57 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     let sets = parse_capture(&captured);
     assert!(log.contains("NMEA output stopped"), "navd's log:\n{log}");
 
-    // What navd sent: GNSS-aided sets, then quality 6 (valid, then not valid once MAX_DR_S passed), then aided.
+    check_sets_against_the_drive(&sets, start_sod);
+    let per_device = check_gpsd_tpv(&tpv, &sets);
+    let ep_checked = check_gpsd_gst(&gst, &sets);
+    for dev in [link.display().to_string(), format!("tcp://{addr}")] {
+        let [matched, gnss_seen, dr_seen] = per_device.get(&dev).copied().unwrap_or_default();
+        eprintln!("gpsd on {dev}: {matched} TPV matched to navd's sets, {gnss_seen} with GNSS status, {dr_seen} dead reckoning");
+        assert!(matched >= 40 && dr_seen >= 10 && gnss_seen >= 20, "{dev}: {matched} {gnss_seen} {dr_seen} ({per_device:?})");
+    }
+    eprintln!("{ep_checked} gpsd GST reports equal navd's GST");
+    assert!(ep_checked >= 40, "{ep_checked}");
+
+    check_with_pynmea2(&dir.join("capture.nmea"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Starts `navd run` (bounded by `timeout`, registered with the reaper); the TCP sink's address from its
+/// log (it binds port 0) and a thread collecting the whole log.
+fn start_navd(config: &std::path::Path, reaper: &mut Reaper) -> (String, std::thread::JoinHandle<String>) {
+    let mut navd = Command::new("timeout")
+        .args(["90", env!("CARGO_BIN_EXE_navd"), "run", "--config"])
+        .arg(config)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = navd.stderr.take().unwrap();
+    reaper.0.push(navd);
+    // The TCP sink's port, from navd's log (it binds port 0).
+    let (tx, rx) = mpsc::channel();
+    let log = std::thread::spawn(move || {
+        let mut all = String::new();
+        for line in std::io::BufReader::new(stderr).lines().map_while(Result::ok) {
+            if line.contains("NMEA output TCP server listening") {
+                let addr = line.split("addr=").nth(1).unwrap().split_whitespace().next().unwrap().to_owned();
+                let _ = tx.send(addr);
+            }
+            all.push_str(&line);
+            all.push('\n');
+        }
+        all
+    });
+    let addr = rx.recv_timeout(Duration::from_secs(20)).expect("navd did not start its NMEA TCP server");
+    (addr, log)
+}
+
+/// What navd sent: GNSS-aided sets, then quality 6 (valid, then not valid once MAX_DR_S passed), then aided.
+fn check_sets_against_the_drive(sets: &HashMap<String, Sent>, start_sod: f64) {
     let count = |q: u8, st: char| sets.values().filter(|s| s.quality == q && s.rmc_status == st).count();
     let (aided, dr_valid, dr_invalid) = (count(1, 'A'), count(6, 'A'), count(6, 'V'));
-    eprintln!("navd sent {} timed sets: {aided} aided, {dr_valid} dead reckoning valid, {dr_invalid} dead reckoning past its limit; gpsd gave {} TPV", sets.len(), tpv.len());
+    eprintln!("navd sent {} timed sets: {aided} aided, {dr_valid} dead reckoning valid, {dr_invalid} dead reckoning past its limit", sets.len());
     assert!(aided >= 20 && dr_valid >= 10 && dr_invalid >= 6, "{aided} / {dr_valid} / {dr_invalid}");
     // ... at the right moments of the drive: a set's time of day, less the moment the first frame went out,
     // is its time in the drive (navd stamps frames on arrival, the test sends them at the drive's pace).
@@ -292,7 +315,7 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     };
     let (mut outside, mut outside_aided) = (0, 0);
     let first_aided = sets.iter().filter(|(_, s)| s.quality == 1).map(|(k, _)| drive_t(k)).fold(f64::INFINITY, f64::min);
-    for (k, s) in &sets {
+    for (k, s) in sets {
         let t = drive_t(k);
         if t >= OUTAGE_S.0 + 2.0 && t <= OUTAGE_S.1 - 0.2 {
             assert_eq!(s.quality, 6, "{k} (drive {t:.2} s, in the outage): {s:?}");
@@ -307,11 +330,12 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
     }
     eprintln!("outside the outage, after the first fix: {outside_aided} of {outside} sets GNSS-aided (the rest: the filter's own degraded/dead-reckoning epochs)");
     assert!(outside >= 20 && outside_aided * 10 >= outside * 7, "{outside_aided} of {outside}");
+}
 
-    // What gpsd reported, TPV by TPV, against the set with the same time.
-    // Per gpsd device (the pty link, the TCP sink): TPV matched, GNSS status, dead-reckoning status.
+/// gpsd's TPV reports against the set with the same time; per gpsd device (the pty link, the TCP sink):
+/// TPV matched, with GNSS status, with dead-reckoning status.
+fn check_gpsd_tpv(tpv: &[&serde_json::Value], sets: &HashMap<String, Sent>) -> HashMap<String, [usize; 3]> {
     let mut per_device: HashMap<String, [usize; 3]> = HashMap::new();
-    let mut ep_checked = 0;
     for t in tpv.iter().copied() {
         let Some(time) = t["time"].as_str() else { continue };
         // "2026-12-16T22:30:15.500Z" -> "223015.50"
@@ -346,8 +370,14 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
             assert!((epx - sdlon).abs() <= 0.0005 + 1e-9 && (epy - sdlat).abs() <= 0.0005 + 1e-9, "{time}: epx {epx} epy {epy} vs GST {sdlon} {sdlat}");
         }
     }
-    // gpsd's GST report: the filter's own sigmas as navd sent them (gpsd prints 3 decimals of 2).
-    for g in &gst {
+    per_device
+}
+
+/// gpsd's GST reports: the filter's own sigmas as navd sent them (gpsd prints 3 decimals of 2). Returns how
+/// many were compared.
+fn check_gpsd_gst(gst: &[&serde_json::Value], sets: &HashMap<String, Sent>) -> usize {
+    let mut ep_checked = 0;
+    for g in gst {
         let Some(s) = g["time"].as_str().and_then(|t| t.get(11..22)).and_then(|k| sets.get(&k.replace(':', ""))) else { continue };
         let (Some(sdlat), Some(sdlon), Some(el)) = (s.sd_lat, s.sd_lon, s.ellipse) else { continue };
         let want = [("lat", sdlat), ("lon", sdlon), ("major", el[0]), ("minor", el[1]), ("orient", el[2]), ("alt", el[3])];
@@ -356,16 +386,13 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
         }
         ep_checked += 1;
     }
-    for dev in [link.display().to_string(), format!("tcp://{addr}")] {
-        let [matched, gnss_seen, dr_seen] = per_device.get(&dev).copied().unwrap_or_default();
-        eprintln!("gpsd on {dev}: {matched} TPV matched to navd's sets, {gnss_seen} with GNSS status, {dr_seen} dead reckoning");
-        assert!(matched >= 40 && dr_seen >= 10 && gnss_seen >= 20, "{dev}: {matched} {gnss_seen} {dr_seen} ({per_device:?})");
-    }
-    eprintln!("{ep_checked} gpsd GST reports equal navd's GST");
-    assert!(ep_checked >= 40, "{ep_checked}");
+    ep_checked
+}
 
+/// Every sentence of the capture through pynmea2 (`scripts/check_nmea_out.py`).
+fn check_with_pynmea2(capture: &std::path::Path) {
     // Every sentence through pynmea2.
-    let py = Command::new("timeout").args(["60", "python3"]).arg(here().join("scripts/check_nmea_out.py")).arg(dir.join("capture.nmea")).output().unwrap();
+    let py = Command::new("timeout").args(["60", "python3"]).arg(here().join("scripts/check_nmea_out.py")).arg(capture).output().unwrap();
     let out = String::from_utf8_lossy(&py.stdout);
     if !py.status.success() && String::from_utf8_lossy(&py.stderr).contains("No module named") {
         eprintln!("SKIPPED: pynmea2 is not installed: the pynmea2 check did not run");
@@ -373,5 +400,4 @@ fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
         assert!(py.status.success(), "pynmea2: {out} {}", String::from_utf8_lossy(&py.stderr));
         eprintln!("{}", out.trim());
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
