@@ -97,6 +97,95 @@ fn nmea_and_can_frames_carry_the_same_estimate() {
     assert!(compared >= 40, "{compared}");
 }
 
+/// Set `k` of the stress run: the demo's last aided epoch, `k` tenths of a second later.
+fn epoch_k(base: &Epoch, k: i64) -> Epoch {
+    let mut e = *base;
+    e.t_ns = base.t_ns + k * 100_000_000;
+    e.estimate.mode = Mode::GnssAided;
+    e
+}
+
+/// The GGA time field of set `k`.
+fn time_of(cfg: &NmeaOutConfig, base: &Epoch, k: i64) -> String {
+    let mut s = Vec::new();
+    let e = epoch_k(base, k);
+    Encoder::new(EncoderSettings::from_config(cfg)).encode(e.t_ns, &e.estimate, Some(e.t_ns), &mut s);
+    sentences(&s)[0].split(',').nth(1).unwrap().to_owned()
+}
+
+fn gga_times(s: &[String]) -> Vec<String> {
+    s.iter().filter(|x| x.starts_with("GNGGA")).map(|x| x.split(',').nth(1).unwrap().to_owned()).collect()
+}
+
+fn open_pty(link: &std::path::Path) -> std::fs::File {
+    std::fs::OpenOptions::new().read(true).custom_flags(nix::libc::O_NONBLOCK | nix::libc::O_NOCTTY).open(link).unwrap()
+}
+
+/// Everything a non-blocking file has now.
+fn read_all(f: &mut std::fs::File) -> Vec<u8> {
+    let (mut v, mut b) = (Vec::new(), [0u8; 65536]);
+    while let Ok(k) = f.read(&mut b) {
+        if k == 0 {
+            break;
+        }
+        v.extend_from_slice(&b[..k]);
+    }
+    v
+}
+
+/// Reads the test's own pty master (the serial sink's far end) until the `$END` marker.
+fn spawn_serial_reader(mut master: std::fs::File) -> std::thread::JoinHandle<Vec<u8>> {
+    std::thread::spawn(move || {
+        let (mut v, mut b) = (Vec::new(), [0u8; 65536]);
+        let deadline = std::time::Instant::now() + Duration::from_secs(20);
+        while std::time::Instant::now() < deadline {
+            match master.read(&mut b) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    v.extend_from_slice(&b[..n]);
+                    if v.ends_with(b"$END\r\n") {
+                        break;
+                    }
+                }
+            }
+        }
+        v
+    })
+}
+
+/// The pty after `n` sets with no reader: nothing written, nothing queued for a late reader, which then
+/// gets exactly the sets sent while it is open; a stalled reader's full queue is cut to the newest; a closed
+/// reader's leftovers are discarded. Sends sets `n .. n + 2005`.
+fn check_pty(out: &mut NmeaOut, link: &std::path::Path, cfg: &NmeaOutConfig, base: &Epoch, n: i64) {
+    let c = out.counters();
+    assert_eq!((c.pty.no_reader, c.pty.sent), (n as u64, 0), "{:?}", c.pty);
+    let mut late = open_pty(link);
+    assert!(read_all(&mut late).is_empty(), "no stale sets for a reader that opens late");
+    for k in n..n + 3 {
+        out.on_epoch(&epoch_k(base, k));
+    }
+    let got = sentences(&read_all(&mut late));
+    assert_eq!(gga_times(&got), [time_of(cfg, base, n), time_of(cfg, base, n + 1), time_of(cfg, base, n + 2)], "exactly the sets sent while it was open");
+    // A reader that has the pty open but stalls: the full queue's stale sentences are discarded.
+    let before = out.counters().pty;
+    for k in n + 3..n + 2003 {
+        out.on_epoch(&epoch_k(base, k));
+    }
+    let after = out.counters().pty;
+    let queued = read_all(&mut late);
+    let (q, cuts) = sentences_and_cuts(&queued);
+    let q_sets = gga_times(&q);
+    eprintln!("pty with a stalled reader: {} flushes, {} bytes queued ({} sets, {cuts} cut), {after:?}", after.flushed - before.flushed, queued.len(), q_sets.len());
+    assert!(after.flushed > before.flushed && q_sets.len() < 200 && cuts as u64 <= after.flushed);
+    assert_eq!(*q_sets.last().unwrap(), time_of(cfg, base, n + 2002), "the newest set is there");
+    // Partly read, then closed: what it left is discarded at the next set, the next reader starts clean.
+    out.on_epoch(&epoch_k(base, n + 2003));
+    drop(late);
+    out.on_epoch(&epoch_k(base, n + 2004));
+    let mut again = open_pty(link);
+    assert!(read_all(&mut again).is_empty(), "the previous reader's leftovers were discarded");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn four_sinks_at_once_and_slow_readers_never_block() {
     let dir = std::env::temp_dir().join(format!("navd-nmea-sinks-{}", std::process::id()));
@@ -121,8 +210,7 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     let _slow = tokio::net::TcpStream::connect(addr).await.unwrap(); // never read
     let _third = tokio::net::TcpStream::connect(addr).await.unwrap(); // over max_clients: refused
     let reader = tokio::spawn(async move {
-        let mut v = Vec::new();
-        let mut b = [0u8; 65536];
+        let (mut v, mut b) = (Vec::new(), [0u8; 65536]);
         while let Ok(Ok(n)) = tokio::time::timeout(Duration::from_millis(500), fast.read(&mut b)).await {
             if n == 0 {
                 break;
@@ -131,25 +219,7 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
         }
         v
     });
-    let mut serial_master = std::fs::File::from(serial.master);
-    let serial_reader = std::thread::spawn(move || {
-        let mut v = Vec::new();
-        let mut b = [0u8; 65536];
-        // The test's own pty: read until the sink has been quiet for a while (EOF never comes: we hold both ends).
-        let deadline = std::time::Instant::now() + Duration::from_secs(20);
-        while std::time::Instant::now() < deadline {
-            match serial_master.read(&mut b) {
-                Ok(0) | Err(_) => break,
-                Ok(n) => {
-                    v.extend_from_slice(&b[..n]);
-                    if v.ends_with(b"$END\r\n") {
-                        break;
-                    }
-                }
-            }
-        }
-        v
-    });
+    let serial_reader = spawn_serial_reader(std::fs::File::from(serial.master));
     for _ in 0..200 {
         if out.counters().tcp_clients == 2 && out.counters().tcp_refused == 1 {
             break;
@@ -159,22 +229,9 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     assert_eq!((out.counters().tcp_clients, out.counters().tcp_refused), (2, 1));
 
     let base = *demo_epochs().iter().rev().find(|e| e.estimate.mode == Mode::GnssAided).expect("the demo drive has aided epochs");
-    let epoch = |k: i64| {
-        let mut e = base;
-        e.t_ns = base.t_ns + k * 100_000_000;
-        e.estimate.mode = Mode::GnssAided;
-        e
-    };
-    // The GGA time field of set k.
-    let time_of = |k: i64| {
-        let mut s = Vec::new();
-        let e = epoch(k);
-        Encoder::new(EncoderSettings::from_config(&cfg)).encode(e.t_ns, &e.estimate, Some(e.t_ns), &mut s);
-        sentences(&s)[0].split(',').nth(1).unwrap().to_owned()
-    };
     let n = 30_000i64;
     for k in 0..n {
-        out.on_epoch(&epoch(k));
+        out.on_epoch(&epoch_k(&base, k));
         if k % 64 == 0 {
             tokio::task::yield_now().await;
         }
@@ -183,54 +240,12 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     eprintln!("counters after {n} sets: {c:?}");
     assert_eq!(c.sets, n as u64);
     assert!(c.tcp_lagged > 0, "the client that never reads lost sets instead of holding up the loop");
-
-    // The pty: no one had it open, so nothing was written and nothing is queued for the first reader.
-    assert_eq!((c.pty.no_reader, c.pty.sent), (n as u64, 0), "{:?}", c.pty);
-    let open_pty = || std::fs::OpenOptions::new().read(true).custom_flags(nix::libc::O_NONBLOCK | nix::libc::O_NOCTTY).open(&link).unwrap();
-    let read_all = |f: &mut std::fs::File| {
-        let (mut v, mut b) = (Vec::new(), [0u8; 65536]);
-        while let Ok(k) = f.read(&mut b) {
-            if k == 0 {
-                break;
-            }
-            v.extend_from_slice(&b[..k]);
-        }
-        v
-    };
-    let mut late = open_pty();
-    assert!(read_all(&mut late).is_empty(), "no stale sets for a reader that opens late");
-    for k in n..n + 3 {
-        out.on_epoch(&epoch(k));
-    }
-    let got = sentences(&read_all(&mut late));
-    let ggas: Vec<&str> = got.iter().filter(|s| s.starts_with("GNGGA")).map(|s| s.split(',').nth(1).unwrap()).collect();
-    assert_eq!(ggas, [time_of(n), time_of(n + 1), time_of(n + 2)], "exactly the sets sent while it was open");
-    // A reader that has the pty open but stalls: the full queue's stale sentences are discarded.
-    let before = out.counters().pty;
-    for k in n + 3..n + 2003 {
-        out.on_epoch(&epoch(k));
-    }
-    let after = out.counters().pty;
-    let queued = read_all(&mut late);
-    let (q, cuts) = sentences_and_cuts(&queued);
-    let q_sets = q.iter().filter(|s| s.starts_with("GNGGA")).count();
-    eprintln!("pty with a stalled reader: {} flushes, {} bytes queued ({q_sets} sets, {cuts} cut), {:?}", after.flushed - before.flushed, queued.len(), after);
-    assert!(after.flushed > before.flushed && q_sets < 200 && cuts as u64 <= after.flushed);
-    assert_eq!(q.iter().rev().find(|s| s.starts_with("GNGGA")).unwrap().split(',').nth(1).unwrap(), time_of(n + 2002), "the newest set is there");
-    // Partly read, then closed: what it left is discarded at the next set, the next reader starts clean.
-    out.on_epoch(&epoch(n + 2003));
-    drop(late);
-    out.on_epoch(&epoch(n + 2004));
-    let mut again = open_pty();
-    assert!(read_all(&mut again).is_empty(), "the previous reader's leftovers were discarded");
-    drop(again);
-    // The newest set of all, for the other sinks.
-    let last_time = time_of(n + 2004);
+    check_pty(&mut out, &link, &cfg, &base, n);
+    let last_time = time_of(&cfg, &base, n + 2004);
 
     // TCP: the reading client has whole sets in time order, ending with the newest.
     let got = reader.await.unwrap();
-    let s = sentences(&got);
-    let times: Vec<&str> = s.iter().filter(|x| x.starts_with("GNGGA")).map(|x| x.split(',').nth(1).unwrap()).collect();
+    let times = gga_times(&sentences(&got));
     assert_eq!(*times.last().unwrap(), last_time);
     eprintln!("TCP reader: {} bytes, {} sets", got.len(), times.len());
 
@@ -255,9 +270,8 @@ async fn four_sinks_at_once_and_slow_readers_never_block() {
     let (s, cuts) = sentences_and_cuts(&serial_bytes);
     // A cut sentence only where a stalled queue was discarded.
     assert!(cuts as u64 <= c.serial.flushed, "{cuts} cut sentences, {} flushes", c.serial.flushed);
-    eprintln!("serial: {} whole sentences, {cuts} cut at {} discards of a full queue", s.len(), c.serial.flushed);
-    assert!(s.iter().any(|x| x.starts_with("GNGGA") && x.split(',').nth(1) == Some(&last_time)), "serial got the newest set");
-    eprintln!("serial: {} bytes read, sink {:?}", serial_bytes.len(), c.serial);
+    eprintln!("serial: {} bytes, {} whole sentences, {cuts} cut at {} discards of a full queue", serial_bytes.len(), s.len(), c.serial.flushed);
+    assert!(gga_times(&s).contains(&last_time), "serial got the newest set");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
