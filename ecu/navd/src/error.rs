@@ -3,8 +3,9 @@
 /// What can go wrong in the service's adapters, with the context needed to act on it.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The configuration is wrong: `key` names what, `reason` says why.
-    #[error("config key {key}: {reason}")]
+    /// The configuration is wrong: `key` names what (after `file:line:column: ` when the configuration
+    /// was read from a file), `reason` gives the value and what was expected.
+    #[error("{}", config_message(key, reason))]
     Config {
         /// The key (a dotted path, e.g. `inputs.imu.accel.unit`).
         key: String,
@@ -46,4 +47,12 @@ pub enum Error {
         /// What is wrong.
         reason: &'static str,
     },
+}
+
+/// `file:line:column: config key KEY: REASON`, or `config key KEY: REASON` when the key is not placed.
+fn config_message(key: &str, reason: &str) -> String {
+    match key.rsplit_once(": ") {
+        Some((at, key)) => format!("{at}: config key {key}: {reason}"),
+        None => format!("config key {key}: {reason}"),
+    }
 }

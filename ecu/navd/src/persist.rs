@@ -6,6 +6,12 @@
 //! is synced so the rename itself is durable. A crash at any moment leaves either the old or the new file,
 //! never a mix. The content is JSON followed by a line `fnv1a64=<hex>` over the JSON bytes, so a file damaged
 //! by anything else (a bad sector, a manual edit) is detected and reported instead of trusted.
+//!
+//! Nothing here destroys data. Only a file that was read and failed to parse is corrupt: it is moved to
+//! `<path>.corrupt.<n>`, never over an earlier one. Anything else (a directory, FIFO, device or symbolic
+//! link at the path, a file over [`MAX_FILE_BYTES`], one this user cannot read) is an error that leaves the
+//! file in place, and [`save`] refuses to replace it. [`check_path`] finds these before start-up. Reads are
+//! bounded and never block; the temporary file is created `O_CREAT|O_EXCL|O_NOFOLLOW`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -47,19 +53,30 @@ struct StateV1 {
     saved_at_ns: i64,
 }
 
-/// Why a state file was not used.
+/// The largest state file read, bytes. A real one is under 1 KiB (JSON of a few numbers); anything larger
+/// is not ours and is left alone instead of being read whole.
+pub const MAX_FILE_BYTES: u64 = 64 * 1024;
+
+/// The largest lifetime distance accepted, m (10 million km: fifty times a long vehicle life). A larger
+/// value, up to 1e308, is damage that a valid checksum cannot make true.
+pub const MAX_DISTANCE_M: f64 = 1e10;
+
+/// Why a state file was not used or not written. Only [`PersistError::Corrupt`] means the file was read
+/// and is damaged; every other variant leaves the file where and as it is.
 #[derive(Debug, thiserror::Error)]
-pub enum LoadError {
-    /// It could not be read.
-    #[error("{path}: {source}")]
+pub enum PersistError {
+    /// An operating-system call failed (`op` says which: opening, reading, creating the temporary file...).
+    #[error("{path}: {op}: {source}")]
     Io {
-        /// The file.
+        /// The file or directory.
         path: PathBuf,
+        /// What was being done.
+        op: &'static str,
         /// The error.
         #[source]
         source: std::io::Error,
     },
-    /// It is damaged or not ours.
+    /// It was read and is damaged or not ours.
     #[error("{path}: corrupt state file: {why}")]
     Corrupt {
         /// The file.
@@ -67,6 +84,60 @@ pub enum LoadError {
         /// What is wrong.
         why: String,
     },
+    /// It is not a regular file (a directory, FIFO, device, socket or symbolic link): not read, not replaced.
+    #[error("{path}: is {kind}, not a regular file; left as it is")]
+    NotRegular {
+        /// The path.
+        path: PathBuf,
+        /// What it is.
+        kind: &'static str,
+    },
+    /// It is larger than any state file: not read, not replaced.
+    #[error("{path}: {len} bytes, more than the {max} bytes a state file can have; left as it is")]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size, bytes.
+        len: u64,
+        /// [`MAX_FILE_BYTES`].
+        max: u64,
+    },
+    /// The state file's directory is missing, not a directory, or not writable and searchable by this user.
+    #[error("{path}: state directory {why}")]
+    Directory {
+        /// The directory.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+    /// A state that [`save`] refuses to write because [`load`] would refuse to read it back.
+    #[error("{path}: not saved: {why}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with the state.
+        why: String,
+    },
+    /// The path names no file (it is empty or ends in `..` or `/`).
+    #[error("{path}: names no file")]
+    NoFileName {
+        /// The path.
+        path: PathBuf,
+    },
+}
+
+/// The error of [`load`] and [`restore`] (the name it had before saves shared it).
+pub type LoadError = PersistError;
+
+impl PersistError {
+    fn io<'a>(path: &'a Path, op: &'static str) -> impl FnOnce(std::io::Error) -> Self + 'a {
+        move |source| Self::Io { path: path.to_owned(), op, source }
+    }
+
+    /// Whether the file was read and found damaged (the only case [`restore`] moves it aside).
+    pub fn is_corrupt(&self) -> bool {
+        matches!(self, Self::Corrupt { .. })
+    }
 }
 
 fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -87,8 +158,8 @@ pub fn encode(state: &PersistedState) -> Vec<u8> {
 }
 
 /// Parses a file's bytes.
-pub fn decode(bytes: &[u8], path: &Path) -> Result<PersistedState, LoadError> {
-    let corrupt = |why: String| LoadError::Corrupt { path: path.to_owned(), why };
+pub fn decode(bytes: &[u8], path: &Path) -> Result<PersistedState, PersistError> {
+    let corrupt = |why: String| PersistError::Corrupt { path: path.to_owned(), why };
     let text = std::str::from_utf8(bytes).map_err(|_| corrupt("not UTF-8".into()))?;
     let (body, tail) = text.rsplit_once("\nfnv1a64=").ok_or_else(|| corrupt("no checksum line".into()))?;
     let want = u64::from_str_radix(tail.trim(), 16).map_err(|_| corrupt("bad checksum line".into()))?;
@@ -105,13 +176,25 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<PersistedState, LoadError> {
         v if v == u64::from(VERSION) => serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?,
         other => return Err(corrupt(format!("version {other} is neither 1 nor {VERSION}"))),
     };
-    if !(s.total_distance_m.is_finite() && s.total_distance_m >= 0.0) {
-        return Err(corrupt("total distance is not a finite non-negative number".into()));
+    check_state(&s).map_err(corrupt)?;
+    Ok(s)
+}
+
+/// The bounds a state must meet to be saved or restored: a distance in [0, [`MAX_DISTANCE_M`]] m, a save
+/// time not before the clock's epoch, a calibration within its plausible bounds.
+fn check_state(s: &PersistedState) -> Result<(), String> {
+    if !(s.total_distance_m >= 0.0 && s.total_distance_m <= MAX_DISTANCE_M) {
+        let d = s.total_distance_m;
+        let shown = if d.is_finite() && d.abs() >= 1e6 { format!("{d:e}") } else { format!("{d}") };
+        return Err(format!("total distance {shown} m is not in [0, {MAX_DISTANCE_M:e}] m"));
+    }
+    if s.saved_at_ns < 0 {
+        return Err(format!("save time {} ns is before the clock's epoch", s.saved_at_ns));
     }
     if s.calibration.is_some_and(|c| !c.is_plausible()) {
-        return Err(corrupt("calibration is out of its plausible bounds".into()));
+        return Err("calibration is out of its plausible bounds".into());
     }
-    Ok(s)
+    Ok(())
 }
 
 /// What [`restore`] did at start-up, for the service to report.
@@ -127,19 +210,24 @@ pub enum Restored {
         /// learns none).
         calibration_taken: bool,
     },
-    /// The file was unusable: the service starts from defaults; the file was moved aside.
+    /// The state could not be used: the service starts from defaults. A corrupt file (read, damaged) was
+    /// moved to `<path>.corrupt.<n>` (`moved_to`); any other error (unreadable, not a regular file, too
+    /// large) left the file in place (`moved_to` is `None`), and [`save`] refuses to replace it, so its
+    /// content survives until someone fixes the cause.
     Unusable {
         /// Why.
-        error: LoadError,
-        /// Where the bad file now is (for diagnosis), when the move worked.
+        error: PersistError,
+        /// Where the corrupt file now is (for diagnosis), when it was moved.
         moved_to: Option<PathBuf>,
     },
 }
 
 /// Loads `path` into the pipeline at start-up: the lifetime distance always, the calibration into the
-/// estimator when it takes one. A corrupt or unreadable file changes nothing (defaults) and is renamed to
-/// `<path>.corrupt` so the next save does not destroy the evidence.
+/// estimator when it takes one. Temporary files that a killed process left behind are removed first. A
+/// corrupt file changes nothing (defaults) and is renamed to `<path>.corrupt.<n>`, the first `n` from 1
+/// not yet taken, so neither the next save nor a later corrupt file destroys the evidence.
 pub fn restore(path: &Path, pipe: &mut crate::pipeline::Pipeline) -> Restored {
+    remove_stale_temps(path);
     match load(path) {
         Ok(None) => Restored::Fresh,
         Ok(Some(state)) => {
@@ -147,35 +235,214 @@ pub fn restore(path: &Path, pipe: &mut crate::pipeline::Pipeline) -> Restored {
             let calibration_taken = state.calibration.is_some_and(|c| pipe.restore_calibration(&c));
             Restored::State { state, calibration_taken }
         }
-        Err(error) => {
-            let aside = path.with_extension("corrupt");
-            let moved_to = std::fs::rename(path, &aside).ok().map(|()| aside);
+        Err(error) if error.is_corrupt() => {
+            let moved_to = match move_aside(path) {
+                Ok(to) => Some(to),
+                Err(e) => {
+                    tracing::error!(path = %path.display(), error = %e, "cannot move the corrupt state file aside");
+                    None
+                }
+            };
             Restored::Unusable { error, moved_to }
         }
+        Err(error) => Restored::Unusable { error, moved_to: None },
     }
 }
 
-/// Loads the state: `Ok(None)` when there is no file yet.
-pub fn load(path: &Path) -> Result<Option<PersistedState>, LoadError> {
-    match std::fs::read(path) {
-        Ok(b) => decode(&b, path).map(Some),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(source) => Err(LoadError::Io { path: path.to_owned(), source }),
+/// `<path>.corrupt.<n>`.
+pub fn aside_path(path: &Path, n: u32) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(format!(".corrupt.{n}"));
+    PathBuf::from(s)
+}
+
+/// Moves `path` to the first free `<path>.corrupt.<n>`: a hard link that fails rather than replace an
+/// existing name, then the unlink of `path`.
+fn move_aside(path: &Path) -> Result<PathBuf, PersistError> {
+    for n in 1..=10_000 {
+        let to = aside_path(path, n);
+        match std::fs::hard_link(path, &to) {
+            Ok(()) => {
+                std::fs::remove_file(path).map_err(PersistError::io(path, "removing the corrupt file after linking it aside"))?;
+                return Ok(to);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+            Err(source) => return Err(PersistError::Io { path: to, op: "linking the corrupt file aside", source }),
+        }
+    }
+    Err(PersistError::Directory { path: path.to_owned(), why: "holds 10000 corrupt files already".into() })
+}
+
+fn kind_of(ft: std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if ft.is_dir() {
+        "a directory"
+    } else if ft.is_symlink() {
+        "a symbolic link"
+    } else if ft.is_fifo() {
+        "a FIFO"
+    } else if ft.is_char_device() || ft.is_block_device() {
+        "a device"
+    } else if ft.is_socket() {
+        "a socket"
+    } else {
+        "not a regular file"
     }
 }
 
-/// Saves atomically (temp file, fsync, rename, fsync of the directory).
-pub fn save(path: &Path, state: &PersistedState) -> std::io::Result<()> {
+/// Loads the state: `Ok(None)` when there is no file yet. The file is opened without following a
+/// symbolic link and without blocking (a FIFO does not hang start-up), must be a regular file of at most
+/// [`MAX_FILE_BYTES`], and is read at most that far.
+pub fn load(path: &Path) -> Result<Option<PersistedState>, PersistError> {
+    use std::io::Read;
+    use std::os::unix::fs::OpenOptionsExt;
+    let flags = (nix::fcntl::OFlag::O_NOFOLLOW | nix::fcntl::OFlag::O_NONBLOCK).bits();
+    let file = match std::fs::OpenOptions::new().read(true).custom_flags(flags).open(path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) if e.raw_os_error() == Some(nix::libc::ELOOP) => {
+            return Err(PersistError::NotRegular { path: path.to_owned(), kind: "a symbolic link" });
+        }
+        Err(source) => return Err(PersistError::Io { path: path.to_owned(), op: "opening", source }),
+    };
+    let meta = file.metadata().map_err(PersistError::io(path, "reading the metadata"))?;
+    if !meta.file_type().is_file() {
+        return Err(PersistError::NotRegular { path: path.to_owned(), kind: kind_of(meta.file_type()) });
+    }
+    let too_large = |len| PersistError::TooLarge { path: path.to_owned(), len, max: MAX_FILE_BYTES };
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(too_large(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(PersistError::io(path, "reading"))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_large(bytes.len() as u64));
+    }
+    decode(&bytes, path).map(Some)
+}
+
+/// The state file's directory and file name.
+fn split(path: &Path) -> Result<(&Path, &std::ffi::OsStr), PersistError> {
+    let name = path.file_name().ok_or_else(|| PersistError::NoFileName { path: path.to_owned() })?;
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("state");
-    let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(&encode(state))?;
-        f.sync_all()?;
+    Ok((dir, name))
+}
+
+/// Whether this user may do `mode` (`R_OK`, `W_OK`, `X_OK`) on `path`.
+fn may(path: &Path, mode: nix::unistd::AccessFlags) -> bool {
+    nix::unistd::access(path, mode).is_ok()
+}
+
+/// Checks what start-up and every save need, without changing anything: the directory exists, is a
+/// directory and this user may create and rename files in it; the state file is absent or a regular,
+/// readable file of at most [`MAX_FILE_BYTES`] (never a directory, FIFO, device or symbolic link).
+/// `navd check-config` and `navd run` refuse a `persist.path` that fails this.
+pub fn check_path(path: &Path) -> Result<(), PersistError> {
+    use nix::unistd::AccessFlags;
+    let (dir, _) = split(path)?;
+    let dir_err = |why: String| PersistError::Directory { path: dir.to_owned(), why };
+    match std::fs::metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(dir_err("does not exist".into())),
+        Err(source) => return Err(PersistError::Io { path: dir.to_owned(), op: "reading the directory's metadata", source }),
+        Ok(m) if !m.is_dir() => return Err(dir_err(format!("is {}", kind_of(m.file_type())))),
+        Ok(_) => {}
     }
-    std::fs::rename(&tmp, path)?;
-    std::fs::File::open(dir)?.sync_all()
+    if !may(dir, AccessFlags::W_OK | AccessFlags::X_OK) {
+        use std::os::unix::fs::MetadataExt;
+        let uid = std::fs::metadata("/proc/self").map_or_else(|_| "unknown".to_owned(), |m| m.uid().to_string());
+        return Err(dir_err(format!("is not writable by this user (uid {uid})")));
+    }
+    check_replaceable(path)
+}
+
+/// The file at `path` may be replaced: it is absent, or a regular file that [`load`] can read. Anything
+/// else holds data that a save would destroy.
+fn check_replaceable(path: &Path) -> Result<(), PersistError> {
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(source) => return Err(PersistError::Io { path: path.to_owned(), op: "reading the metadata", source }),
+    };
+    if !meta.file_type().is_file() {
+        return Err(PersistError::NotRegular { path: path.to_owned(), kind: kind_of(meta.file_type()) });
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(PersistError::TooLarge { path: path.to_owned(), len: meta.len(), max: MAX_FILE_BYTES });
+    }
+    if !may(path, nix::unistd::AccessFlags::R_OK) {
+        let source = std::io::Error::from(std::io::ErrorKind::PermissionDenied);
+        return Err(PersistError::Io { path: path.to_owned(), op: "checking it is readable (it is kept, not replaced)", source });
+    }
+    Ok(())
+}
+
+fn temp_prefix(name: &std::ffi::OsStr) -> String {
+    format!(".{}.tmp.", name.to_string_lossy())
+}
+
+/// Removes `.<name>.tmp.<pid>` files in the state directory whose process is gone (a save cut by SIGKILL
+/// or a power cut) or is this one. A symbolic link of that name is removed itself, never its target.
+pub fn remove_stale_temps(path: &Path) -> usize {
+    let Ok((dir, name)) = split(path) else { return 0 };
+    let prefix = temp_prefix(name);
+    let Ok(entries) = std::fs::read_dir(dir) else { return 0 };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some(pid) = file.to_str().and_then(|f| f.strip_prefix(&prefix)).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let alive = pid != std::process::id() && Path::new("/proc").join(pid.to_string()).exists();
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        if alive || is_dir {
+            continue;
+        }
+        match std::fs::remove_file(entry.path()) {
+            Ok(()) => {
+                tracing::warn!(path = %entry.path().display(), "removed a stale temporary state file");
+                removed += 1;
+            }
+            Err(e) => tracing::error!(path = %entry.path().display(), error = %e, "cannot remove a stale temporary state file"),
+        }
+    }
+    removed
+}
+
+/// Creates the temporary file with `O_CREAT | O_EXCL | O_NOFOLLOW`: never opens an existing file or follows
+/// a planted symbolic link. One of our pid's name already there is stale (an earlier process with the same
+/// pid, or planted): it is unlinked (a link itself, never its target) and creation is tried once more.
+fn create_temp(tmp: &Path) -> Result<std::fs::File, PersistError> {
+    use std::os::unix::fs::OpenOptionsExt;
+    let open = || {
+        std::fs::OpenOptions::new().write(true).create_new(true).mode(0o644).custom_flags(nix::fcntl::OFlag::O_NOFOLLOW.bits()).open(tmp)
+    };
+    match open() {
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            std::fs::remove_file(tmp).map_err(PersistError::io(tmp, "removing a stale temporary file"))?;
+            open().map_err(PersistError::io(tmp, "creating the temporary file"))
+        }
+        other => other.map_err(PersistError::io(tmp, "creating the temporary file")),
+    }
+}
+
+/// Saves atomically: a new temporary file (see [`create_temp`]), fsync, rename over `path`, fsync of the
+/// directory. Refuses (and changes nothing) when `path` is something a save would destroy: a directory, a
+/// FIFO, a symbolic link, a file too large or unreadable (see [`check_path`]). The error says which step
+/// failed on which path.
+pub fn save(path: &Path, state: &PersistedState) -> Result<(), PersistError> {
+    let (dir, name) = split(path)?;
+    check_state(state).map_err(|why| PersistError::Invalid { path: path.to_owned(), why })?;
+    check_replaceable(path)?;
+    let tmp = dir.join(format!("{}{}", temp_prefix(name), std::process::id()));
+    let written = create_temp(&tmp).and_then(|mut f| {
+        f.write_all(&encode(state)).map_err(PersistError::io(&tmp, "writing the temporary file"))?;
+        f.sync_all().map_err(PersistError::io(&tmp, "syncing the temporary file"))
+    });
+    let renamed = written.and_then(|()| std::fs::rename(&tmp, path).map_err(PersistError::io(path, "renaming the temporary file over it")));
+    if let Err(e) = renamed {
+        // Best effort: the temporary file may not exist (creation failed); the error reported is `e`.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::File::open(dir).and_then(|d| d.sync_all()).map_err(PersistError::io(dir, "syncing the directory"))
 }
 
 #[cfg(test)]

@@ -127,7 +127,7 @@ fn replay_of_the_demo_drive_tracks_its_truth() {
 fn wrong_keys_and_values_are_named() {
     let base = demo_config_text();
     let cases: Vec<(String, &str, &str)> = vec![
-        (base.replace("pair_window_ms = 5.0", "pair_window_ms = 5.0\nspeling = 1"), "at byte", "unknown field `speling`"),
+        (base.replace("pair_window_ms = 5.0", "pair_window_ms = 5.0\nspeling = 1"), "line 17, column 1", "unknown field `speling`"),
         (base.replace("unit = \"rad/s\" }", "unit = \"km/h\" }"), "inputs.imu.gyro.unit", "not a unit of this input"),
         (base.replace("unit = \"uT\"", "unit = \"G\""), "inputs.mag.field.unit", "the DBC says signal MAG_X is in \"uT\""),
         (base.replace("\"GYRO_Z\"]", "\"GYRO_W\"]"), "inputs.imu.gyro.signals[2]", "message IMU_GYRO has no signal \"GYRO_W\""),
@@ -137,7 +137,7 @@ fn wrong_keys_and_values_are_named() {
         (base.replace("bus = \"sensor\"\nmessage = \"WHEEL", "bus = \"chassis\"\nmessage = \"WHEEL"), "inputs.wheels.bus", "no bus called \"chassis\""),
         (base.replace("navecu_sensors.dbc", "missing.dbc"), "bus[0].dbc[0]", "missing.dbc"),
         (base.replace("map = { \"1\"", "map = { \"one\""), "inputs.gnss.fix.map.one", "keys must be integers"),
-        (base.replace("epoch_window_ms = 100.0", "epoch_window_ms = -1.0"), "inputs.gnss.epoch_window_ms", "must be in (0, 1000]"),
+        (base.replace("epoch_window_ms = 100.0", "epoch_window_ms = -1.0"), "inputs.gnss.epoch_window_ms", "is -1 ms; expected a window in (0, 1000] ms"),
     ];
     for (text, key, why) in cases {
         let (k, r) = config_error(&text);

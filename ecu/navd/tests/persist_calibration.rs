@@ -78,11 +78,11 @@ fn run_persist_restart_restores_the_calibration_and_a_corrupt_file_gives_default
     match persist::restore(&path, &mut run4) {
         Restored::Unusable { error, moved_to } => {
             assert!(error.to_string().contains("corrupt"), "{error}");
-            assert_eq!(moved_to.as_deref(), Some(path.with_extension("corrupt").as_path()));
+            assert_eq!(moved_to.as_deref(), Some(persist::aside_path(&path, 1).as_path()));
         }
         other => panic!("{other:?}"),
     }
-    assert!(!path.exists() && path.with_extension("corrupt").exists());
+    assert!(!path.exists() && persist::aside_path(&path, 1).exists());
     assert_eq!(run4.estimator().calibration(), Some(fresh), "defaults");
     assert_eq!(run4.total_distance_base_m, 0.0);
     // An estimator that learns no calibration restores the distance and says it did not take one.
@@ -135,7 +135,7 @@ fn navd_run_reports_a_corrupt_file_and_restores_its_own_saved_calibration() {
     let frames: Vec<(i64, Frame)> = demo_frames().into_iter().skip_while(|(t, _)| *t < 1_700_000_002_900_000_000).collect();
     let log1 = run_navd(&config, &rig, navd_port, &frames);
     assert!(log1.contains("saved state unusable: starting from defaults"), "{log1}");
-    assert!(state.with_extension("corrupt").exists(), "the bad file is kept aside");
+    assert!(persist::aside_path(&state, 1).exists(), "the bad file is kept aside");
     let saved = persist::load(&state).unwrap().expect("saved at shutdown");
     assert_eq!(saved.version, persist::VERSION);
     let cal = saved.calibration.expect("fusion-ekf persists its calibration");

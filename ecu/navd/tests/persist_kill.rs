@@ -72,6 +72,9 @@ fn sigkill_at_random_moments_never_corrupts_the_state() {
             Err(e) => panic!("run {run}: {e}"),
         }
     }
+    // Each kill can leave one temporary file; each start removes the dead ones, so at most the last is left.
+    let temps = std::fs::read_dir(&dir).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with(".state.json.tmp.")).count();
+    assert!(temps <= 1, "{temps} temporary files left after 50 kills");
     assert!(saves_seen >= 45, "state saved in only {saves_seen} of 50 runs");
     assert!(restored_increases >= 10 && last_total > 10.0, "the distance accumulated across restarts: {last_total} m, {restored_increases} increases");
     eprintln!("50 SIGKILLs: state valid every time, lifetime distance {last_total:.1} m over {restored_increases} increasing runs");

@@ -242,22 +242,22 @@ impl NmeaInput {
     pub fn validate(&self) -> Result<crate::nmea::NmeaSettings, crate::Error> {
         let err = |key: &str, reason: &str| crate::Error::Config { key: format!("inputs.nmea.{key}"), reason: reason.to_owned() };
         if !(self.epoch_window_ms > 0.0 && self.epoch_window_ms <= 1000.0) {
-            return Err(err("epoch_window_ms", "must be in (0, 1000]"));
+            return Err(err("epoch_window_ms", &format!("is {} ms; expected a window in (0, 1000] ms", num(self.epoch_window_ms))));
         }
         if !(self.latency_ms >= 0.0 && self.latency_ms <= 1000.0) {
-            return Err(err("latency_ms", "must be in [0, 1000]"));
+            return Err(err("latency_ms", &format!("is {} ms; expected a latency in [0, 1000] ms", num(self.latency_ms))));
         }
         if let Some(t) = self.timeout_ms
             && !(t > 0.0 && t <= 60_000.0)
         {
-            return Err(err("timeout_ms", "must be in (0, 60000]"));
+            return Err(err("timeout_ms", &format!("is {} ms; expected a time in (0, 60000] ms", num(t))));
         }
         if let NmeaSource::Tty { path, baud } = &self.source {
             if path.as_os_str().is_empty() {
                 return Err(err("source.path", "must not be empty"));
             }
             if crate::transport::nmea::baud_rate(*baud).is_none() {
-                return Err(err("source.baud", "must be one of 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600"));
+                return Err(err("source.baud", &format!("is {baud}; expected one of 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600")));
             }
         }
         Ok(crate::nmea::NmeaSettings {
@@ -293,4 +293,146 @@ pub struct Inputs {
     /// Magnetometer.
     #[serde(default)]
     pub mag: Option<MagInput>,
+}
+
+/// A number for an error message: plain when it reads well, in exponent form when huge or tiny.
+pub(crate) fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
+}
+
+fn cfg_err(key: String, reason: String) -> crate::Error {
+    crate::Error::Config { key, reason }
+}
+
+/// `scale`: a finite factor other than 0 (0 makes every sample 0, NaN makes every sample NaN).
+fn check_scale(key: &str, v: f64) -> Result<(), crate::Error> {
+    if v.is_finite() && v != 0.0 {
+        return Ok(());
+    }
+    Err(cfg_err(format!("{key}.scale"), format!("is {}; expected a finite factor other than 0 (1 keeps the sign, -1 flips it)", num(v))))
+}
+
+/// `timeout_ms`: absent (the DBC's cycle time x 5) or in (0, 60000] ms.
+fn check_timeout(key: &str, t: Option<f64>) -> Result<(), crate::Error> {
+    match t {
+        Some(t) if !(t > 0.0 && t <= 60_000.0) => {
+            Err(cfg_err(format!("{key}.timeout_ms"), format!("is {} ms; expected a time in (0, 60000] ms", num(t))))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// A pairing or epoch window: in (0, 1000] ms.
+fn check_window(key: String, v: f64) -> Result<(), crate::Error> {
+    if v > 0.0 && v <= 1000.0 {
+        return Ok(());
+    }
+    Err(cfg_err(key, format!("is {} ms; expected a window in (0, 1000] ms", num(v))))
+}
+
+impl SignalRef {
+    fn check(&self, key: &str) -> Result<(), crate::Error> {
+        check_scale(key, self.scale)?;
+        check_timeout(key, self.timeout_ms)
+    }
+}
+
+impl VectorRef {
+    fn check(&self, key: &str) -> Result<(), crate::Error> {
+        check_scale(key, self.scale)?;
+        check_timeout(key, self.timeout_ms)
+    }
+}
+
+/// One CAN message an input reads: the key of its `message` entry, the bus, the message name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MessageUse<'a> {
+    /// The key to report (`inputs.imu.accel.message`).
+    pub key: String,
+    /// The bus name.
+    pub bus: &'a str,
+    /// The DBC message name.
+    pub message: &'a str,
+}
+
+impl Inputs {
+    /// Checks the numbers that the DBC cannot: every `scale` finite and not 0, every `timeout_ms` in
+    /// (0, 60000] ms, the IMU pair window and the GNSS epoch window in (0, 1000] ms. Errors name the key,
+    /// the value and what was expected.
+    pub fn check_values(&self) -> Result<(), crate::Error> {
+        if let Some(i) = &self.imu {
+            i.accel.check("inputs.imu.accel")?;
+            i.gyro.check("inputs.imu.gyro")?;
+            check_window("inputs.imu.pair_window_ms".into(), i.pair_window_ms)?;
+        }
+        if let Some(w) = &self.wheels {
+            check_scale("inputs.wheels", w.scale)?;
+            check_timeout("inputs.wheels", w.timeout_ms)?;
+        }
+        if let Some(s) = &self.vehicle_speed {
+            s.signal.check("inputs.vehicle_speed.signal")?;
+        }
+        if let Some(s) = &self.yaw_rate {
+            s.signal.check("inputs.yaw_rate.signal")?;
+        }
+        if let Some(m) = &self.mag {
+            m.field.check("inputs.mag.field")?;
+        }
+        if let Some(g) = &self.gnss {
+            check_window("inputs.gnss.epoch_window_ms".into(), g.epoch_window_ms)?;
+            for (name, s) in g.signals() {
+                s.check(&format!("inputs.gnss.{name}"))?;
+            }
+            if let Some(v) = &g.vel_ned {
+                v.check("inputs.gnss.vel_ned")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every CAN message the inputs read, with the key that names it.
+    pub fn messages(&self) -> Vec<MessageUse<'_>> {
+        let mut uses: Vec<MessageUse<'_>> = Vec::new();
+        if let Some(i) = &self.imu {
+            uses.push(MessageUse { key: "inputs.imu.accel.message".into(), bus: &i.bus, message: &i.accel.message });
+            uses.push(MessageUse { key: "inputs.imu.gyro.message".into(), bus: &i.bus, message: &i.gyro.message });
+        }
+        if let Some(w) = &self.wheels {
+            uses.push(MessageUse { key: "inputs.wheels.message".into(), bus: &w.bus, message: &w.message });
+        }
+        for (name, s) in [("vehicle_speed", &self.vehicle_speed), ("yaw_rate", &self.yaw_rate)] {
+            if let Some(s) = s {
+                uses.push(MessageUse { key: format!("inputs.{name}.signal.message"), bus: &s.bus, message: &s.signal.message });
+            }
+        }
+        if let Some(m) = &self.mag {
+            uses.push(MessageUse { key: "inputs.mag.field.message".into(), bus: &m.bus, message: &m.field.message });
+        }
+        if let Some(g) = &self.gnss {
+            uses.push(MessageUse { key: "inputs.gnss.trigger".into(), bus: &g.bus, message: &g.trigger });
+            for (name, s) in g.signals() {
+                uses.push(MessageUse { key: format!("inputs.gnss.{name}.message"), bus: &g.bus, message: &s.message });
+            }
+            if let Some(v) = &g.vel_ned {
+                uses.push(MessageUse { key: "inputs.gnss.vel_ned.message".into(), bus: &g.bus, message: &v.message });
+            }
+            if let Some(f) = &g.fix {
+                uses.push(MessageUse { key: "inputs.gnss.fix.message".into(), bus: &g.bus, message: &f.message });
+            }
+        }
+        uses
+    }
+}
+
+impl GnssInput {
+    /// The scalar signals that are configured, by key name.
+    fn signals(&self) -> Vec<(&'static str, &SignalRef)> {
+        let mut v = vec![("lat", &self.lat), ("lon", &self.lon), ("alt", &self.alt)];
+        for (name, s) in [("vel_valid", &self.vel_valid), ("h_acc", &self.h_acc), ("num_sats", &self.num_sats), ("hdop", &self.hdop)] {
+            if let Some(s) = s {
+                v.push((name, s));
+            }
+        }
+        v
+    }
 }

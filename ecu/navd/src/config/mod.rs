@@ -1,7 +1,10 @@
 //! The service's configuration: one TOML file, read and validated once at start-up. Unknown keys and
 //! impossible values are errors that name the key (`inputs.imu.accel.unit`, `bus[1].dbc[0]`, ...).
 
+mod checks;
+pub mod files;
 pub mod inputs;
+pub mod locate;
 
 use std::path::{Path, PathBuf};
 
@@ -109,6 +112,10 @@ pub struct Config {
     /// Its settings (every key optional; defaults are the thesis's).
     #[serde(default)]
     pub filter: ecu::estimators::EstimatorConfig,
+    /// The file and text this was read from ([`Config::load`]), to place errors found later at
+    /// `file:line:column`; `None` for [`Config::from_toml`].
+    #[serde(skip)]
+    pub source: Option<std::sync::Arc<locate::Source>>,
 }
 
 fn default_kind() -> ecu::estimators::EstimatorKind {
@@ -116,11 +123,12 @@ fn default_kind() -> ecu::estimators::EstimatorKind {
 }
 
 impl Config {
-    /// Parses and validates `text`; `base` resolves relative DBC paths.
+    /// Parses and validates `text`; `base` resolves relative DBC paths. Errors name the key (a parse
+    /// error its line and column).
     pub fn from_toml(text: &str, base: &Path) -> Result<Self, Error> {
-        let mut cfg: Config = toml::from_str(text).map_err(|e| Error::Config {
-            key: e.span().map(|s| format!("at byte {}", s.start)).unwrap_or_default(),
-            reason: e.message().to_owned(),
+        let mut cfg: Config = toml::from_str(text).map_err(|e| {
+            let at = e.span().map(|s| locate::line_col(text, s.start));
+            Error::Config { key: at.map(|(l, c)| format!("line {l}, column {c}")).unwrap_or_else(|| "(document)".into()), reason: e.message().to_owned() }
         })?;
         for b in &mut cfg.bus {
             for p in &mut b.dbc {
@@ -133,17 +141,47 @@ impl Config {
         Ok(cfg)
     }
 
-    /// Reads and validates a configuration file.
+    /// Reads and validates a configuration file (a regular file of at most
+    /// [`files::MAX_CONFIG_BYTES`]), and checks that the state file can be kept (see
+    /// [`crate::persist::check_path`]). Errors are placed at `file:line:column` and name the key.
     pub fn load(path: &Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { what: format!("config {}", path.display()), source })?;
-        Self::from_toml(&text, path.parent().unwrap_or(Path::new(".")))
-            .map_err(|e| match e {
-                Error::Config { key, reason } => Error::Config { key: format!("{}: {key}", path.display()), reason },
-                other => other,
-            })
+        let bytes = files::read_bounded(path, files::MAX_CONFIG_BYTES).map_err(|e| match e {
+            files::ReadError::Io(source) => Error::Io { what: format!("config {}", path.display()), source },
+            other => Error::Config { key: format!("{}: (file)", path.display()), reason: other.to_string() },
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| Error::Config {
+            key: format!("{}: (file)", path.display()),
+            reason: format!("byte {} is not UTF-8; expected UTF-8 text", e.utf8_error().valid_up_to()),
+        })?;
+        let source = locate::Source { file: path.to_owned(), text };
+        let mut cfg = match Self::from_toml(&source.text, path.parent().unwrap_or(Path::new("."))) {
+            Ok(c) => c,
+            Err(Error::Config { key, reason }) if key.starts_with("line ") || key == "(document)" => {
+                return Err(Error::Config { key: format!("{}:{}: (syntax)", path.display(), parse_position(&key)), reason });
+            }
+            Err(e) => return Err(source.place(e)),
+        };
+        cfg.source = Some(std::sync::Arc::new(source));
+        if let Some(p) = &cfg.persist {
+            crate::persist::check_path(&p.path).map_err(|e| {
+                cfg.locate(Error::Config { key: "persist.path".into(), reason: format!("{e}; expected a regular, readable state file (or none yet) in an existing directory this user can write") })
+            })?;
+        }
+        Ok(cfg)
+    }
+
+    /// Places a [`Error::Config`] at `file:line:column` of its key when the text is known; other errors
+    /// and errors of a [`Config::from_toml`] configuration are returned as they are.
+    pub fn locate(&self, e: Error) -> Error {
+        match &self.source {
+            Some(s) => s.place(e),
+            None => e,
+        }
     }
 
     fn validate(&self) -> Result<(), Error> {
+        self.inputs.check_values()?;
+        checks::transports(&self.bus)?;
         let err = |key: String, reason: &str| Error::Config { key, reason: reason.to_owned() };
         if self.bus.is_empty() {
             return Err(err("bus".into(), "at least one [[bus]] is needed"));
@@ -164,12 +202,12 @@ impl Config {
                 return Err(err("output.bus".into(), "names no configured bus"));
             }
             if !(o.rate_hz > 0.0 && o.rate_hz <= 100.0) {
-                return Err(err("output.rate_hz".into(), "must be in (0, 100]"));
+                return Err(Error::Config { key: "output.rate_hz".into(), reason: format!("is {} Hz; expected a rate in (0, 100] Hz", inputs::num(o.rate_hz)) });
             }
         }
         if let Some(p) = &self.persist {
             if !(p.interval_s >= 0.01 && p.interval_s <= 3600.0) {
-                return Err(err("persist.interval_s".into(), "must be in [0.01, 3600]"));
+                return Err(Error::Config { key: "persist.interval_s".into(), reason: format!("is {} s; expected an interval in [0.01, 3600] s", inputs::num(p.interval_s)) });
             }
         }
         if let Some(n) = &self.inputs.nmea {
@@ -181,22 +219,53 @@ impl Config {
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
 
-    /// Loads each bus's DBC files (merged in order). Errors name the bus and file.
+    /// Loads each bus's DBC files (merged in order; each a regular file of at most
+    /// [`files::MAX_DBC_BYTES`]) and checks them against the inputs and the output: no CAN id twice across
+    /// a bus's files, no input on an id of an output frame. Errors name the bus and file.
     pub fn load_databases(&self) -> Result<Vec<dbc::model::Database>, Error> {
-        self.bus
-            .iter()
-            .enumerate()
-            .map(|(i, b)| {
-                let mut db: Option<dbc::model::Database> = None;
-                for (j, p) in b.dbc.iter().enumerate() {
-                    let d = dbc::load::load_file(p).map_err(|e| Error::Config { key: format!("bus[{i}].dbc[{j}]"), reason: e.to_string() })?;
-                    match &mut db {
-                        None => db = Some(d),
-                        Some(acc) => acc.merge(d),
+        self.load_databases_unlocated().map_err(|e| self.locate(e))
+    }
+
+    fn load_databases_unlocated(&self) -> Result<Vec<dbc::model::Database>, Error> {
+        let mut dbs = Vec::with_capacity(self.bus.len());
+        for (i, b) in self.bus.iter().enumerate() {
+            let mut db: Option<dbc::model::Database> = None;
+            let mut origin: Vec<usize> = Vec::new();
+            for (j, p) in b.dbc.iter().enumerate() {
+                let key = || format!("bus[{i}].dbc[{j}]");
+                let bytes = files::read_bounded(p, files::MAX_DBC_BYTES)
+                    .map_err(|e| Error::Config { key: key(), reason: format!("{}: {e}", p.display()) })?;
+                let d = dbc::load::load_bytes(&bytes, p).map_err(|e| Error::Config { key: key(), reason: e.to_string() })?;
+                match &mut db {
+                    None => {
+                        origin = vec![j; d.messages.len()];
+                        db = Some(d);
+                    }
+                    Some(acc) => {
+                        checks::no_shared_ids(acc, &origin, &d, &b.dbc, i, j)?;
+                        origin.extend(std::iter::repeat_n(j, d.messages.len()));
+                        acc.merge(d);
                     }
                 }
-                db.ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc"), reason: "names no DBC file".into() })
-            })
-            .collect()
+            }
+            dbs.push(db.ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc"), reason: "names no DBC file".into() })?);
+        }
+        checks::no_input_on_output(self, &dbs)?;
+        Ok(dbs)
+    }
+}
+
+/// `line L, column C` -> `L:C`.
+fn parse_position(key: &str) -> String {
+    key.strip_prefix("line ").map_or_else(|| "1:1".into(), |r| r.replace(", column ", ":"))
+}
+
+impl locate::Source {
+    /// `e` with its key placed at `file:line:column`.
+    pub fn place(&self, e: Error) -> Error {
+        match e {
+            Error::Config { key, reason } if !key.contains(": ") => Error::Config { key: format!("{}: {key}", self.locate(&key)), reason },
+            other => other,
+        }
     }
 }

@@ -1,0 +1,88 @@
+//! Checks across entries that each look fine alone but together mislead the filter: two buses on one UDP
+//! port, a peer that is no sender's address, one CAN id in two merged DBC files (the later silently
+//! replaces the earlier, and its input gets no samples), an input on the id of an output frame (navd would
+//! read its own output as a sensor).
+
+use std::path::PathBuf;
+
+use dbc::model::Database;
+
+use super::{BusConfig, Config, TransportConfig};
+use crate::Error;
+
+fn err(key: String, reason: String) -> Error {
+    Error::Config { key, reason }
+}
+
+/// Cannelloni buses: a peer with a real address and port; no two buses bound to one UDP port (the second
+/// bind fails, or with `SO_REUSEADDR` the frames are split between them).
+pub(super) fn transports(buses: &[BusConfig]) -> Result<(), Error> {
+    for (i, b) in buses.iter().enumerate() {
+        let TransportConfig::Cannelloni { bind, peer, .. } = &b.transport else { continue };
+        if peer.ip().is_unspecified() || peer.port() == 0 {
+            return Err(err(
+                format!("bus[{i}].transport.peer"),
+                format!("is {peer}; expected the address and port the datagrams come from (only they are accepted; {} and port 0 are no sender's)", peer.ip()),
+            ));
+        }
+        if bind.port() == 0 {
+            continue;
+        }
+        for (j, o) in buses[..i].iter().enumerate() {
+            let TransportConfig::Cannelloni { bind: other, .. } = &o.transport else { continue };
+            let same_ip = bind.ip() == other.ip() || bind.ip().is_unspecified() || other.ip().is_unspecified();
+            if other.port() == bind.port() && same_ip {
+                return Err(err(
+                    format!("bus[{i}].transport.bind"),
+                    format!("is {bind}, the UDP port of bus[{j}] ({:?}, bind {other}) too; expected a port of its own", o.name),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The messages of `new` (file `j` of bus `i`) share no CAN id with those already merged (`origin[k]` is
+/// the file of `acc.messages[k]`).
+pub(super) fn no_shared_ids(acc: &Database, origin: &[usize], new: &Database, files: &[PathBuf], i: usize, j: usize) -> Result<(), Error> {
+    for m in &new.messages {
+        if let Some((k, o)) = acc.messages.iter().enumerate().find(|(_, o)| o.id == m.id && o.extended == m.extended) {
+            let f = origin.get(k).copied().unwrap_or(0);
+            return Err(err(
+                format!("bus[{i}].dbc[{j}]"),
+                format!(
+                    "{}: message {} has CAN id 0x{:X}, as message {} of bus[{i}].dbc[{f}] ({}) has; expected each id in one file only \
+                     (merged, the later replaces the earlier and its input gets no samples)",
+                    files[j].display(),
+                    m.name,
+                    m.id,
+                    o.name,
+                    files[f].display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// No input on the output bus reads a message whose id is one of the output frames'.
+pub(super) fn no_input_on_output(cfg: &Config, dbs: &[Database]) -> Result<(), Error> {
+    let Some(out) = &cfg.output else { return Ok(()) };
+    let Some(bi) = cfg.bus.iter().position(|b| b.name == out.bus) else { return Ok(()) };
+    let encoder = crate::output::OutputEncoder::new()?;
+    let frames = &encoder.database().messages;
+    for u in cfg.inputs.messages().into_iter().filter(|u| u.bus == out.bus) {
+        let Some(m) = dbs[bi].message_index(u.message).map(|k| &dbs[bi].messages[k]) else { continue };
+        if let Some(f) = frames.iter().find(|f| f.id == m.id && f.extended == m.extended) {
+            return Err(err(
+                u.key,
+                format!(
+                    "is {} (CAN id 0x{:X}) on bus {:?}, the id navd sends its output frame {} on (output.bus = {:?}); \
+                     expected an input message outside the output ids",
+                    m.name, m.id, out.bus, f.name, out.bus
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
