@@ -126,7 +126,10 @@ fn one_can_id_in_two_merged_dbc_files_is_refused() {
     let copy = d.join("copy.dbc");
     std::fs::copy(sensors_dbc(), &copy).unwrap();
     let text = demo().replace(&format!("{:?}]", sensors_dbc()), &format!("{:?}, {copy:?}]", sensors_dbc()));
-    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_ACCEL has CAN id 0x110", "bus[0].dbc[0]", "expected each id in one file only"]);
+    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_ACCEL (CAN id 0x110) has the CAN id of message IMU_ACCEL", "bus[0].dbc[0]", "expected each id and name in one file only"]);
+    // Another id, the same name: by name the later would win.
+    std::fs::write(&copy, "VERSION \"\"\n\nNS_ :\n\nBS_:\n\nBU_: IMU\n\nBO_ 1536 IMU_GYRO: 8 IMU\n SG_ GYRO_X : 0|16@1- (0.001,0) [-32|32] \"rad/s\" IMU\n").unwrap();
+    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_GYRO (CAN id 0x600) has the name of message IMU_GYRO (CAN id 0x111)"]);
 }
 
 #[test]

@@ -42,21 +42,26 @@ pub(super) fn transports(buses: &[BusConfig]) -> Result<(), Error> {
     Ok(())
 }
 
-/// The messages of `new` (file `j` of bus `i`) share no CAN id with those already merged (`origin[k]` is
-/// the file of `acc.messages[k]`).
+/// The messages of `new` (file `j` of bus `i`) share no CAN id and no name with those already merged
+/// (`origin[k]` is the file of `acc.messages[k]`): merged, the later would replace the earlier in the
+/// lookup by id or by name.
 pub(super) fn no_shared_ids(acc: &Database, origin: &[usize], new: &Database, files: &[PathBuf], i: usize, j: usize) -> Result<(), Error> {
     for m in &new.messages {
-        if let Some((k, o)) = acc.messages.iter().enumerate().find(|(_, o)| o.id == m.id && o.extended == m.extended) {
+        let same_id = |o: &&dbc::model::Message| o.id == m.id && o.extended == m.extended;
+        let clash = acc.messages.iter().enumerate().find(|(_, o)| same_id(o)).map(|(k, o)| (k, o, "CAN id"));
+        let clash = clash.or_else(|| acc.messages.iter().enumerate().find(|(_, o)| o.name == m.name).map(|(k, o)| (k, o, "name")));
+        if let Some((k, o, what)) = clash {
             let f = origin.get(k).copied().unwrap_or(0);
             return Err(err(
                 format!("bus[{i}].dbc[{j}]"),
                 format!(
-                    "{}: message {} has CAN id 0x{:X}, as message {} of bus[{i}].dbc[{f}] ({}) has; expected each id in one file only \
-                     (merged, the later replaces the earlier and its input gets no samples)",
+                    "{}: message {} (CAN id 0x{:X}) has the {what} of message {} (CAN id 0x{:X}) of bus[{i}].dbc[{f}] ({}); \
+                     expected each id and name in one file only (merged, the later replaces the earlier and its input gets no samples)",
                     files[j].display(),
                     m.name,
                     m.id,
                     o.name,
+                    o.id,
                     files[f].display()
                 ),
             ));

@@ -205,10 +205,10 @@ impl Config {
                 return Err(Error::Config { key: "output.rate_hz".into(), reason: format!("is {} Hz; expected a rate in (0, 100] Hz", inputs::num(o.rate_hz)) });
             }
         }
-        if let Some(p) = &self.persist {
-            if !(p.interval_s >= 0.01 && p.interval_s <= 3600.0) {
-                return Err(Error::Config { key: "persist.interval_s".into(), reason: format!("is {} s; expected an interval in [0.01, 3600] s", inputs::num(p.interval_s)) });
-            }
+        if let Some(p) = &self.persist
+            && !(p.interval_s >= 0.01 && p.interval_s <= 3600.0)
+        {
+            return Err(Error::Config { key: "persist.interval_s".into(), reason: format!("is {} s; expected an interval in [0.01, 3600] s", inputs::num(p.interval_s)) });
         }
         if let Some(n) = &self.inputs.nmea {
             if self.inputs.gnss.is_some() {
