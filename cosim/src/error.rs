@@ -5,13 +5,10 @@ use std::path::PathBuf;
 /// Every failure of the cosim library, with enough context to find the offending input.
 #[derive(Debug, thiserror::Error)]
 pub enum CosimError {
-    /// A file could not be opened, read or written.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file could not be opened, read or written. The OS error is part of the message and not also a
+    /// `source()`, so that an error chain (anyhow's `Caused by:`) does not print it twice.
+    #[error("{path}: {err}")]
+    Io { path: PathBuf, err: std::io::Error },
     /// A CSV file is malformed (missing column, unparsable number, ...).
     #[error("{path}:{line}: {msg}")]
     Csv { path: PathBuf, line: u64, msg: String },
@@ -32,7 +29,7 @@ pub enum CosimError {
 impl CosimError {
     /// Wraps an IO error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Self::Io { path: path.into(), source }
+        Self::Io { path: path.into(), err: source }
     }
 }
 

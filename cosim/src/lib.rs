@@ -2,6 +2,7 @@
 //! sensor characterisation tools.
 
 pub mod bench;
+pub mod check;
 pub mod charact;
 pub mod drive;
 pub mod error;

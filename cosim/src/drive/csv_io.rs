@@ -1,8 +1,14 @@
 //! Reader and writer of the generic CSV drive (shared/notes/generic-drive-csv.md).
 //!
-//! Columns are found by their header name (extra columns are ignored, optional columns may be empty or
-//! absent). Times are parsed exactly into ns; numbers are written in Rust's shortest round-trip form, so
-//! `write_drive` then `read_drive` gives back the identical `Drive`.
+//! Columns are found by their header name (optional columns may be empty or absent; a column the format
+//! does not name is not read here: `crate::check` reports it, an error when it looks like a typo of a known
+//! one). Times are parsed exactly into ns; numbers are written in Rust's shortest round-trip form, so
+//! `write_drive` then `read_drive` gives back the identical `Drive`. [`read_drive_raw`] keeps the file
+//! order and where each sample came from (header, line numbers), for the drive check.
+//!
+//! wheels.csv `direction` (1 forward, -1 reverse, 0 or empty unknown): where given the speeds are
+//! magnitudes and a reverse row is read as negative speeds; a negative speed with a direction of 1 or -1
+//! is an error.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -15,26 +21,52 @@ use super::{
 };
 use crate::error::{CosimError, Result};
 
+/// Where the samples of one CSV file came from: its header (column names in file order) and the line of
+/// each sample, in file order (the same order as the samples of [`RawDrive::drive`]).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Source {
+    pub headers: Vec<String>,
+    pub lines: Vec<u64>,
+}
+
+/// The sources of a generic CSV drive, by file; `None` for an optional file that is absent.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Sources {
+    pub imu: Source,
+    pub gnss: Source,
+    pub wheels: Option<Source>,
+    pub yaw_rate: Option<Source>,
+    pub mag: Option<Source>,
+    pub truth: Option<Source>,
+    /// Every file name in the folder (to report a misspelt file such as `wheel.csv`).
+    pub files: Vec<String>,
+}
+
+/// A generic CSV drive as read: samples in file order (not sorted) and where they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawDrive {
+    pub drive: Drive,
+    pub sources: Sources,
+}
+
 /// One parsed CSV table: a column index by name and the rows of raw text fields.
 struct Table {
     path: PathBuf,
+    headers: Vec<String>,
     cols: HashMap<String, usize>,
     rows: Vec<(u64, csv::StringRecord)>,
 }
 
 impl Table {
     fn read(path: &Path) -> Result<Self> {
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| CosimError::Csv { path: path.into(), line: 0, msg: e.to_string() })?;
+        let file = File::open(path).map_err(|e| CosimError::io(path, e))?;
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).trim(csv::Trim::All).from_reader(file);
         let headers = rdr
             .headers()
             .map_err(|e| CosimError::Csv { path: path.into(), line: 1, msg: e.to_string() })?
             .clone();
-        let cols = headers.iter().enumerate().map(|(i, h)| (h.trim().to_string(), i)).collect();
+        let headers: Vec<String> = headers.iter().map(|h| h.trim().to_string()).collect();
+        let cols = headers.iter().enumerate().map(|(i, h)| (h.clone(), i)).collect();
         let mut rows = Vec::new();
         for (k, rec) in rdr.records().enumerate() {
             let line = k as u64 + 2;
@@ -44,7 +76,11 @@ impl Table {
             }
             rows.push((line, rec));
         }
-        Ok(Self { path: path.into(), cols, rows })
+        Ok(Self { path: path.into(), headers, cols, rows })
+    }
+
+    fn source(&self) -> Source {
+        Source { headers: self.headers.clone(), lines: self.rows.iter().map(|(l, _)| *l).collect() }
     }
 
     fn err(&self, line: u64, msg: String) -> CosimError {
@@ -52,7 +88,18 @@ impl Table {
     }
 
     fn require(&self, name: &str) -> Result<usize> {
-        self.cols.get(name).copied().ok_or_else(|| self.err(1, format!("missing required column `{name}`")))
+        self.cols.get(name).copied().ok_or_else(|| self.err(1, format!("missing required column `{name}`{}", self.separator_hint())))
+    }
+
+    /// A hint when the header is one field holding another separator (`t_s;ax;...`).
+    fn separator_hint(&self) -> String {
+        let [only] = self.headers.as_slice() else { return String::new() };
+        match [';', '\t', '|'].into_iter().find(|c| only.contains(*c)) {
+            Some(c) => format!(
+                " (the header `{only}` is one column: the separator looks like {c:?}; the generic drive format is comma-separated)"
+            ),
+            None => String::new(),
+        }
     }
 
     fn time(&self, line: u64, rec: &csv::StringRecord, col: usize) -> Result<i64> {
@@ -83,7 +130,7 @@ fn req_cols<const N: usize>(t: &Table, names: [&str; N]) -> Result<[usize; N]> {
     Ok(out)
 }
 
-fn read_imu(path: &Path) -> Result<Vec<ImuSample>> {
+fn read_imu(path: &Path) -> Result<(Vec<ImuSample>, Source)> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "ax", "ay", "az", "gx", "gy", "gz"])?;
     let mut out = Vec::with_capacity(t.rows.len());
@@ -95,7 +142,7 @@ fn read_imu(path: &Path) -> Result<Vec<ImuSample>> {
             gyro_radps: [v(4)?, v(5)?, v(6)?],
         });
     }
-    Ok(out)
+    Ok((out, t.source()))
 }
 
 fn vel_enu_to_ned(vn: Option<f64>, ve: Option<f64>, vu: Option<f64>) -> Option<[f64; 3]> {
@@ -105,7 +152,7 @@ fn vel_enu_to_ned(vn: Option<f64>, ve: Option<f64>, vu: Option<f64>) -> Option<[
     }
 }
 
-fn read_gnss(path: &Path) -> Result<Vec<GnssSample>> {
+fn read_gnss(path: &Path) -> Result<(Vec<GnssSample>, Source)> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "lat_deg", "lon_deg", "alt_m"])?;
     let mut out = Vec::with_capacity(t.rows.len());
@@ -127,10 +174,10 @@ fn read_gnss(path: &Path) -> Result<Vec<GnssSample>> {
             fix,
         });
     }
-    Ok(out)
+    Ok((out, t.source()))
 }
 
-fn read_wheels(path: &Path) -> Result<Vec<WheelSample>> {
+fn read_wheels(path: &Path) -> Result<(Vec<WheelSample>, Source)> {
     let t = Table::read(path)?;
     let c = t.require("t_s")?;
     let mut out = Vec::with_capacity(t.rows.len());
@@ -142,42 +189,71 @@ fn read_wheels(path: &Path) -> Result<Vec<WheelSample>> {
             t.opt_f64(l, r, "rl_mps")?,
             t.opt_f64(l, r, "rr_mps")?,
         ];
-        let wheels_mps = match w {
+        let mut wheels_mps = match w {
             [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
             _ => None,
         };
-        out.push(WheelSample { t_ns: t.time(l, r, c)?, wheels_mps, speed_mps: t.opt_f64(l, r, "speed_mps")? });
+        let mut speed_mps = t.opt_f64(l, r, "speed_mps")?;
+        let sign = direction_sign(&t, l, r, wheels_mps.iter().flatten().chain(speed_mps.iter()).copied())?;
+        if sign < 0.0 {
+            wheels_mps = wheels_mps.map(|w| w.map(|x| -x));
+            speed_mps = speed_mps.map(|x| -x);
+        }
+        out.push(WheelSample { t_ns: t.time(l, r, c)?, wheels_mps, speed_mps });
     }
-    Ok(out)
+    Ok((out, t.source()))
 }
 
-fn read_yaw(path: &Path) -> Result<Vec<YawRateSample>> {
+/// The sign wheels.csv's `direction` gives a row's speeds: -1 reverse, else 1 (forward or unknown). Where
+/// the direction is given the speeds must be magnitudes.
+fn direction_sign(t: &Table, l: u64, r: &csv::StringRecord, speeds: impl Iterator<Item = f64>) -> Result<f64> {
+    let Some(d) = t.opt_f64(l, r, "direction")? else { return Ok(1.0) };
+    if d == 0.0 {
+        return Ok(1.0);
+    }
+    if d != 1.0 && d != -1.0 {
+        return Err(t.err(l, format!("column `direction`: {d} is not a direction (1 forward, -1 reverse, 0 or empty unknown)")));
+    }
+    if let Some(v) = speeds.into_iter().find(|v| *v < 0.0) {
+        return Err(t.err(
+            l,
+            format!("speed {v} m/s is negative with `direction` {d}: where the direction is given the speeds are magnitudes"),
+        ));
+    }
+    Ok(d)
+}
+
+fn read_yaw(path: &Path) -> Result<(Vec<YawRateSample>, Source)> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "yaw_rate_radps"])?;
-    t.rows
+    let out = t
+        .rows
         .iter()
         .map(|(l, r)| Ok(YawRateSample { t_ns: t.time(*l, r, c[0])?, yaw_rate_radps: t.req_f64(*l, r, c[1])? }))
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok((out, t.source()))
 }
 
-fn read_mag(path: &Path) -> Result<Vec<MagSample>> {
+fn read_mag(path: &Path) -> Result<(Vec<MagSample>, Source)> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "mx_ut", "my_ut", "mz_ut"])?;
-    t.rows
+    let out = t
+        .rows
         .iter()
         .map(|(l, r)| {
             let v = |i: usize| t.req_f64(*l, r, c[i]);
             Ok(MagSample { t_ns: t.time(*l, r, c[0])?, mag_ut: [v(1)?, v(2)?, v(3)?] })
         })
-        .collect()
+        .collect::<Result<_>>()?;
+    Ok((out, t.source()))
 }
 
 /// Reads a truth CSV (the generic drive's truth.csv columns).
 pub fn read_truth_file(path: &Path) -> Result<Vec<TruthSample>> {
-    read_truth(path)
+    read_truth(path).map(|(v, _)| v)
 }
 
-fn read_truth(path: &Path) -> Result<Vec<TruthSample>> {
+fn read_truth(path: &Path) -> Result<(Vec<TruthSample>, Source)> {
     let t = Table::read(path)?;
     let c = req_cols(&t, ["t_s", "lat_deg", "lon_deg", "alt_m"])?;
     let mut out = Vec::with_capacity(t.rows.len());
@@ -198,7 +274,7 @@ fn read_truth(path: &Path) -> Result<Vec<TruthSample>> {
             heading_deg: t.opt_f64(l, r, "heading_deg")?,
         });
     }
-    Ok(out)
+    Ok((out, t.source()))
 }
 
 /// Reads `drive.toml` of a generic CSV drive folder.
@@ -209,29 +285,54 @@ pub fn read_drive_toml(dir: &Path) -> Result<DriveToml> {
 }
 
 /// Reads a generic CSV drive folder (imu.csv, gnss.csv and drive.toml required; the others optional).
-/// Samples are sorted by time (stable) after reading.
+/// Samples are sorted by time (stable) after reading; this reader checks nothing beyond the syntax (run
+/// `crate::check` on [`read_drive_raw`] for that).
 pub fn read_drive(dir: &Path) -> Result<Drive> {
+    let mut d = read_drive_raw(dir)?.drive;
+    d.sort_by_time();
+    Ok(d)
+}
+
+/// Reads a generic CSV drive folder keeping the file order of the samples and their sources.
+pub fn read_drive_raw(dir: &Path) -> Result<RawDrive> {
+    if !dir.is_dir() {
+        let e = std::io::Error::new(std::io::ErrorKind::NotFound, "not a drive folder (no such directory)");
+        return Err(CosimError::io(dir, e));
+    }
     let meta = read_drive_toml(dir)?;
     let opt = |name: &str| {
         let p = dir.join(name);
         p.exists().then_some(p)
     };
-    let mut d = Drive {
-        meta,
-        imu: read_imu(&dir.join("imu.csv"))?,
-        gnss: read_gnss(&dir.join("gnss.csv"))?,
-        wheels: opt("wheels.csv").map(|p| read_wheels(&p)).transpose()?.unwrap_or_default(),
-        yaw_rate: opt("yaw_rate.csv").map(|p| read_yaw(&p)).transpose()?.unwrap_or_default(),
-        mag: opt("mag.csv").map(|p| read_mag(&p)).transpose()?.unwrap_or_default(),
-        truth: opt("truth.csv").map(|p| read_truth(&p)).transpose()?.unwrap_or_default(),
-    };
-    d.imu.sort_by_key(|s| s.t_ns);
-    d.gnss.sort_by_key(|s| s.t_ns);
-    d.wheels.sort_by_key(|s| s.t_ns);
-    d.yaw_rate.sort_by_key(|s| s.t_ns);
-    d.mag.sort_by_key(|s| s.t_ns);
-    d.truth.sort_by_key(|s| s.t_ns);
-    Ok(d)
+    fn split<T>(r: Option<(Vec<T>, Source)>) -> (Vec<T>, Option<Source>) {
+        match r {
+            Some((v, s)) => (v, Some(s)),
+            None => (Vec::new(), None),
+        }
+    }
+    let (imu, imu_src) = read_imu(&dir.join("imu.csv"))?;
+    let (gnss, gnss_src) = read_gnss(&dir.join("gnss.csv"))?;
+    let (wheels, wheels_src) = split(opt("wheels.csv").map(|p| read_wheels(&p)).transpose()?);
+    let (yaw_rate, yaw_src) = split(opt("yaw_rate.csv").map(|p| read_yaw(&p)).transpose()?);
+    let (mag, mag_src) = split(opt("mag.csv").map(|p| read_mag(&p)).transpose()?);
+    let (truth, truth_src) = split(opt("truth.csv").map(|p| read_truth(&p)).transpose()?);
+    let mut files: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| CosimError::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    files.sort();
+    Ok(RawDrive {
+        drive: Drive { meta, imu, gnss, wheels, yaw_rate, mag, truth },
+        sources: Sources {
+            imu: imu_src,
+            gnss: gnss_src,
+            wheels: wheels_src,
+            yaw_rate: yaw_src,
+            mag: mag_src,
+            truth: truth_src,
+            files,
+        },
+    })
 }
 
 fn opt_text(v: Option<f64>) -> String {

@@ -174,6 +174,15 @@ impl Drive {
             truth: Vec::new(),
         }
     }
+    /// Sorts every sample list by time (stable: samples with equal times keep their order).
+    pub fn sort_by_time(&mut self) {
+        self.imu.sort_by_key(|s| s.t_ns);
+        self.gnss.sort_by_key(|s| s.t_ns);
+        self.wheels.sort_by_key(|s| s.t_ns);
+        self.yaw_rate.sort_by_key(|s| s.t_ns);
+        self.mag.sort_by_key(|s| s.t_ns);
+        self.truth.sort_by_key(|s| s.t_ns);
+    }
     /// Duration of the truth (s), 0 without truth.
     pub fn truth_duration_s(&self) -> f64 {
         match (self.truth.first(), self.truth.last()) {
