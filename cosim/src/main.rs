@@ -2,19 +2,21 @@
 //! benchmark of any estimators on any drives. `cosim` or `cosim eval` with no arguments simulates the
 //! embedded default drive in memory, runs every estimator and prints the table.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use rayon::prelude::*;
 
-use cosim::bench::{self, BenchReport, NavFactory, estimators, report};
-use cosim::drive::{Drive, csv_io, import_comma, import_rtk, recorded};
-use cosim::plot;
+use cosim::bench::{self, estimators};
+use cosim::drive::{csv_io, import_comma, import_rtk, recorded};
 use cosim::sim::{Profile, SimConfig, Window, simulate};
 
+mod cli_check;
+mod cli_eval;
 mod cli_replay;
+
+use cli_eval::EvalArgs;
 
 #[derive(Parser, Debug)]
 #[command(name = "cosim", version, about = "Drives, sensor simulator and the GNSS-outage benchmark")]
@@ -49,7 +51,7 @@ enum Cmd {
         #[arg(long, value_parser = parse_window)]
         outage: Vec<Window>,
     },
-    /// Import a real drive into a generic CSV drive folder.
+    /// Import a real drive into a generic CSV drive folder (the drive check runs before it is written).
     Import {
         #[arg(long, value_enum)]
         from: Source,
@@ -57,9 +59,16 @@ enum Cmd {
         src: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        /// Treat the drive check's warnings as errors.
+        #[arg(long)]
+        strict: bool,
     },
-    /// Run the outage benchmark.
+    /// Run the outage benchmark (every drive passes the drive check first).
     Eval(EvalArgs),
+    /// Check a drive: unknown columns, units, ranges, clocks, time order, positions, `to_vehicle`. Exit
+    /// status 0 passed (warnings allowed), 1 failed (errors, or warnings with --strict), 2 usage error,
+    /// 3 the drive cannot be read.
+    Check(cli_check::CheckArgs),
     /// Write a drive (generic CSV folder, recorded drive or `sim:...`) as a recorded drive: candump -L log
     /// encoded with the sensor DBC, truth.csv, drive.toml.
     Record {
@@ -133,31 +142,6 @@ fn thesis_table(a: &ThesisTableArgs) -> Result<()> {
     Ok(())
 }
 
-#[derive(clap::Args, Debug, Default)]
-struct EvalArgs {
-    /// A generic CSV drive folder, a recorded drive folder (with sensors.log), or `sim:thesis[:SEED]` / `sim:default[:SEED]` simulated in memory
-    /// (repeatable; default: the embedded default drive `sim:default:1`).
-    #[arg(long)]
-    drive: Vec<String>,
-    /// Estimator names, comma separated; `all`; or `default` = all but the slow particle filter `pf`.
-    #[arg(long, default_value = "default")]
-    estimator: String,
-    /// Write the JSON (one object, or an array when several drives/estimators).
-    #[arg(long)]
-    json: Option<PathBuf>,
-    /// Write the Markdown tables.
-    #[arg(long)]
-    md: Option<PathBuf>,
-    /// Write the plots (PNG and SVG) into this folder.
-    #[arg(long)]
-    plots: Option<PathBuf>,
-    /// Estimators shown in the plots, comma separated (default: the first).
-    #[arg(long)]
-    plot_estimator: Option<String>,
-    #[command(flatten)]
-    faults: cli_replay::FaultArgs,
-}
-
 fn parse_window(s: &str) -> std::result::Result<Window, String> {
     let (a, b) = s.split_once(':').ok_or("expected START:END")?;
     let start_s: f64 = a.parse().map_err(|_| "bad START")?;
@@ -175,110 +159,6 @@ fn profile(p: ProfileName) -> Profile {
     }
 }
 
-fn load_drive(spec: &str) -> Result<Drive> {
-    if let Some(rest) = spec.strip_prefix("sim:") {
-        let mut it = rest.split(':');
-        let p = match it.next() {
-            Some("thesis") => Profile::thesis(),
-            Some("default") => Profile::default_drive(),
-            other => bail!("unknown simulated profile {other:?} (thesis, default)"),
-        };
-        let seed = match it.next() {
-            Some(s) => s.parse().with_context(|| format!("bad seed in {spec}"))?,
-            None => 1,
-        };
-        return Ok(simulate(&p, &SimConfig::default(), seed));
-    }
-    let p = Path::new(spec);
-    if p.join("sensors.log").exists() {
-        return recorded::read_recorded(p).with_context(|| format!("reading recorded drive {spec}"));
-    }
-    csv_io::read_drive(p).with_context(|| format!("reading drive {spec}"))
-}
-
-/// A drive with faults injected into its frames (a non-recorded drive is encoded with the sensor DBC first).
-fn load_drive_with_faults(spec: &str, f: &cosim::replay::faults::Faults) -> Result<Drive> {
-    if f.is_empty() {
-        return load_drive(spec);
-    }
-    let p = Path::new(spec);
-    let mut rec = if p.join("sensors.log").exists() {
-        recorded::open_recorded(p).with_context(|| format!("opening recorded drive {spec}"))?
-    } else {
-        recorded::Recorded::from_drive(&load_drive(spec)?)?
-    };
-    let cls = cosim::replay::faults::Classifier::new(&rec.dbs, rec.meta.vehicle.as_ref());
-    let c = cosim::replay::faults::apply(f, &mut rec.log, &cls);
-    let (d, dc) = recorded::decode(&rec, &rec.log.frames);
-    eprintln!("{spec}: faults {c:?}; frames not decoded: {dc:?}");
-    Ok(d)
-}
-
-fn eval(a: &EvalArgs) -> Result<()> {
-    let t0 = Instant::now();
-    let specs = if a.drive.is_empty() { vec!["sim:default:1".to_string()] } else { a.drive.clone() };
-    let faults = a.faults.faults()?;
-    let drives: Vec<Drive> = specs.iter().map(|s| load_drive_with_faults(s, &faults)).collect::<Result<_>>()?;
-    let factories: Vec<Box<dyn NavFactory>> = estimators::by_names(&a.estimator)?;
-    if a.estimator.trim() == "default" {
-        eprintln!("note: the default set leaves out {:?} (slow); `--estimator all` includes it", estimators::SLOW);
-    }
-    let plot_names: Vec<String> = match &a.plot_estimator {
-        Some(l) => l.split(',').map(|s| s.trim().to_string()).collect(),
-        None => factories.first().map(|f| f.name().to_string()).into_iter().collect(),
-    };
-    let jobs: Vec<(usize, usize)> =
-        (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
-    let streams: Vec<Vec<bench::Sample>> = drives.par_iter().map(bench::input_stream).collect();
-    let replays: usize = jobs.iter().map(|&(d, _)| bench::replay_count(&drives[d], &streams[d])).sum();
-    let bar = indicatif::ProgressBar::new(replays as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} replays (drives x estimators x windows) {elapsed} eta {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let results: Vec<(usize, usize, BenchReport, Option<bench::Tracks>)> = jobs
-        .par_iter()
-        .map(|&(d, f)| {
-            let (r, tracks) = bench::run_with_progress(&drives[d], &streams[d], factories[f].as_ref(), &|| bar.inc(1))?;
-            let keep = a.plots.is_some() && plot_names.iter().any(|n| n == factories[f].name());
-            Ok((d, f, r, keep.then_some(tracks)))
-        })
-        .collect::<Result<_>>()?;
-    bar.finish_and_clear();
-    let reports: Vec<BenchReport> = results.iter().map(|(_, _, r, _)| r.clone()).collect();
-    let md = report::markdown(&reports);
-    println!("{md}");
-    eprintln!(
-        "{} drive(s) x {} estimator(s) in {:.1} s",
-        drives.len(),
-        factories.len(),
-        t0.elapsed().as_secs_f64()
-    );
-    if let Some(p) = &a.json {
-        let text = if reports.len() == 1 {
-            serde_json::to_string_pretty(&reports[0])?
-        } else {
-            serde_json::to_string_pretty(&reports)?
-        };
-        std::fs::write(p, text + "\n").with_context(|| format!("writing {}", p.display()))?;
-    }
-    if let Some(p) = &a.md {
-        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
-    }
-    if let Some(dir) = &a.plots {
-        std::fs::create_dir_all(dir)?;
-        for (d, f, _, tracks) in &results {
-            if let Some(t) = tracks {
-                let files = plot::plot_all(&drives[*d], factories[*f].name(), t, dir)?;
-                for f in files {
-                    eprintln!("wrote {}", f.display());
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
 /// A spinner for a long step without a count (import, record); drawn only on a terminal.
 fn spinner(msg: &str) -> indicatif::ProgressBar {
     let b = indicatif::ProgressBar::new_spinner();
@@ -291,8 +171,9 @@ fn spinner(msg: &str) -> indicatif::ProgressBar {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
-        None => eval(&EvalArgs { estimator: "default".into(), ..EvalArgs::default() }),
-        Some(Cmd::Eval(a)) => eval(&a),
+        None => cli_eval::eval(&EvalArgs { estimator: "default".into(), ..EvalArgs::default() }),
+        Some(Cmd::Eval(a)) => cli_eval::eval(&a),
+        Some(Cmd::Check(a)) => std::process::exit(i32::from(cli_check::run(&a))),
         Some(Cmd::ThesisTable(a)) => thesis_table(&a),
         Some(Cmd::Simulate { profile: p, seed, out, outage }) => {
             let mut cfg = SimConfig::default();
@@ -304,7 +185,7 @@ fn main() -> Result<()> {
         }
         Some(Cmd::Record { drive, dbc, out, comma2k19_src }) => {
             let bar = spinner(&format!("reading {drive}"));
-            let d = load_drive(&drive)?;
+            let d = cli_check::load_checked(&drive, false)?;
             bar.set_message(format!("encoding and writing {}", out.display()));
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             let dbc = cosim::drive::dbc_ref::portable_ref(&dbc, &out)?;
@@ -322,13 +203,14 @@ fn main() -> Result<()> {
             eprintln!("wrote recorded drive {} ({n_vehicle} vehicle frames as recorded)", out.display());
             Ok(())
         }
-        Some(Cmd::Replay(a)) => cli_replay::replay(&a, load_drive),
-        Some(Cmd::Import { from, src, out }) => {
+        Some(Cmd::Replay(a)) => cli_replay::replay(&a, |s| cli_check::load_checked(s, false)),
+        Some(Cmd::Import { from, src, out, strict }) => {
             let bar = spinner(&format!("importing {}", src.display()));
-            let d = match from {
+            let mut d = match from {
                 Source::Comma2k19 => import_comma::import(&src)?,
                 Source::Rtklibexplorer => import_rtk::import(&src)?,
             };
+            bar.suspend(|| cli_check::check_in_memory(&format!("import of {}", src.display()), &mut d, strict))?;
             bar.set_message(format!("writing {}", out.display()));
             csv_io::write_drive(&d, &out)?;
             bar.finish_and_clear();

@@ -43,3 +43,110 @@ fn simulate_then_eval() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown estimator `nope`"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+fn tmp(tag: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("cosim-cli-{tag}-{}", std::process::id()));
+    std::fs::remove_dir_all(&d).ok();
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str], cwd: &std::path::Path) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cosim")).args(args).current_dir(cwd).env("RUST_BACKTRACE", "0").output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// `cosim check`: exit 0 passed, 1 failed, 3 unreadable; findings on stdout; the OS error once.
+#[test]
+fn check_command_and_its_exit_codes() {
+    let dir = tmp("check");
+    let d = dir.join("d");
+    let o = run(&["simulate", "--profile", "thesis", "--seed", "3", "--out", d.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = run(&["check", d.to_str().unwrap()], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}{}", text(&o.stdout), text(&o.stderr));
+    assert!(text(&o.stdout).contains("passed (0 errors, 0 warnings, 0 notes)"), "{}", text(&o.stdout));
+    let toml_path = d.join("drive.toml");
+    let t = std::fs::read_to_string(&toml_path).unwrap();
+    let mut m: cosim::drive::DriveToml = toml::from_str(&t).unwrap();
+    m.imu.to_vehicle[0][0] = 2.0;
+    std::fs::write(&toml_path, toml::to_string(&m).unwrap()).unwrap();
+    let o = run(&["check", d.to_str().unwrap()], &dir);
+    assert_eq!(o.status.code(), Some(1));
+    let out = text(&o.stdout);
+    assert!(out.contains("error: drive.toml: column `imu.to_vehicle`: is not a rotation") && out.contains("FAILED"), "{out}");
+    // eval stops before any replay, saying why
+    let o = run(&["eval", "--estimator", "dr-hold-velocity", "--drive", d.to_str().unwrap()], &dir);
+    assert!(!o.status.success());
+    let err = text(&o.stderr);
+    assert!(err.contains("is not a rotation") && err.contains("fails the drive check") && !err.contains("done in"), "{err}");
+    std::fs::write(&toml_path, t).unwrap();
+    std::fs::remove_file(d.join("gnss.csv")).unwrap();
+    let o = run(&["check", d.to_str().unwrap()], &dir);
+    assert_eq!(o.status.code(), Some(3));
+    let err = text(&o.stderr);
+    assert!(err.contains("gnss.csv: No such file") && !err.contains("gnss.csv:0:"), "{err}");
+    std::fs::remove_file(&toml_path).unwrap();
+    let o = run(&["eval", "--drive", d.to_str().unwrap()], &dir);
+    let err = text(&o.stderr);
+    assert!(!o.status.success() && err.contains("drive.toml: No such file"), "{err}");
+    assert_eq!(err.matches("No such file").count(), 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `--json -` writes the JSON on stdout (no file named `-`), the table then on stderr; one progress line
+/// per drive x estimator.
+#[test]
+fn eval_json_to_stdout_and_progress_lines() {
+    let dir = tmp("stdout");
+    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold-velocity,odo-gyro-dr", "--json", "-"], &dir);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j.as_array().unwrap().len(), 2);
+    assert!(!dir.join("-").exists());
+    let err = text(&o.stderr);
+    assert!(err.contains("| dr-hold-velocity | 30 | 1 |"), "{err}");
+    assert!(err.contains("[1/2] sim:thesis:2 x ") && err.contains("[2/2] sim:thesis:2 x "), "{err}");
+    assert!(err.contains("sim:thesis:2: reading and checking"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Bad output paths and plot estimators that do not run fail before the run.
+#[test]
+fn eval_checks_its_arguments_first() {
+    let dir = tmp("args");
+    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold-velocity", "--json", "/nonexistent-dir/r.json"], &dir);
+    let err = text(&o.stderr);
+    assert!(!o.status.success() && err.contains("--json /nonexistent-dir/r.json: cannot create the file"), "{err}");
+    assert!(!err.contains("reading and checking"), "{err}");
+    let plots = dir.join("plots");
+    let o = run(
+        &["eval", "--drive", "sim:thesis:2", "--estimator", "ekf", "--plots", plots.to_str().unwrap(), "--plot-estimator", "ukf"],
+        &dir,
+    );
+    let err = text(&o.stderr);
+    assert!(!o.status.success() && err.contains("--plot-estimator ukf: not among the estimators that run (ekf)"), "{err}");
+    assert!(!err.contains("reading and checking"), "{err}");
+    let o = run(&["eval", "--plot-estimator", "ekf"], &dir);
+    assert_eq!(o.status.code(), Some(2), "--plot-estimator without --plots is a usage error");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `cosim eval --help` names every estimator the benchmark knows.
+#[test]
+fn eval_help_lists_every_estimator() {
+    let dir = tmp("help");
+    let o = run(&["eval", "--help"], &dir);
+    assert!(o.status.success());
+    let help = text(&o.stdout);
+    let mut names: Vec<String> = cosim::bench::estimators::all().iter().map(|f| f.name().to_string()).collect();
+    names.extend(cosim::bench::thesis::variants().unwrap().iter().map(|f| f.name().to_string()));
+    assert!(names.len() >= 17);
+    for n in &names {
+        assert!(help.contains(&format!("{n},")) || help.contains(&format!("{n} ")), "{n} missing from --help:\n{help}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

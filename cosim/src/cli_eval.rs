@@ -1,0 +1,182 @@
+//! `cosim eval`: the outage benchmark of estimators on drives. Arguments and output paths are checked
+//! before the run (a bad path fails at once, not after minutes of replays); every drive passes the drive
+//! check first; one progress line per finished drive x estimator on stderr.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use rayon::prelude::*;
+
+use cosim::bench::{self, BenchReport, NavFactory, estimators, report};
+use cosim::drive::{Drive, recorded};
+use cosim::plot;
+
+use crate::cli_check::load_checked;
+
+#[derive(clap::Args, Debug, Default)]
+pub struct EvalArgs {
+    /// A generic CSV drive folder, a recorded drive folder (with sensors.log), or `sim:thesis[:SEED]` / `sim:default[:SEED]` simulated in memory
+    /// (repeatable; default: the embedded default drive `sim:default:1`).
+    #[arg(long)]
+    pub drive: Vec<String>,
+    /// Estimator names, comma separated; `all`; or `default` = all but the slow particle filter `pf`.
+    /// Names: dr-hold-velocity, odo-gyro-dr (cosim baselines); lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold,
+    /// fusion-ekf (ecu estimators); fusion-ukf, fusion-ekf/vehicle, fusion-ukf/vehicle (fusion filter
+    /// variants); ukf-tr-rot, fusion-ekf/still-align, fusion-ukf/still-align (thesis-table variants, by
+    /// name only). docs/cosim.md says what each is.
+    #[arg(long, default_value = "default", verbatim_doc_comment)]
+    pub estimator: String,
+    /// Write the JSON (one object, or an array when several drives/estimators); `-` = stdout (the
+    /// Markdown table then goes to stderr).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the Markdown tables; `-` = stdout.
+    #[arg(long)]
+    pub md: Option<PathBuf>,
+    /// Write the plots (PNG and SVG) into this folder.
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+    /// Estimators shown in the plots, comma separated (default: the first); each must be one that runs.
+    #[arg(long, requires = "plots")]
+    pub plot_estimator: Option<String>,
+    /// Treat the drive check's warnings as errors.
+    #[arg(long)]
+    pub strict: bool,
+    #[command(flatten)]
+    pub faults: crate::cli_replay::FaultArgs,
+}
+
+/// Where an output goes, opened before the run.
+enum Out {
+    Stdout,
+    File(PathBuf, std::fs::File),
+}
+
+impl Out {
+    fn open(p: &Path, flag: &str) -> Result<Self> {
+        if p == Path::new("-") {
+            return Ok(Self::Stdout);
+        }
+        let f = std::fs::File::create(p).with_context(|| format!("{flag} {}: cannot create the file", p.display()))?;
+        Ok(Self::File(p.to_path_buf(), f))
+    }
+    fn write(self, text: &str) -> Result<()> {
+        match self {
+            Self::Stdout => {
+                let mut o = std::io::stdout().lock();
+                o.write_all(text.as_bytes()).and_then(|()| o.flush()).context("writing stdout")
+            }
+            Self::File(p, mut f) => f.write_all(text.as_bytes()).with_context(|| format!("writing {}", p.display())),
+        }
+    }
+}
+
+/// A drive with faults injected into its frames (a non-recorded drive is encoded with the sensor DBC
+/// first). The drive is checked before the faults: faults are deliberate.
+fn load_with_faults(spec: &str, f: &cosim::replay::faults::Faults, strict: bool) -> Result<Drive> {
+    let d = load_checked(spec, strict)?;
+    if f.is_empty() {
+        return Ok(d);
+    }
+    let p = Path::new(spec);
+    let mut rec = if p.join("sensors.log").exists() {
+        recorded::open_recorded(p).with_context(|| format!("opening recorded drive {spec}"))?
+    } else {
+        recorded::Recorded::from_drive(&d)?
+    };
+    let cls = cosim::replay::faults::Classifier::new(&rec.dbs, rec.meta.vehicle.as_ref());
+    let c = cosim::replay::faults::apply(f, &mut rec.log, &cls);
+    let (d, dc) = recorded::decode(&rec, &rec.log.frames);
+    eprintln!("{spec}: faults {c:?}; frames not decoded: {dc:?}");
+    Ok(d)
+}
+
+/// The estimators to plot: each must be one that runs.
+fn plot_names(a: &EvalArgs, factories: &[Box<dyn NavFactory>]) -> Result<Vec<String>> {
+    let run: Vec<&str> = factories.iter().map(|f| f.name()).collect();
+    let names: Vec<String> = match &a.plot_estimator {
+        Some(l) => l.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+        None => run.first().map(|s| s.to_string()).into_iter().collect(),
+    };
+    if let Some(n) = names.iter().find(|n| !run.contains(&n.as_str())) {
+        bail!("--plot-estimator {n}: not among the estimators that run ({}); add it to --estimator", run.join(", "));
+    }
+    Ok(names)
+}
+
+pub fn eval(a: &EvalArgs) -> Result<()> {
+    let t0 = Instant::now();
+    let specs = if a.drive.is_empty() { vec!["sim:default:1".to_string()] } else { a.drive.clone() };
+    let faults = a.faults.faults()?;
+    let factories: Vec<Box<dyn NavFactory>> = estimators::by_names(&a.estimator)?;
+    let plot_names = plot_names(a, &factories)?;
+    if a.json.as_deref() == Some(Path::new("-")) && a.md.as_deref() == Some(Path::new("-")) {
+        bail!("--json - and --md - both ask for stdout: give one of them a file");
+    }
+    let json_out = a.json.as_deref().map(|p| Out::open(p, "--json")).transpose()?;
+    let md_out = a.md.as_deref().map(|p| Out::open(p, "--md")).transpose()?;
+    if let Some(dir) = &a.plots {
+        std::fs::create_dir_all(dir).with_context(|| format!("--plots {}: cannot create the folder", dir.display()))?;
+    }
+    if a.estimator.trim() == "default" {
+        eprintln!("note: the default set leaves out {} (slow); `--estimator all` includes it", estimators::SLOW.join(", "));
+    }
+    let drives: Vec<Drive> = specs
+        .iter()
+        .map(|s| {
+            eprintln!("{s}: reading and checking");
+            load_with_faults(s, &faults, a.strict)
+        })
+        .collect::<Result<_>>()?;
+    let jobs: Vec<(usize, usize)> = (0..drives.len()).flat_map(|d| (0..factories.len()).map(move |f| (d, f))).collect();
+    let streams: Vec<Vec<bench::Sample>> = drives.par_iter().map(bench::input_stream).collect();
+    let replays: usize = jobs.iter().map(|&(d, _)| bench::replay_count(&drives[d], &streams[d])).sum();
+    let bar = indicatif::ProgressBar::new(replays as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} replays (drives x estimators x windows) {elapsed} eta {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<(usize, usize, BenchReport, Option<bench::Tracks>)> = jobs
+        .par_iter()
+        .map(|&(d, f)| {
+            let t = Instant::now();
+            let (r, tracks) = bench::run_with_progress(&drives[d], &streams[d], factories[f].as_ref(), &|| bar.inc(1))?;
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            bar.suspend(|| {
+                eprintln!("[{k}/{}] {} x {}: done in {:.1} s", jobs.len(), specs[d], factories[f].name(), t.elapsed().as_secs_f64());
+            });
+            let keep = a.plots.is_some() && plot_names.iter().any(|n| n == factories[f].name());
+            Ok((d, f, r, keep.then_some(tracks)))
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let reports: Vec<BenchReport> = results.iter().map(|(_, _, r, _)| r.clone()).collect();
+    let md = report::markdown(&reports);
+    let stdout_taken = matches!(json_out, Some(Out::Stdout)) || matches!(md_out, Some(Out::Stdout));
+    if stdout_taken && !matches!(md_out, Some(Out::Stdout)) {
+        eprintln!("{md}");
+    } else if !stdout_taken {
+        println!("{md}");
+    }
+    eprintln!("{} drive(s) x {} estimator(s) in {:.1} s", drives.len(), factories.len(), t0.elapsed().as_secs_f64());
+    if let Some(o) = json_out {
+        let text = if reports.len() == 1 { serde_json::to_string_pretty(&reports[0])? } else { serde_json::to_string_pretty(&reports)? };
+        o.write(&(text + "\n"))?;
+    }
+    if let Some(o) = md_out {
+        o.write(&md)?;
+    }
+    if let Some(dir) = &a.plots {
+        for (d, f, _, tracks) in &results {
+            if let Some(t) = tracks {
+                for file in plot::plot_all(&drives[*d], factories[*f].name(), t, dir)? {
+                    eprintln!("wrote {}", file.display());
+                }
+            }
+        }
+    }
+    Ok(())
+}
