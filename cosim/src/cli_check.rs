@@ -17,6 +17,9 @@ pub struct CheckArgs {
     /// Treat warnings as errors.
     #[arg(long)]
     pub strict: bool,
+    /// Also print what was measured where nothing was wrong (`ok:` lines).
+    #[arg(long, short)]
+    pub verbose: bool,
 }
 
 /// Exit codes of `cosim check`.
@@ -95,6 +98,11 @@ pub fn run(a: &CheckArgs) -> u8 {
         }
     };
     let r = check::check_and_fix(&mut d, sources.as_ref());
+    if a.verbose {
+        for m in &r.measured {
+            println!("ok: {m}");
+        }
+    }
     for f in &r.findings {
         println!("{f}");
     }

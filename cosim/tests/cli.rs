@@ -69,6 +69,10 @@ fn check_command_and_its_exit_codes() {
     let o = run(&["check", d.to_str().unwrap()], &dir);
     assert_eq!(o.status.code(), Some(0), "{}{}", text(&o.stdout), text(&o.stderr));
     assert!(text(&o.stdout).contains("passed (0 errors, 0 warnings, 0 notes)"), "{}", text(&o.stdout));
+    let o = run(&["check", "--verbose", d.to_str().unwrap()], &dir);
+    let out = text(&o.stdout);
+    assert!(o.status.success() && out.contains("ok: imu.csv: median sample interval 0.010000 s (100.000 Hz)"), "{out}");
+    assert!(out.contains("ok: wheels.csv: vehicle speed speed_mps / GNSS speed = 0.9"), "{out}");
     let toml_path = d.join("drive.toml");
     let t = std::fs::read_to_string(&toml_path).unwrap();
     let mut m: cosim::drive::DriveToml = toml::from_str(&t).unwrap();

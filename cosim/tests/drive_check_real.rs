@@ -26,6 +26,10 @@ fn passes(d: &Drive, tag: &str) {
     for f in &r.findings {
         eprintln!("{tag} (import): {f}");
     }
+    for m in &r.measured {
+        eprintln!("{tag} (import) measured: {m}");
+    }
+    assert!(r.measured.len() >= 8, "{:#?}", r.measured);
     assert_eq!(r.count(Level::Error), 0, "{:#?}", r.findings);
     assert_eq!(&mem, d, "the check changed the imported drive");
     let dir = std::env::temp_dir().join(format!("cosim-check-real-{tag}-{}", std::process::id()));

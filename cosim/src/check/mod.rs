@@ -89,6 +89,9 @@ impl fmt::Display for Finding {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Report {
     pub findings: Vec<Finding>,
+    /// What was measured, one line each (`file: quantity value`), also where nothing was wrong
+    /// (`cosim check --verbose` prints them).
+    pub measured: Vec<String>,
 }
 
 impl Report {
@@ -103,6 +106,9 @@ impl Report {
     }
     pub(crate) fn note(&mut self, file: &str, line: Option<u64>, column: Option<&str>, msg: String) {
         self.push(Level::Note, file, line, column, msg);
+    }
+    pub(crate) fn measured(&mut self, file: &str, msg: String) {
+        self.measured.push(format!("{file}: {msg}"));
     }
     /// Number of findings of `level`.
     pub fn count(&self, level: Level) -> usize {

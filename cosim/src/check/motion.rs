@@ -71,7 +71,7 @@ fn still_samples(imu: &[(i64, Vector3<f64>, Vector3<f64>)], speeds: &[(i64, f64)
     if out.len() >= 50 {
         return (out, "steady samples: 1 s blocks with the specific force steady to 2 %");
     }
-    ((0..imu.len()).collect(), "all samples: no still or steady period found")
+    ((0..imu.len()).collect(), "samples, all of them: no still or steady period found")
 }
 
 fn specific_force(d: &Drive, m: &Matrix3<f64>, imu: &[(i64, Vector3<f64>, Vector3<f64>)], still: &[usize], how: &str, r: &mut Report) {
@@ -81,6 +81,7 @@ fn specific_force(d: &Drive, m: &Matrix3<f64>, imu: &[(i64, Vector3<f64>, Vector
     let g = geo::normal_gravity(lat * DEG, 0.0);
     let what = format!("still specific force {f:.3} m/s^2 (median magnitude over {} {how})", mags.len());
     let ratio = f / g;
+    r.measured("imu.csv", format!("{what}, {ratio:.4} g"));
     if (0.8..=1.25).contains(&(f * G0 / g)) && ratio < 0.5 {
         r.error("imu.csv", None, Some("ax"), format!("{what} is about 1/9.81 of g: is the accelerometer in g? expected m/s^2, about g = {g:.3} m/s^2"));
         return;
@@ -95,6 +96,7 @@ fn specific_force(d: &Drive, m: &Matrix3<f64>, imu: &[(i64, Vector3<f64>, Vector
     // the still specific force points up: -z of the vehicle frame (FRD)
     let mean: Vector3<f64> = still.iter().map(|&i| m * imu[i].1).sum::<Vector3<f64>>() / still.len() as f64;
     let angle = (-mean.z / mean.norm()).clamp(-1.0, 1.0).acos() / DEG;
+    r.measured("drive.toml", format!("still specific force {angle:.2} deg from up in the vehicle frame"));
     let msg = format!(
         "the still specific force in the vehicle frame (to_vehicle applied) is [{:.2}, {:.2}, {:.2}] m/s^2, {angle:.1} deg from up (-z of FRD)",
         mean.x, mean.y, mean.z
@@ -110,6 +112,7 @@ fn specific_force(d: &Drive, m: &Matrix3<f64>, imu: &[(i64, Vector3<f64>, Vector
 fn rates(file: &str, col: &str, what: &str, v: &[f64], r: &mut Report) {
     let Some(p99) = quantile(v, 0.99) else { return };
     let msg = format!("{what} 99th percentile of |rate| {p99:.3} rad/s ({:.1} deg/s)", p99 / DEG);
+    r.measured(file, msg.clone());
     if p99 > 4.0 {
         let hint = if p99 * DEG <= 2.0 { ": is it in deg/s? expected rad/s" } else { ": expected rad/s" };
         r.error(file, None, Some(col), format!("{msg} is beyond a land vehicle's (under 2 rad/s){hint}"));
@@ -123,6 +126,7 @@ fn gyro(imu: &[(i64, Vector3<f64>, Vector3<f64>)], still: &[usize], how: &str, r
     rates("imu.csv", "gx", "gyro", &all, r);
     let st: Vec<f64> = still.iter().map(|&i| imu[i].2.norm()).collect();
     if let Some(w) = median(&st) {
+        r.measured("imu.csv", format!("still gyro rate {w:.4} rad/s (median)"));
         if w > 0.1 {
             r.warn(
                 "imu.csv",
@@ -138,6 +142,7 @@ fn mag(d: &Drive, r: &mut Report) {
     let v: Vec<f64> = d.mag.iter().map(|m| Vector3::from(m.mag_ut).norm()).collect();
     let Some(b) = median(&v) else { return };
     let msg = format!("field magnitude {b:.3} uT (median over {} samples)", v.len());
+    r.measured("mag.csv", msg.clone());
     if !(5.0..=200.0).contains(&b) {
         let hint = if (15.0..=100.0).contains(&(b * 100.0)) {
             ": is it in gauss? expected uT (1 G = 100 uT)"
@@ -188,6 +193,7 @@ fn wheel_group(col: &str, w: &[(i64, f64)], speeds: &[(i64, f64)], r: &mut Repor
     }
     let Some(q) = median(&ratios) else { return };
     let msg = format!("{what} / GNSS speed = {q:.3} (median over {} GNSS epochs above 3 m/s)", ratios.len());
+    r.measured("wheels.csv", format!("{msg}; largest {top:.2} m/s"));
     let near = |x: f64, unit: f64| (x * unit - 1.0).abs() < 0.15;
     if near(q, KMH) {
         r.error("wheels.csv", None, Some(col), format!("{msg}: is the wheel speed in km/h? expected m/s, a ratio near 1"));

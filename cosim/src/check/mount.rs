@@ -40,6 +40,7 @@ pub(crate) fn check(d: &Drive, r: &mut Report) -> Option<Matrix3<f64>> {
     }
     let err = orthonormality_error(&m);
     let det = m.determinant();
+    r.measured("drive.toml", format!("to_vehicle orthonormality error {err:.2e}, determinant {det:.9}"));
     let rows: Vec<String> = (0..3).map(|i| format!("{:.6}", m.row(i).norm())).collect();
     let shape = format!("orthonormality error {err:.2e} (largest |M M^T - I|), row lengths {}, determinant {det:.6}", rows.join(", "));
     if det < 0.0 {

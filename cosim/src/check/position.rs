@@ -70,6 +70,7 @@ fn velocity(file: &str, fixes: &[Fix], r: &mut Report) {
         return;
     }
     let (Some(e), Some(d)) = (median(&res), median(&dist)) else { return };
+    r.measured(file, format!("displacement over 10 s minus the integrated velocity {e:.2} m (median over {} spans, median distance {d:.1} m)", res.len()));
     let msg = format!(
         "positions and velocities disagree: the displacement between positions 10 s apart differs from the integrated vn_mps, ve_mps by {e:.1} m (median over {} spans; median distance {d:.1} m)",
         res.len()
@@ -95,6 +96,7 @@ fn against_truth(gnss: &[Fix], truth: &[Fix], r: &mut Report) {
         })
         .collect();
     let Some(m) = median(&d) else { return };
+    r.measured("gnss.csv", format!("{m:.2} m from the truth (median horizontal distance over {} epochs)", d.len()));
     let msg = format!("GNSS positions are {m:.1} m from truth.csv's (median horizontal distance over {} epochs within 0.5 s of a truth epoch)", d.len());
     if m > 1000.0 {
         r.error("gnss.csv", None, Some("lat_deg"), format!("{msg}: expected metres; lat/lon swapped or another datum in one of the files?"));

@@ -118,6 +118,7 @@ fn rate(st: &Stream, lines: Lines<'_>, r: &mut Report) {
     let dts: Vec<f64> = sorted.windows(2).map(|w| (w[1] - w[0]) as f64 * 1e-9).filter(|d| *d > 0.0).collect();
     let Some(dt) = median(&dts) else { return };
     let hz = 1.0 / dt;
+    r.measured(st.file, format!("median sample interval {dt:.6} s ({hz:.3} Hz), {} samples", st.t_ns.len()));
     let (lo, hi) = st.plausible_hz;
     let (plo, phi) = st.possible_hz;
     let msg = format!(
@@ -159,6 +160,7 @@ fn overlap(d: &Drive, all: &[Stream], r: &mut Report) {
         let off = if st.file == "imu.csv" { imu_off } else { 0 };
         let Some((a, b)) = span(st, off) else { continue };
         let ov = (b.min(gnss.1) - a.max(gnss.0)) as f64 * 1e-9;
+        r.measured(st.file, format!("clock overlaps the GNSS clock for {ov:.3} s"));
         let shorter = ((b - a).min(gnss.1 - gnss.0) as f64 * 1e-9).max(1e-9);
         let offs = if off != 0 { format!(" (with drive.toml's time_offset_s {} s)", d.meta.imu.time_offset_s) } else { String::new() };
         let msg = format!(
