@@ -154,3 +154,26 @@ fn eval_help_lists_every_estimator() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// #18: a `to_vehicle` written with 5 decimals (orthonormality error 8.9e-6, which navd alone refuses
+/// above 1e-6) is replaced by the nearest rotation with a note, and navd's replay then accepts it.
+#[test]
+fn replay_accepts_a_to_vehicle_with_few_decimals() {
+    let dir = tmp("dec5");
+    let d = dir.join("d");
+    let o = run(&["simulate", "--profile", "thesis", "--seed", "2", "--out", d.to_str().unwrap()], &dir);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let p = d.join("drive.toml");
+    let mut m: cosim::drive::DriveToml = toml::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap();
+    m.imu.to_vehicle = m.imu.to_vehicle.map(|r| r.map(|x| (x * 1e5).round() / 1e5));
+    let e = cosim::check::orthonormality_error(&m.to_vehicle());
+    assert!(e > 1e-6 && e < 1e-4, "{e}");
+    std::fs::write(&p, toml::to_string(&m).unwrap()).unwrap();
+    let o = run(&["replay", "--estimator", "ekf", "--drive", d.to_str().unwrap()], &dir);
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("note: drive.toml: column `imu.to_vehicle`: orthonormality error") && err.contains("replaced by the nearest rotation"), "{err}");
+    let all = text(&o.stdout) + &err;
+    assert!(all.contains("decoded 1981 output epochs"), "{all}");
+    std::fs::remove_dir_all(&dir).ok();
+}
