@@ -157,9 +157,12 @@ fn mag(d: &Drive, r: &mut Report) {
     }
 }
 
+/// Reads one wheel speed column group of a sample.
+type WheelGet = fn(&crate::drive::WheelSample) -> Option<f64>;
+
 /// One wheel speed column group: `speed_mps`, or the mean of the four wheels.
 fn wheels(d: &Drive, speeds: &[(i64, f64)], r: &mut Report) {
-    let groups: [(&str, fn(&crate::drive::WheelSample) -> Option<f64>); 2] = [
+    let groups: [(&str, WheelGet); 2] = [
         ("speed_mps", |w| w.speed_mps),
         ("fl_mps", |w| w.wheels_mps.map(|a| a.iter().sum::<f64>() / 4.0)),
     ];

@@ -21,7 +21,8 @@ pub fn orthonormality_error(m: &Matrix3<f64>) -> f64 {
 /// The rotation nearest to `m` in the Frobenius norm (`U V^T` of its SVD), when `m` has a positive
 /// determinant and full rank.
 pub fn nearest_rotation(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    if !(m.determinant() > 0.0) {
+    let det = m.determinant();
+    if det.is_nan() || det <= 0.0 {
         return None;
     }
     let svd = m.svd(true, true);

@@ -15,8 +15,11 @@ struct Fix {
     vel: Option<[f64; 3]>,
 }
 
+/// A column, how to read it, its valid range and unit.
+type RangeCheck = (&'static str, fn(&Fix) -> f64, f64, f64, &'static str);
+
 fn ranges(file: &str, fixes: &[Fix], lines: Lines<'_>, r: &mut Report) -> bool {
-    let checks: [(&str, fn(&Fix) -> f64, f64, f64, &str); 3] = [
+    let checks: [RangeCheck; 3] = [
         ("lat_deg", |f| f.lat, -90.0, 90.0, "deg (latitude, WGS-84)"),
         ("lon_deg", |f| f.lon, -180.0, 180.0, "deg (longitude, WGS-84)"),
         ("alt_m", |f| f.alt, -500.0, 9000.0, "m (height above the WGS-84 ellipsoid of a land vehicle)"),

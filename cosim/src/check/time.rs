@@ -137,15 +137,14 @@ fn rate(st: &Stream, lines: Lines<'_>, r: &mut Report) {
     }
     // the largest gap in the order read (only meaningful when the times increase)
     let t = &st.t_ns;
-    if let Some((i, gap)) = t.windows(2).enumerate().map(|(i, w)| (i + 1, (w[1] - w[0]) as f64 * 1e-9)).max_by(|a, b| a.1.total_cmp(&b.1)) {
-        if gap > (50.0 * dt).max(2.0) && gap > 0.0 {
-            r.warn(
-                st.file,
-                lines.at(i),
-                Some("t_s"),
-                format!("gap of {gap:.3} s before this sample ({} samples of {dt:.4} s): the {} stops", (gap / dt).round(), st.what),
-            );
-        }
+    let biggest = t.windows(2).enumerate().map(|(i, w)| (i + 1, (w[1] - w[0]) as f64 * 1e-9)).max_by(|a, b| a.1.total_cmp(&b.1));
+    if let Some((i, gap)) = biggest.filter(|(_, g)| *g > (50.0 * dt).max(2.0)) {
+        r.warn(
+            st.file,
+            lines.at(i),
+            Some("t_s"),
+            format!("gap of {gap:.3} s before this sample ({} samples of {dt:.4} s): the {} stops", (gap / dt).round(), st.what),
+        );
     }
 }
 
