@@ -126,10 +126,15 @@ fn one_can_id_in_two_merged_dbc_files_is_refused() {
     let copy = d.join("copy.dbc");
     std::fs::copy(sensors_dbc(), &copy).unwrap();
     let text = demo().replace(&format!("{:?}]", sensors_dbc()), &format!("{:?}, {copy:?}]", sensors_dbc()));
-    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_ACCEL (CAN id 0x110) has the CAN id of message IMU_ACCEL", "bus[0].dbc[0]", "expected each id and name in one file only"]);
-    // Another id, the same name: by name the later would win.
+    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_ACCEL (CAN id 0x110) has the CAN id of message IMU_ACCEL", "bus[0].dbc[0]", "expected each id in one file only"]);
+    // Another id, the same name, and an input names it: by name the later would win.
     std::fs::write(&copy, "VERSION \"\"\n\nNS_ :\n\nBS_:\n\nBU_: IMU\n\nBO_ 1536 IMU_GYRO: 8 IMU\n SG_ GYRO_X : 0|16@1- (0.001,0) [-32|32] \"rad/s\" IMU\n").unwrap();
-    check(&d, &text, (&format!("{copy:?}"), 0), "bus[0].dbc[1]", &["message IMU_GYRO (CAN id 0x600) has the name of message IMU_GYRO (CAN id 0x111)"]);
+    check(&d, &text, ("\"IMU_GYRO\"", 0), "inputs.imu.gyro.message", &["is IMU_GYRO, a message name that two DBC files", "0x111", "0x600"]);
+    // The same name that no input reads (two car DBCs on one bus often share one): accepted, both decode by id.
+    std::fs::write(&copy, "VERSION \"\"\n\nNS_ :\n\nBS_:\n\nBU_: CAR\n\nBO_ 1536 GNSS_TIME: 8 CAR\n SG_ T : 0|16@1- (0.01,0) [-300|300] \"s\" CAR\n").unwrap();
+    std::fs::write(d.join("navd.toml"), &text).unwrap();
+    let dbs = Config::load(&d.join("navd.toml")).unwrap().load_databases().unwrap();
+    assert_eq!(dbs[0].messages.iter().filter(|m| m.name == "GNSS_TIME").count(), 2);
 }
 
 #[test]

@@ -42,27 +42,51 @@ pub(super) fn transports(buses: &[BusConfig]) -> Result<(), Error> {
     Ok(())
 }
 
-/// The messages of `new` (file `j` of bus `i`) share no CAN id and no name with those already merged
-/// (`origin[k]` is the file of `acc.messages[k]`): merged, the later would replace the earlier in the
-/// lookup by id or by name.
+/// The messages of `new` (file `j` of bus `i`) share no CAN id with those already merged (`origin[k]` is
+/// the file of `acc.messages[k]`): merged, the later would replace the earlier in the lookup by id, and
+/// the earlier's frames would decode as the later's. A shared *name* is only an error where an input
+/// names it ([`no_ambiguous_input_names`]): two car DBCs merged on one bus often both have, say, a
+/// `WHEEL_SPEEDS` under different ids, and the frames of both still decode by id.
 pub(super) fn no_shared_ids(acc: &Database, origin: &[usize], new: &Database, files: &[PathBuf], i: usize, j: usize) -> Result<(), Error> {
     for m in &new.messages {
         let same_id = |o: &&dbc::model::Message| o.id == m.id && o.extended == m.extended;
-        let clash = acc.messages.iter().enumerate().find(|(_, o)| same_id(o)).map(|(k, o)| (k, o, "CAN id"));
-        let clash = clash.or_else(|| acc.messages.iter().enumerate().find(|(_, o)| o.name == m.name).map(|(k, o)| (k, o, "name")));
-        if let Some((k, o, what)) = clash {
+        if let Some((k, o)) = acc.messages.iter().enumerate().find(|(_, o)| same_id(o)) {
+            let what = "CAN id";
             let f = origin.get(k).copied().unwrap_or(0);
             return Err(err(
                 format!("bus[{i}].dbc[{j}]"),
                 format!(
                     "{}: message {} (CAN id 0x{:X}) has the {what} of message {} (CAN id 0x{:X}) of bus[{i}].dbc[{f}] ({}); \
-                     expected each id and name in one file only (merged, the later replaces the earlier and its input gets no samples)",
+                     expected each id in one file only (merged, the later replaces the earlier and its input gets no samples)",
                     files[j].display(),
                     m.name,
                     m.id,
                     o.name,
                     o.id,
                     files[f].display()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// No input names a message that two DBC files merged on its bus both define (by name, under different
+/// ids): the name would pick the later file's message, whichever the integrator meant. `origins[i][k]` is
+/// the file of `dbs[i].messages[k]`.
+pub(super) fn no_ambiguous_input_names(cfg: &Config, dbs: &[Database], origins: &[Vec<usize>]) -> Result<(), Error> {
+    for u in cfg.inputs.messages() {
+        let Some(bi) = cfg.bus.iter().position(|b| b.name == u.bus) else { continue };
+        let same: Vec<usize> = dbs[bi].messages.iter().enumerate().filter(|(_, m)| m.name == u.message).map(|(k, _)| k).collect();
+        if let [a, b, ..] = same[..] {
+            let (ma, mb) = (&dbs[bi].messages[a], &dbs[bi].messages[b]);
+            let file = |k: usize| origins[bi].get(k).map_or_else(String::new, |&j| cfg.bus[bi].dbc[j].display().to_string());
+            return Err(err(
+                u.key,
+                format!(
+                    "is {}, a message name that two DBC files of bus {:?} define: CAN id 0x{:X} in {} and 0x{:X} in {}; \
+                     expected a name defined once on the bus (rename it in one file, or put the files on separate buses)",
+                    u.message, u.bus, ma.id, file(a), mb.id, file(b)
                 ),
             ));
         }

@@ -232,6 +232,7 @@ impl Config {
 
     fn load_databases_unlocated(&self) -> Result<Vec<dbc::model::Database>, Error> {
         let mut dbs = Vec::with_capacity(self.bus.len());
+        let mut origins = Vec::with_capacity(self.bus.len());
         for (i, b) in self.bus.iter().enumerate() {
             let mut db: Option<dbc::model::Database> = None;
             let mut origin: Vec<usize> = Vec::new();
@@ -253,7 +254,9 @@ impl Config {
                 }
             }
             dbs.push(db.ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc"), reason: "names no DBC file".into() })?);
+            origins.push(origin);
         }
+        checks::no_ambiguous_input_names(self, &dbs, &origins)?;
         checks::no_input_on_output(self, &dbs)?;
         Ok(dbs)
     }
