@@ -5,7 +5,9 @@
 //! - multiplexing: with exactly one switch (`M`/`mNM`) in a message, every `mN` signal hangs on it with
 //!   id `N` (plus any `SG_MUL_VAL_` ranges); with several switches (extended multiplexing) a signal's
 //!   switch and ids come from `SG_MUL_VAL_` only, and an `mN` signal without one is decoded always.
-//!   A multiplexer value outside the ids its children (and value table) name is a decode error;
+//!   A multiplexer value outside the ids its children and its value table name is a decode error; a
+//!   value only its value table names (negative keys of a signed switch included) selects no child and
+//!   decodes the switch and the plain signals;
 //! - min/max `[0|0]` means no limits; `GenMsgCycleTime` 0 means none; `VFrameFormat` as an `INT`
 //!   attribute maps through cantools' fixed list; `GenSigStartValue` is a raw value (explicit `BA_`, else
 //!   the `BA_DEF_DEF_` default);
@@ -25,7 +27,7 @@ use can_dbc::{
 
 use crate::error::Error;
 use crate::layout::{Layout, LayoutError};
-use crate::model::{Database, Message, MuxCondition, Signal, ValueKind};
+use crate::model::{Database, Message, MuxCondition, Signal, SwitchValues, ValueKind};
 
 /// cantools' `VFrameFormat` labels for DBCs that define it as an `INT`.
 const VFRAMEFORMAT_INT: [&str; 16] = [
@@ -321,7 +323,7 @@ fn build_message(m: &can_dbc::Message, ix: &Index<'_>, db_j1939: bool, file: &Pa
     })
 }
 
-type MuxValid = Vec<(usize, Vec<(u64, u64)>)>;
+type MuxValid = Vec<SwitchValues>;
 
 /// Sets each signal's [`MuxCondition`] (cantools rules, see the module docs) and returns the decode
 /// order (switches before the signals they select) and the valid values of each switch.
@@ -415,8 +417,10 @@ fn resolve_mux(
             .flat_map(|(_, c)| c.mux.as_ref().map(|c| c.ranges.clone()).unwrap_or_default())
             .collect();
         ranges.extend(s.choices.iter().filter(|c| c.0 >= 0).map(|c| (c.0 as u64, c.0 as u64)));
-        if !ranges.is_empty() {
-            valid.push((sw, ranges));
+        // A signed switch's negative value-table keys are accepted too (they select no child).
+        let negative: Vec<i64> = s.choices.iter().map(|c| c.0).filter(|&k| k < 0).collect();
+        if !ranges.is_empty() || !negative.is_empty() {
+            valid.push(SwitchValues { switch: sw, ranges, negative });
         }
     }
     (order, valid)

@@ -128,8 +128,8 @@ impl Message {
             if s.is_multiplexer {
                 let v = phys as i64;
                 buf.mux_int[i] = v;
-                if let Some((_, ranges)) = self.mux_valid.iter().find(|(sw, _)| *sw == i)
-                    && !(v >= 0 && ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)) {
+                if let Some(valid) = self.mux_valid.iter().find(|sv| sv.switch == i)
+                    && !valid.accepts(v) {
                         return Err(Error::Decode {
                             message: self.name.clone(),
                             id: self.id,

@@ -125,7 +125,7 @@ pub struct Message {
     pub(crate) decode_order: Vec<usize>,
     /// For each multiplexer signal: the values cantools accepts (children's ids and value-table keys);
     /// a frame with any other value is a decode error, as in cantools.
-    pub(crate) mux_valid: Vec<(usize, Vec<(u64, u64)>)>,
+    pub(crate) mux_valid: Vec<SwitchValues>,
 }
 
 impl Message {
@@ -134,15 +134,46 @@ impl Message {
         self.signals.iter().position(|s| s.name == name)
     }
 
-    /// For a multiplexer switch signal: the values that select something (a decode with any other value
-    /// fails, as in cantools); `None` when it has no children and no value table.
+    /// For a multiplexer switch signal: the non-negative values it accepts, its children's ids and its
+    /// value-table keys (a decode with any other value fails, as in cantools; a signed switch also accepts
+    /// its negative value-table keys, see [`Message::multiplexer_accepts`]); `None` when it has no
+    /// children and no non-negative value-table key.
     pub fn multiplexer_values(&self, switch: usize) -> Option<&[(u64, u64)]> {
-        self.mux_valid.iter().find(|(s, _)| *s == switch).map(|(_, r)| r.as_slice())
+        self.mux_valid.iter().find(|v| v.switch == switch && !v.ranges.is_empty()).map(|v| v.ranges.as_slice())
+    }
+
+    /// Whether switch signal `switch` accepts the value `v` (its physical value truncated to an integer,
+    /// as cantools computes it): one of its children's ids or value-table keys, or any value when it has
+    /// neither. A value named only in the value table selects no multiplexed signal, and the frame still
+    /// decodes (the switch and the plain signals), as in cantools.
+    pub fn multiplexer_accepts(&self, switch: usize, v: i64) -> bool {
+        self.mux_valid.iter().find(|s| s.switch == switch).is_none_or(|s| s.accepts(v))
     }
 
     /// Whether any signal is multiplexed.
     pub fn is_multiplexed(&self) -> bool {
         self.signals.iter().any(|s| s.mux.is_some())
+    }
+}
+
+/// The values one multiplexer switch accepts.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SwitchValues {
+    /// Index of the switch signal.
+    pub(crate) switch: usize,
+    /// Non-negative accepted values as inclusive ranges (children's ids, value-table keys).
+    pub(crate) ranges: Vec<(u64, u64)>,
+    /// Negative value-table keys (a signed switch's named values; no child can be multiplexed on them).
+    pub(crate) negative: Vec<i64>,
+}
+
+impl SwitchValues {
+    #[inline]
+    pub(crate) fn accepts(&self, v: i64) -> bool {
+        if v < 0 {
+            return self.negative.contains(&v);
+        }
+        self.ranges.iter().any(|&(lo, hi)| (v as u64) >= lo && (v as u64) <= hi)
     }
 }
 
