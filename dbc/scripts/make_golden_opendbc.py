@@ -12,7 +12,8 @@ text is cleaned first (our Rust loader reads the original files):
 
 Output: dbc/tests/golden/opendbc_random.json.gz =
 {file: {"messages": {name: [signal names]}, "frames": [[name, hex payload, [values] | "error: ..."]]}}
-with null for a signal that is absent (multiplexed out).
+with null for a signal that is absent (multiplexed out). tests/opendbc_golden.rs compares the frames;
+tests/real_dbcs.rs compares the "messages" part (message count, names, signal names per message).
 """
 import gzip
 import json

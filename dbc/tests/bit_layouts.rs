@@ -1,5 +1,12 @@
 //! Hand-written bit-layout cases on a small DBC written for these tests (`tests/dbc/layouts.dbc`).
-//! Every expected payload and value below was cross-checked with cantools 45.1 (`strict=False`).
+//!
+//! The payloads and values the `layouts.dbc` cases expect are what cantools 45.1 (`strict=False`) gives:
+//! `dbc/scripts/make_golden_layouts.py` writes them to `tests/golden/bit_layouts.json`, and
+//! `layouts_match_the_cantools_golden` checks every one of them against this codec, so a constant below that
+//! disagreed with cantools would fail there or here. Not from cantools: the J1939 PGN matching rules (cantools
+//! matches exact ids), the zero-padding of short payloads, the clamp and missing-value policies, the
+//! `BA_DEF_DEF_` start values, and the cp1252 / 64-bit / error-message cases, whose expectations follow
+//! from the bytes each test builds.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use dbc::{Database, DecodeBuf, EncodeOptions, Error, Frame, Missing, OutOfRange};
@@ -215,4 +222,52 @@ fn errors_name_file_line_message_and_signal() {
     // References to unknown signals are ignored, as cantools ignores them.
     let unknown = format!("{SNIPPET_HEAD}BO_ 1 M: 8 A\n SG_ S : 0|8@1+ (1,0) [0|0] \"\" A\n\nVAL_ 1 NOPE 0 \"x\";\nCM_ SG_ 7 S \"?\";\n");
     assert!(dbc::load_str(&unknown, "unknown.dbc").is_ok());
+}
+
+fn close(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= 1e-12 * a.abs().max(b.abs())
+}
+
+#[test]
+fn layouts_match_the_cantools_golden() {
+    let db = db();
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/bit_layouts.json");
+    let g: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    for case in g["decode"].as_array().unwrap() {
+        let (name, payload) = (case[0].as_str().unwrap(), case[1].as_str().unwrap());
+        let ours = decode(&db, name, &hex(payload));
+        match case[2].as_object() {
+            None => assert!(ours.is_err(), "{name} {payload}: cantools fails ({}), we decoded {ours:?}", case[2]),
+            Some(want) => {
+                let ours = ours.unwrap_or_else(|e| panic!("{name} {payload}: {e}"));
+                assert_eq!(ours.len(), want.len(), "{name} {payload}: {ours:?} vs cantools {want:?}");
+                for (sig, w) in want {
+                    let v = get(&ours, sig).unwrap_or_else(|| panic!("{name} {payload}: no {sig}"));
+                    assert!(close(v, w.as_f64().unwrap()), "{name}.{sig} {payload}: {v} vs cantools {w}");
+                }
+            }
+        }
+    }
+    for case in g["encode"].as_array().unwrap() {
+        let name = case[0].as_str().unwrap();
+        let pairs: Vec<(&str, f64)> = case[1].as_object().unwrap().iter().map(|(k, v)| (k.as_str(), v.as_f64().unwrap())).collect();
+        let ours = db.message_by_name(name).unwrap().encode_named(&pairs, EncodeOptions::default());
+        match case[2].as_str() {
+            Some(err) if err.starts_with("error: ") => assert!(ours.is_err(), "{name} {pairs:?}: cantools fails ({err}), we encoded"),
+            Some(want) => {
+                let f = ours.unwrap_or_else(|e| panic!("{name} {pairs:?}: {e}"));
+                assert_eq!(f.data(), hex(want).as_slice(), "{name} {pairs:?}");
+            }
+            None => panic!("bad golden case {case}"),
+        }
+    }
+    for (name, sigs) in g["start_values"].as_object().unwrap() {
+        let m = db.message_by_name(name).unwrap();
+        for (sig, raw) in sigs.as_object().unwrap() {
+            assert_eq!(m.signals[m.signal_index(sig).unwrap()].start_value_raw, raw.as_f64(), "{name}.{sig}");
+        }
+    }
+    for (name, ms) in g["cycle_time_ms"].as_object().unwrap() {
+        assert_eq!(db.message_by_name(name).unwrap().cycle_time_ms, ms.as_u64(), "{name}");
+    }
 }
