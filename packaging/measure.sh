@@ -5,7 +5,7 @@
 # packaging/qemu-insn-count.awk, since Debian's qemu ships no TCG plugins such as libinsn.so).
 # Per second of driving = (replay of the 10 s embedded demo - replay of an empty log) / 10 s, so start-up and
 # DBC parsing are not counted. Needs release builds of both (see docs/deployment.md):
-#   cargo build --release -p navd -p dbc && cargo build --release -p navd -p dbc --target aarch64-unknown-linux-gnu
+#   cargo build --release -p navd -p dbc-cli && cargo build --release -p navd -p dbc-cli --target aarch64-unknown-linux-gnu
 # Needs: valgrind, qemu-user-static, binutils, gcc-aarch64-linux-gnu (for aarch64-linux-gnu-strip), GNU time (/usr/bin/time).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"

@@ -7,17 +7,17 @@
 //!   `rav4/parse_only` (the candump reader alone) and `rav4/decode_only` (pre-parsed frames), in frames
 //!   (log lines) per second;
 //! - then the baselines: `dbc/scripts/bench_cantools.py` doing the same loop in Python with cantools
-//!   (best of 3, DBC load excluded) against the same loop here (best of 10 with `Instant`), and the
-//!   end-to-end CLIs: `dbc decode` (JSON lines) vs `python3 -m cantools decode --single-line` on the log,
-//!   both written to /dev/null, wall clock including start-up and DBC loading, and CPU time (user + sys,
-//!   through GNU time) which is steadier on a loaded machine.
+//!   (best of 3, DBC load excluded) against the same loop here (best of 10 with `Instant`).
+//!
+//! The end-to-end comparison of the `dbc decode` command with `cantools decode` lives with the binary:
+//! `dbc/scripts/bench_cli.sh` (the library carries no CLI).
 //!
 //! Without ../shared it prints a loud SKIPPED and measures nothing.
 
 use std::hint::black_box;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
@@ -75,27 +75,6 @@ fn best_of(n: usize, mut f: impl FnMut()) -> Duration {
         .unwrap_or_default()
 }
 
-fn wall(cmd: &mut Command) -> Option<Duration> {
-    let t = Instant::now();
-    let st = cmd.stdout(Stdio::null()).stderr(Stdio::null()).status().ok()?;
-    st.success().then(|| t.elapsed())
-}
-
-/// CPU seconds (user + sys) of a command, via GNU time (`/usr/bin/time -f`), when available: on a shared,
-/// loaded machine this is steadier than wall clock.
-fn cpu(program: &str, args: &[&std::ffi::OsStr], stdin: Option<&Path>) -> Option<f64> {
-    let mut c = Command::new("/usr/bin/time");
-    c.arg("-f").arg("CPU %U %S").arg(program).args(args);
-    if let Some(p) = stdin {
-        c.stdin(std::fs::File::open(p).ok()?);
-    }
-    let o = c.stdout(Stdio::null()).output().ok()?;
-    let err = String::from_utf8_lossy(&o.stderr);
-    let line = err.lines().rev().find(|l| l.starts_with("CPU "))?;
-    let v: Vec<f64> = line[4..].split(' ').filter_map(|x| x.parse().ok()).collect();
-    (o.status.success() && v.len() == 2).then(|| v[0] + v[1])
-}
-
 fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
     let mut buf = DecodeBuf::with_capacity(db.max_signals());
     let rust = best_of(10, || {
@@ -119,47 +98,6 @@ fn baselines(shared: &Path, db: &Database, log: &[u8], lines: u64) {
             println!("RATIO library loop rust/cantools = {:.0}x (Reader), {:.0}x (parse_line)", rust_fps / py_fps, single_fps / py_fps);
         }
         _ => println!("SKIPPED: cantools baseline: python3 {} failed (is cantools 45.1 installed?)", script.display()),
-    }
-    let dbc_file = shared.join("dbc/opendbc/toyota_2017.dbc");
-    let log_file = shared.join("drives/comma2k19-rav4-seg40/vehicle_can.log");
-    let ours = wall(Command::new(env!("CARGO_BIN_EXE_dbc")).arg("decode").arg("--dbc").arg(&dbc_file).arg(&log_file));
-    let theirs = std::fs::File::open(&log_file).ok().and_then(|f| {
-        wall(
-            Command::new("python3")
-                .args(["-m", "cantools", "decode", "--single-line", "--no-strict", "--no-decode-choices"])
-                .arg(&dbc_file)
-                .stdin(f),
-        )
-    });
-    match (ours, theirs) {
-        (Some(a), Some(b)) => {
-            println!(
-                "CLI end to end: dbc decode {:.1} ms, cantools decode {:.1} ms: RATIO {:.0}x",
-                a.as_secs_f64() * 1e3,
-                b.as_secs_f64() * 1e3,
-                b.as_secs_f64() / a.as_secs_f64()
-            );
-            // The figure: candump parse + decode throughput against `cantools decode` on the same log.
-            let cantools_fps = lines as f64 / b.as_secs_f64();
-            println!(
-                "RATIO candump parse+decode throughput ({:.2} M frames/s) / cantools decode throughput ({:.0} frames/s) = {:.0}x",
-                rust_fps / 1e6,
-                cantools_fps,
-                rust_fps / cantools_fps
-            );
-        }
-        _ => println!("SKIPPED: CLI comparison (dbc decode or python3 -m cantools failed)"),
-    }
-    let ours = cpu(env!("CARGO_BIN_EXE_dbc"), &["decode".as_ref(), "--dbc".as_ref(), dbc_file.as_os_str(), log_file.as_os_str()], None);
-    let cantools_args = ["-m", "cantools", "decode", "--single-line", "--no-strict", "--no-decode-choices"];
-    let mut args: Vec<&std::ffi::OsStr> = cantools_args.iter().map(|a| a.as_ref()).collect();
-    args.push(dbc_file.as_os_str());
-    let theirs = cpu("python3", &args, Some(&log_file));
-    match (ours, theirs) {
-        (Some(a), Some(b)) => {
-            println!("CLI end to end, CPU time: dbc decode {:.0} ms, cantools decode {:.0} ms: RATIO {:.0}x", a * 1e3, b * 1e3, b / a)
-        }
-        _ => println!("SKIPPED: CLI CPU-time comparison (needs GNU time at /usr/bin/time)"),
     }
 }
 

@@ -227,13 +227,31 @@ fn hex_lut(c: u8) -> Option<u8> {
     (v != 0xFF).then_some(v)
 }
 
-/// Digits `b` as a decimal number (the caller checked they are digits and at most 12 of them).
-fn decimal(b: &[u8]) -> i64 {
-    b.iter().fold(0i64, |v, &d| v * 10 + i64::from(d - b'0'))
+/// Powers of ten that scale a fraction of 1..=9 digits to nanoseconds (`POW10[9 - digits]`).
+const POW10: [i64; 9] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+
+/// Reads a run of at most `max` decimal digits of `b` from `i`; returns (value, end). `None` when the run
+/// is longer than `max` (the caller then declines the line).
+#[inline]
+fn digits(b: &[u8], mut i: usize, max: usize) -> Option<(i64, usize)> {
+    let start = i;
+    let mut v: i64 = 0;
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        if i - start == max {
+            return None;
+        }
+        v = v * 10 + i64::from(d);
+        i += 1;
+    }
+    Some((v, i))
 }
 
 /// The line as candump writes it, `(SECONDS.FRACTION) IFACE ID#DATA` with single spaces and a classic data
-/// frame with plain hex data, parsed in one pass over the bytes; `None` for anything else (any other
+/// frame with plain hex data, parsed in one forward pass over the bytes; `None` for anything else (any other
 /// form, and every malformed line), which [`parse_line`]'s general parser then handles. For a line it
 /// accepts, the result is the general parser's, field for field: the fields it takes are exactly the
 /// tokens the general parser would split, checked by the same rules (the tests compare the two).
@@ -242,43 +260,48 @@ fn parse_line_canonical(line: &str) -> Option<Record<'_>> {
     if b.first() != Some(&b'(') {
         return None;
     }
-    // (SECONDS.FRACTION)
-    let sec_end = 1 + b[1..].iter().position(|c| !c.is_ascii_digit())?;
-    let sec = &b[1..sec_end];
-    if sec.is_empty() || sec.len() > 12 || b.get(sec_end) != Some(&b'.') {
+    // (SECONDS.FRACTION): 1 to 12 and 1 to 9 digits
+    let (sec, sec_end) = digits(b, 1, 12)?;
+    if sec_end == 1 || b.get(sec_end) != Some(&b'.') {
         return None;
     }
-    let frac_start = sec_end + 1;
-    let frac_end = frac_start + b[frac_start..].iter().position(|c| !c.is_ascii_digit())?;
-    let frac = &b[frac_start..frac_end];
-    if frac.is_empty() || frac.len() > 9 || b.get(frac_end..frac_end + 2) != Some(b") ") {
+    let (frac, frac_end) = digits(b, sec_end + 1, 9)?;
+    let frac_len = frac_end - sec_end - 1;
+    if frac_len == 0 || b.get(frac_end..frac_end + 2) != Some(b") ") {
         return None;
     }
-    let f = decimal(frac) * 10i64.pow(9 - frac.len() as u32);
-    let t_ns = decimal(sec).checked_mul(1_000_000_000)?.checked_add(f)?;
+    let t_ns = sec.checked_mul(1_000_000_000)?.checked_add(frac * POW10[9 - frac_len])?;
     // IFACE: printable ASCII other than '#' up to one space
     let if_start = frac_end + 2;
-    let if_len = b[if_start..].iter().position(|&c| c == b' ')?;
-    let if_end = if_start + if_len;
-    if if_len == 0 || !b[if_start..if_end].iter().all(|&c| c.is_ascii_graphic() && c != b'#') {
+    let mut i = if_start;
+    loop {
+        match *b.get(i)? {
+            b' ' => break,
+            c if c.is_ascii_graphic() && c != b'#' => i += 1,
+            _ => return None,
+        }
+    }
+    let if_end = i;
+    if if_end == if_start {
         return None;
     }
-    // ID#DATA up to the end of the line
+    // ID#DATA up to the end of the line: 3 or 8 hex digits, '#', an even count of at most 16 hex digits
     let tok = &b[if_end + 1..];
-    let hash = tok.iter().position(|&c| c == b'#')?;
-    let (id_s, data_s) = (&tok[..hash], &tok[hash + 1..]);
-    if id_s.len() != 3 && id_s.len() != 8 {
-        return None;
-    }
+    let id_len = match tok {
+        [_, _, _, b'#', ..] => 3,
+        [_, _, _, _, _, _, _, _, b'#', ..] => 8,
+        _ => return None,
+    };
     let mut id: u32 = 0;
-    for &c in id_s {
+    for &c in &tok[..id_len] {
         id = (id << 4) | u32::from(hex_lut(c)?);
     }
-    let extended = match id_s.len() {
+    let extended = match id_len {
         3 if id <= 0x7FF => false,
         8 if id & CAN_ERR_FLAG == 0 && id <= 0x1FFF_FFFF => true,
         _ => return None,
     };
+    let data_s = &tok[id_len + 1..];
     if data_s.len() % 2 != 0 || data_s.len() > 16 {
         return None;
     }
@@ -385,7 +408,9 @@ impl<R: BufRead> Reader<R> {
             self.line_no += 1;
             // Parse once; keep the record's parts and where its interface name lies in the buffer, so the
             // borrow of the buffer can be handed out after the loop.
-            let outcome = match std::str::from_utf8(&self.buf) {
+            // Without its '\n', a line in candump's own layout takes `parse_line`'s fast path.
+            let line = self.buf.strip_suffix(b"\n").unwrap_or(&self.buf);
+            let outcome = match std::str::from_utf8(line) {
                 Err(_) => Err("line is not valid UTF-8"),
                 Ok(s) => parse_line(s).map(|r| {
                     r.map(|r| (r.t_ns, r.frame, r.direction, r.iface.as_ptr() as usize - s.as_ptr() as usize, r.iface.len()))

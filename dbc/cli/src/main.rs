@@ -5,6 +5,8 @@
 mod decode;
 mod dump;
 mod encode;
+mod json;
+mod lines;
 
 use std::path::PathBuf;
 
