@@ -136,11 +136,12 @@ impl Decoder<'_> {
 
     fn line(&mut self, line: Line<'_>) -> Result<()> {
         self.line_no += 1;
-        let text = match line {
+        let parsed = match line {
             Line::TooLong => return self.bad_line("line longer than 4096 bytes"),
-            Line::Text(t) => t,
+            Line::Str(s) => parse_line(s),
+            Line::Text(t) => std::str::from_utf8(t).map_err(|_| "line is not valid UTF-8").and_then(parse_line),
         };
-        let rec = match std::str::from_utf8(text).map_err(|_| "line is not valid UTF-8").and_then(parse_line) {
+        let rec = match parsed {
             Ok(Some(rec)) => rec,
             Ok(None) => return Ok(()),
             Err(reason) => return self.bad_line(reason),

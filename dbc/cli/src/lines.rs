@@ -8,10 +8,13 @@
 
 use std::io::BufRead;
 
-/// One line of input, without its `\n`.
+/// One line of input, without its `\n` (a trailing `\r` is kept; the candump parser treats it as
+/// whitespace).
 #[derive(Debug)]
 pub enum Line<'a> {
-    /// The line's bytes (a trailing `\r` is kept; the candump parser treats it as whitespace).
+    /// A line already checked to be UTF-8 (with the whole block of lines it came in).
+    Str(&'a str),
+    /// The line's bytes, not checked (a line that crossed a buffer boundary, or next to invalid UTF-8).
     Text(&'a [u8]),
     /// The line was longer than the limit; its bytes were dropped.
     TooLong,
@@ -38,6 +41,30 @@ pub fn for_each_line<R: BufRead, E: From<std::io::Error>>(
                 f(Line::Text(&carry))?;
             }
             return Ok(());
+        }
+        // The whole lines in the buffer as one block: one UTF-8 check for all of them (per line it cost
+        // a tenth of the decode), then cut at each '\n'. Up to the first invalid byte, if any.
+        if !skipping && carry.is_empty()
+            && let Some(last) = memchr::memrchr(b'\n', buf)
+        {
+            let block = match std::str::from_utf8(&buf[..=last]) {
+                Ok(text) => text,
+                Err(e) => std::str::from_utf8(&buf[..e.valid_up_to()]).unwrap_or_default(),
+            };
+            // The last '\n' of the valid part: `last` itself when all of it is valid.
+            let end = if block.len() == last + 1 { Some(last) } else { memchr::memrchr(b'\n', block.as_bytes()) };
+            if let Some(end) = end {
+                let block = block.get(..=end).unwrap_or_default();
+                let mut start = 0;
+                // '\n' is ASCII: every cut lies on a char boundary of `block`.
+                for p in memchr::memchr_iter(b'\n', block.as_bytes()) {
+                    let line = block.get(start..p).unwrap_or_default();
+                    f(if line.len() > max { Line::TooLong } else { Line::Str(line) })?;
+                    start = p + 1;
+                }
+                r.consume(end + 1);
+                continue;
+            }
         }
         let Some(p) = memchr::memchr(b'\n', buf) else {
             let n = buf.len();
@@ -83,6 +110,7 @@ mod tests {
         let mut v = Vec::new();
         for_each_line::<_, std::io::Error>(BufReader::with_capacity(cap, input), max, |l| {
             v.push(match l {
+                Line::Str(t) => t.to_string(),
                 Line::Text(t) => String::from_utf8_lossy(t).into_owned(),
                 Line::TooLong => "<long>".into(),
             });
@@ -90,6 +118,14 @@ mod tests {
         })
         .unwrap_or_else(|e| panic!("{e}"));
         v
+    }
+
+    #[test]
+    fn invalid_utf8_stays_on_its_own_line() {
+        let input = b"a\n\xff\nb\nc\xc3\xa9\n\xc3\nd";
+        for cap in 1..=input.len() + 1 {
+            assert_eq!(lines(input, cap, 100), ["a", "\u{fffd}", "b", "c\u{e9}", "\u{fffd}", "d"], "buffer {cap}");
+        }
     }
 
     #[test]
@@ -118,6 +154,7 @@ mod tests {
         let mut seen = Vec::new();
         for_each_line::<_, std::io::Error>(BufReader::with_capacity(1 << 16, input), 4096, |l| {
             seen.push(match l {
+                Line::Str(t) => t.to_string(),
                 Line::Text(t) => {
                     assert!(t.len() <= 4096);
                     String::from_utf8_lossy(t).into_owned()
