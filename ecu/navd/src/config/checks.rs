@@ -44,9 +44,9 @@ pub(super) fn transports(buses: &[BusConfig]) -> Result<(), Error> {
 
 /// The messages of `new` (file `j` of bus `i`) share no CAN id with those already merged (`origin[k]` is
 /// the file of `acc.messages[k]`): merged, the later would replace the earlier in the lookup by id, and
-/// the earlier's frames would decode as the later's. A shared *name* is only an error where an input
-/// names it ([`no_ambiguous_input_names`]): two car DBCs merged on one bus often both have, say, a
-/// `WHEEL_SPEEDS` under different ids, and the frames of both still decode by id.
+/// the earlier's frames would decode as the later's. A shared *name* is not an error: two DBCs merged on
+/// one bus often both have, say, a `WHEEL_SPEEDS` under different ids; the frames of both decode by id,
+/// and an input that names it reads the later file's ([`warn_ambiguous_input_names`]).
 pub(super) fn no_shared_ids(acc: &Database, origin: &[usize], new: &Database, files: &[PathBuf], i: usize, j: usize) -> Result<(), Error> {
     for m in &new.messages {
         let same_id = |o: &&dbc::model::Message| o.id == m.id && o.extended == m.extended;
@@ -71,27 +71,29 @@ pub(super) fn no_shared_ids(acc: &Database, origin: &[usize], new: &Database, fi
     Ok(())
 }
 
-/// No input names a message that two DBC files merged on its bus both define (by name, under different
-/// ids): the name would pick the later file's message, whichever the integrator meant. `origins[i][k]` is
-/// the file of `dbs[i].messages[k]`.
-pub(super) fn no_ambiguous_input_names(cfg: &Config, dbs: &[Database], origins: &[Vec<usize>]) -> Result<(), Error> {
+/// Inputs that name a message two DBC files merged on its bus both define (by name, under different
+/// ids): the name resolves to the later file's message, as cantools' `add_dbc_file` does, and navd says
+/// so with a warning naming both (the frames of both still decode by id). `origins[i][k]` is the file of
+/// `dbs[i].messages[k]`.
+pub(super) fn warn_ambiguous_input_names(cfg: &Config, dbs: &[Database], origins: &[Vec<usize>]) {
     for u in cfg.inputs.messages() {
         let Some(bi) = cfg.bus.iter().position(|b| b.name == u.bus) else { continue };
         let same: Vec<usize> = dbs[bi].messages.iter().enumerate().filter(|(_, m)| m.name == u.message).map(|(k, _)| k).collect();
-        if let [a, b, ..] = same[..] {
+        if let [.., a, b] = same[..] {
             let (ma, mb) = (&dbs[bi].messages[a], &dbs[bi].messages[b]);
             let file = |k: usize| origins[bi].get(k).map_or_else(String::new, |&j| cfg.bus[bi].dbc[j].display().to_string());
-            return Err(err(
-                u.key,
-                format!(
-                    "is {}, a message name that two DBC files of bus {:?} define: CAN id 0x{:X} in {} and 0x{:X} in {}; \
-                     expected a name defined once on the bus (rename it in one file, or put the files on separate buses)",
-                    u.message, u.bus, ma.id, file(a), mb.id, file(b)
-                ),
-            ));
+            tracing::warn!(
+                key = %u.key,
+                message = u.message,
+                bus = u.bus,
+                "two DBC files of the bus define this message name: the input reads CAN id 0x{:X} of {} (the later file), not 0x{:X} of {}",
+                mb.id,
+                file(b),
+                ma.id,
+                file(a)
+            );
         }
     }
-    Ok(())
 }
 
 /// No input on the output bus reads a message whose id is one of the output frames'.

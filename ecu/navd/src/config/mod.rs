@@ -256,7 +256,7 @@ impl Config {
             dbs.push(db.ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc"), reason: "names no DBC file".into() })?);
             origins.push(origin);
         }
-        checks::no_ambiguous_input_names(self, &dbs, &origins)?;
+        checks::warn_ambiguous_input_names(self, &dbs, &origins);
         checks::no_input_on_output(self, &dbs)?;
         Ok(dbs)
     }
