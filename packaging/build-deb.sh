@@ -2,7 +2,8 @@
 # Builds the navd Debian package with dpkg-deb (no cargo-deb needed) from an already built release binary.
 #   packaging/build-deb.sh amd64|arm64 [OUT_DIR]
 # The binary is taken from $CARGO_TARGET_DIR (default: target/) at release/navd (amd64) or
-# aarch64-unknown-linux-gnu/release/navd (arm64); build it first:
+# aarch64-unknown-linux-gnu/release/navd (arm64) - or from debug/ with NAVD_DEB_PROFILE=debug (a quick
+# package for tests: tests/vcan/unit.sh; the binaries are stripped either way); build it first:
 #   cargo build --release -p navd -p hil                                          # amd64
 #   cargo build --release -p navd -p hil --target aarch64-unknown-linux-gnu       # arm64 (see .cargo/config.toml)
 set -euo pipefail
@@ -11,9 +12,11 @@ root="$(cd "$here/.." && pwd)"
 arch="${1:?usage: build-deb.sh amd64|arm64 [OUT_DIR]}"
 out="${2:-$root/target-deb}"
 tdir="${CARGO_TARGET_DIR:-$root/target}"
+profile="${NAVD_DEB_PROFILE:-release}"
+case "$profile" in release|debug) ;; *) echo "NAVD_DEB_PROFILE must be release or debug, not $profile" >&2; exit 2 ;; esac
 case "$arch" in
-  amd64) bin="$tdir/release/navd"; strip=strip ;;
-  arm64) bin="$tdir/aarch64-unknown-linux-gnu/release/navd"; strip=aarch64-linux-gnu-strip ;;
+  amd64) bin="$tdir/$profile/navd"; strip=strip ;;
+  arm64) bin="$tdir/aarch64-unknown-linux-gnu/$profile/navd"; strip=aarch64-linux-gnu-strip ;;
   *) echo "unknown arch $arch" >&2; exit 2 ;;
 esac
 [ -x "$bin" ] || { echo "no binary at $bin: build it first (see the header of this script)" >&2; exit 1; }

@@ -13,19 +13,28 @@
 # VCAN_CANNELLONI="bridge bind,bridge peer": natively both on loopback; in the guest, QEMU user networking
 # reaches the host at 10.0.2.2 and forwards the host's 127.0.0.1:BRIDGEPORT to the guest's BRIDGEPORT.
 #
+# --systemd: always in the QEMU guest (never natively: the command may install packages), and the guest
+# boots the host's systemd as PID 1 on a writable overlay of the host root (a tmpfs over the read-only 9p
+# mount, discarded at power-off), with vcan0 and vcan1 made before; COMMAND runs as root in the booted
+# system as the oneshot unit vcan-run.service (systemd --unit=vcan-run.service: sysinit and basic target
+# first, no getty, no multi-user), so it can `dpkg -i` and `systemctl start` units (tests/vcan/unit.sh).
+#
 # When neither is possible the script says why, loudly, and exits 3 - or 0 with --allow-skip.
-# Needs (Debian): qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio (.ci/run installs them).
+# Needs (Debian): qemu-system-x86 linux-image-amd64 busybox-static can-utils cpio, and systemd for --systemd
+# (.ci/run installs them).
 set -euo pipefail
 
 allow_skip=0
+systemd=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --allow-skip) allow_skip=1; shift ;;
+    --systemd) systemd=1; shift ;;
     --) shift; break ;;
     *) break ;;
   esac
 done
-[ $# -gt 0 ] || { echo "usage: $0 [--allow-skip] -- COMMAND [ARGS...]" >&2; exit 2; }
+[ $# -gt 0 ] || { echo "usage: $0 [--allow-skip] [--systemd] -- COMMAND [ARGS...]" >&2; exit 2; }
 
 skip() {
   echo "######## VCAN SUITE DID NOT RUN: $* ########" >&2
@@ -38,7 +47,7 @@ workdir=$(mktemp -d /tmp/vcan-run.XXXXXX)
 trap 'rm -rf "$workdir"' EXIT
 
 # --- native: the host kernel has vcan -------------------------------------------------------------
-if ip link add dev vcanprobe0 type vcan 2>/dev/null; then
+if [ "$systemd" = 0 ] && ip link add dev vcanprobe0 type vcan 2>/dev/null; then
   ip link del dev vcanprobe0
   echo "== vcan: native on $(uname -r)"
   for i in vcan0 vcan1; do
@@ -63,10 +72,13 @@ busybox=$(command -v busybox || true)
 [ -n "$busybox" ] && file "$busybox" 2>/dev/null | grep -q -i "static" || busybox=/bin/busybox
 [ -x "$busybox" ] || skip "busybox-static is not installed"
 command -v cpio >/dev/null || skip "cpio is not installed"
+[ "$systemd" = 0 ] || [ -x /lib/systemd/systemd ] || skip "--systemd: this host has no /lib/systemd/systemd to boot (apt-get install systemd)"
 
 # Module load order that works (dependencies first).
 mods="virtio/virtio_ring virtio/virtio virtio/virtio_pci_modern_dev virtio/virtio_pci_legacy_dev virtio/virtio_pci
       failover net_failover virtio_net netfs fscache 9p/9pnet 9p/9pnet_virtio 9p can can-raw can-dev vcan"
+# --systemd: the writable root is an overlay; systemd mounts its automount points with autofs4.
+[ "$systemd" = 0 ] || mods="$mods overlay autofs4"
 root=$workdir/initramfs
 mkdir -p "$root"/{bin,mods,proc,sys,dev,host,tmp}
 cp "$busybox" "$root/bin/busybox"
@@ -93,6 +105,52 @@ if [ -n "${VCAN_HOST_UDP:-}" ]; then
   nic=(-nic "user,model=virtio-net-pci,hostfwd=udp:127.0.0.1:$bport-:$bport")
   guest_udp="VCAN_CANNELLONI=0.0.0.0:$bport,10.0.2.2:${VCAN_HOST_UDP%,*}"
 fi
+
+# --systemd: an init that boots the host's systemd on an overlay of the host root, COMMAND as a unit.
+systemd_init() { # systemd_init INIT_PATH
+  cat > "$1" <<INIT
+#!/bin/busybox sh
+/bin/busybox --install -s /bin
+export PATH=/bin
+mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+for m in \$(cat /mods/order); do insmod /mods/\$m.ko 2>/dev/null || echo "insmod \$m failed"; done
+mkdir -p /lower /upper /newroot
+mount -t 9p -o trans=virtio,version=9p2000.L,ro host /lower || echo "9p mount failed"
+mount -t tmpfs -o mode=0755 upper /upper && mkdir -p /upper/u /upper/w
+mount -t overlay overlay -o lowerdir=/lower,upperdir=/upper/u,workdir=/upper/w /newroot || echo "overlay mount failed"
+mount -t tmpfs -o mode=1777 tmp /newroot/tmp
+mkdir -p /newroot/tmp/out
+mount -t 9p -o trans=virtio,version=9p2000.L out /newroot/tmp/out || echo "out mount failed"
+echo "# tests/vcan/run.sh --systemd: nothing to mount" > /newroot/etc/fstab
+# This is a VM, not the container the host root may have been built for: without /.dockerenv systemd does
+# not take itself for a container (which would make it ignore the kernel command line).
+rm -f /newroot/.dockerenv /newroot/run/.containerenv
+ip link set lo up
+mount --move /dev /newroot/dev; mount --move /proc /newroot/proc; mount --move /sys /newroot/sys
+for i in vcan0 vcan1; do chroot /newroot ip link add dev \$i type vcan; chroot /newroot ip link set \$i up; done
+cat > /newroot/vcan-run.sh <<'CMD'
+#!/bin/sh
+cd '$PWD' && /usr/bin/env -i PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin HOME=/root \
+  VCAN_KERNEL="qemu-tcg systemd \$(uname -r)" VCAN_OUT=/tmp/out RUST_BACKTRACE=1 /bin/sh -c "$cmd"
+echo "VCAN-EXIT-STATUS \$?" > /dev/console
+sync
+CMD
+chmod 0755 /newroot/vcan-run.sh
+cat > /newroot/etc/systemd/system/vcan-run.service <<'UNIT'
+[Unit]
+Description=tests/vcan/run.sh --systemd: the command under test
+AllowIsolate=yes
+[Service]
+Type=oneshot
+StandardOutput=journal+console
+StandardError=journal+console
+ExecStart=/vcan-run.sh
+ExecStopPost=/bin/systemctl poweroff --force --force
+UNIT
+echo "== vcan guest: kernel \$(uname -r), \$(chroot /newroot ip -o link show | grep -c vcan) vcan interfaces, booting \$(chroot /newroot /lib/systemd/systemd --version | head -1)"
+exec switch_root /newroot /lib/systemd/systemd --unit=vcan-run.service --show-status=false
+INIT
+}
 
 # The command, quoted for the guest's shell, and the environment it needs.
 cmd=""
@@ -122,6 +180,7 @@ echo "VCAN-EXIT-STATUS \$?"
 sync
 poweroff -f
 INIT
+[ "$systemd" = 0 ] || systemd_init "$root/init"
 chmod +x "$root/init"
 (cd "$root" && find . | cpio -o -H newc --quiet | gzip -1 > "$workdir/initrd.gz")
 

@@ -6,6 +6,9 @@
 # For the cannelloni bridge test a navd with the cannelloni UDP transport runs here on the host
 # (127.0.0.1:20000, its peer the bridge at 127.0.0.1:20001, forwarded into the guest); after the run its
 # log must show that it received every frame of the demo drive.
+# tests/vcan/unprivileged.sh then proves CAN_RAW and navd work with no capability at all (uid 65534, every
+# capability set empty), and tests/vcan/unit.sh boots systemd in the guest and starts the packaged
+# navd.service on vcan.
 # VCAN_OUT_DIR=DIR keeps what the tests write to $VCAN_OUT (the hil latency figure and JSON).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -31,6 +34,9 @@ for b in $navd_bins; do
   echo "== vcan suite: $b"
   tests/vcan/run.sh "$@" -- "$b" --ignored --test-threads=1 --nocapture || status=$?
 done
+
+echo "== vcan suite: tests/vcan/unprivileged.sh (CAN_RAW and navd without capabilities)"
+tests/vcan/run.sh "$@" -- tests/vcan/unprivileged.sh "$navd" || status=$?
 
 # The host side of the cannelloni test: navd on UDP with the demo inputs, output back to the bridge.
 w=$(mktemp -d /tmp/vcan-suite.XXXXXX)
@@ -74,5 +80,7 @@ if [ "$status" = 0 ]; then
     echo "FAIL  host navd did not receive the $demo_frames demo frames:"; tail -3 "$w/navd.stderr"; status=1
   fi
 fi
+echo "== vcan suite: tests/vcan/unit.sh (the packaged navd.service under systemd in the guest)"
+tests/vcan/unit.sh "$@" || status=$?
 if [ "$status" = 0 ]; then echo "== vcan suite: passed"; else echo "######## VCAN SUITE FAILED (status $status) ########"; fi
 exit "$status"
