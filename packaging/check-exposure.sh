@@ -9,8 +9,8 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 unit="${1:-$here/navd.service}"
-# Exposure x 10, as systemd-analyze's --threshold takes it: 18 = 1.8 (it was 2.6 before issue #14).
-MAX_EXPOSURE=18
+# Exposure x 10, as systemd-analyze's --threshold takes it: 15 = 1.5 (it was 2.6 before issue #14).
+MAX_EXPOSURE=15
 command -v systemd-analyze >/dev/null || { echo "check-exposure: systemd-analyze not found (apt-get install systemd)" >&2; exit 2; }
 out="$(mktemp)"; trap 'rm -f "$out"' EXIT
 rc=0
@@ -25,7 +25,7 @@ if [ "$rc" != 0 ]; then
   fails=1
 fi
 # Each must show as set (a ✓ line): the restrictions this unit exists to keep.
-for want in 'AmbientCapabilities=' 'CapabilityBoundingSet=~CAP_NET_(BIND_SERVICE|BROADCAST|RAW)' 'CapabilityBoundingSet=~CAP_NET_ADMIN' \
+for want in 'SystemCallFilter=~@privileged' 'SystemCallFilter=~@resources' 'AmbientCapabilities=' 'CapabilityBoundingSet=~CAP_NET_(BIND_SERVICE|BROADCAST|RAW)' 'CapabilityBoundingSet=~CAP_NET_ADMIN' \
             'ProtectKernelLogs=' 'RestrictSUIDSGID=' 'ProtectProc=' 'RemoveIPC=' 'NoNewPrivileges=' 'User=/DynamicUser=' \
             'RestrictAddressFamilies=~AF_PACKET' 'RestrictAddressFamilies=~AF_NETLINK'; do
   if ! grep -F "✓ $want " "$out" >/dev/null; then

@@ -76,6 +76,9 @@ assert f["send_errors"] == 0 and f["frames_sent"] >= 500, f
 assert f["frames_sent"] == seen, f"candump saw {seen} NAV_* frames, navd sent {f['frames_sent']}"
 PY
 }
+# SystemCallErrorNumber=EPERM: a system call the filter denies would fail with EPERM instead of killing
+# navd; nothing navd logged may say so.
+check "journal: no 'Operation not permitted' (os error 1) from navd" sh -c "! grep -i -e 'operation not permitted' -e 'os error 1)' '$w/journal.txt'"
 check "journal (JSON): navd running, then stopped having received the $demo_frames demo frames and sent the $out_frames NAV_* frames candump saw on can0" stopped
 state() { [ "$(stat -c '%U %a' /var/lib/navd/state.json)" = "navd 600" ] && grep -q total_distance_m /var/lib/navd/state.json; }
 check "state written: /var/lib/navd/state.json, owner navd, mode 600 (UMask=0077)" state
