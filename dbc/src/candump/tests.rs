@@ -208,11 +208,10 @@ proptest! {
 
 #[test]
 fn reads_the_real_rav4_log_without_a_bad_line() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/comma2k19-rav4-seg40/vehicle_can.log");
-    let Ok(file) = std::fs::File::open(&path) else {
-        eprintln!("SKIPPED: {} not found (../shared is absent): the real-log candump test did not run", path.display());
+    let Some(path) = shared_data::path("reads_the_real_rav4_log_without_a_bad_line", "drives/comma2k19-rav4-seg40/vehicle_can.log") else {
         return;
     };
+    let file = std::fs::File::open(&path).expect("vehicle_can.log of the comma2k19 drive");
     let mut r = Reader::new(std::io::BufReader::new(file), &path);
     let (mut n, mut last_t, mut ifaces) = (0u64, 0i64, std::collections::BTreeSet::new());
     let mut first: Option<(i64, u32, Vec<u8>)> = None;

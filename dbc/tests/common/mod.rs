@@ -3,15 +3,10 @@
 
 use std::path::PathBuf;
 
-/// `../shared` next to the workspace root, or `None` (after a loud SKIPPED message) when absent.
+/// `../shared` next to the workspace root, or `None` (after a loud SKIPPED message) when absent; a
+/// failure instead under `NAVECU_REQUIRE_SHARED=1` (the `shared-data` crate's rule).
 pub fn shared(what: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {what}: ../shared not found (looked at {})", p.display());
-        None
-    }
+    shared_data::path(what, "")
 }
 
 /// The six opendbc files under shared/dbc/opendbc.

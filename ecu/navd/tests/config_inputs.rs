@@ -148,12 +148,10 @@ fn wrong_keys_and_values_are_named() {
 
 #[test]
 fn rav4_can_log_maps_wheels_speed_and_yaw_rate() {
-    let shared = here().join("../../../shared");
-    let log = shared.join("drives/comma2k19-rav4-seg40/vehicle_can.log");
-    if !log.exists() {
-        eprintln!("SKIPPED: {} not found (../shared is absent): the RAV4 mapping test did not run", log.display());
+    let Some(log) = shared_data::path("rav4_can_log_maps_wheels_speed_and_yaw_rate", "drives/comma2k19-rav4-seg40/vehicle_can.log") else {
         return;
-    }
+    };
+    let shared = shared_data::root();
     let cfg = Config::load(&here().join("config/rav4.toml")).unwrap();
     let s = samples(&cfg, &log);
     let wheels: Vec<_> = s.iter().filter_map(|s| if let Sample::WheelSpeed(w) = s { Some(*w) } else { None }).collect();
