@@ -1,14 +1,30 @@
-//! `navd run`: opens the configured transports and runs the service until SIGTERM or SIGINT.
+//! `navd run`: opens the configured transports and runs the service until a terminating signal.
+//!
+//! - Time: frames, NMEA bytes and the service's tick are stamped on the host's monotonic clock
+//!   (`navd::transport::clock`); the wall clock only labels the persisted state. A wall-clock step (NTP, a
+//!   GNSS time correction) therefore never reaches the filter.
+//! - Signals: SIGHUP is ignored (logged: navd has no reload; restart it to apply a new configuration).
+//!   SIGTERM and SIGINT stop navd (exit 0); every other signal whose default action ends the process and
+//!   that can be caught (SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM, SIGVTALRM, SIGPROF, SIGXCPU, SIGXFSZ, SIGIO,
+//!   SIGPWR, SIGSTKFLT and the real-time signals) stops it too, saving the state first, with exit code 128 +
+//!   the signal number. SIGPIPE stays ignored (Rust's default). SIGKILL cannot be caught: the state is then
+//!   the last periodic save.
+//! - Persistence: saves run on their own thread, one at a time, the newest state winning (the event loop
+//!   only hands the state over); a failing save is logged once, then at most once a minute, and shows in
+//!   NAV_STATUS `SAVE_FAILING`.
 
 use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
 
 use anyhow::{Context, Result, bail};
 use navd::config::{Config, TransportConfig};
 use navd::persist::{self, PersistedState, Restored};
 use navd::pipeline::{Epoch, Pipeline};
-use navd::service::{NMEA_SOURCE, Options, RunReport, run_with_nmea};
-use navd::transport::nmea::NmeaStream;
+use navd::service::{LiveStatus, NMEA_SOURCE, Options, RunReport, StateSaver, run_with_nmea};
 use navd::transport::any::AnyTransport;
+use navd::transport::clock;
+use navd::transport::nmea::NmeaStream;
 use navd::transport::socketcan::SocketCan;
 use navd::transport::udp::Cannelloni;
 use tokio::signal::unix::{SignalKind, signal};
@@ -16,36 +32,73 @@ use tokio::signal::unix::{SignalKind, signal};
 async fn open(t: &TransportConfig) -> Result<AnyTransport> {
     Ok(match t {
         TransportConfig::Socketcan { iface } => AnyTransport::SocketCan(SocketCan::open(iface)?),
-        TransportConfig::Cannelloni { bind, peer } => AnyTransport::Cannelloni(Cannelloni::bind(*bind, *peer).await?),
+        TransportConfig::Cannelloni { bind, peer, allow_remote } => {
+            if !bind.ip().is_loopback() {
+                // The configuration refuses this without allow_remote; say it loudly when allowed.
+                tracing::warn!(bind = %bind, peer = %peer, allow_remote, "cannelloni input reachable from other hosts: only datagrams from the peer's address and port are read");
+            }
+            AnyTransport::Cannelloni(Cannelloni::bind(*bind, *peer).await?)
+        }
         TransportConfig::Replay { .. } => bail!("a replay transport only works with `navd replay`"),
     })
 }
 
-fn now_ns() -> i64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+/// Signals whose default action ends the process and that navd catches to stop cleanly (saving its state):
+/// name and Linux signal number. SIGTERM and SIGINT are the ordinary stops.
+const STOP_SIGNALS: [(&str, i32); 13] = [
+    ("SIGTERM", 15),
+    ("SIGINT", 2),
+    ("SIGQUIT", 3),
+    ("SIGUSR1", 10),
+    ("SIGUSR2", 12),
+    ("SIGALRM", 14),
+    ("SIGSTKFLT", 16),
+    ("SIGXCPU", 24),
+    ("SIGXFSZ", 25),
+    ("SIGVTALRM", 26),
+    ("SIGPROF", 27),
+    ("SIGIO", 29),
+    ("SIGPWR", 30),
+];
+/// glibc's real-time signals (SIGRTMIN is 34 there: 32 and 33 belong to the thread library).
+const REALTIME: std::ops::RangeInclusive<i32> = 34..=64;
+
+/// The exit code for a stop by `signo`: 0 for SIGTERM and SIGINT (asked to stop), else 128 + the number,
+/// as a shell reports a process ended by that signal (systemd sees a failure and can restart).
+pub fn exit_code(signo: i32) -> u8 {
+    if signo == 15 || signo == 2 { 0 } else { u8::try_from(128 + signo).unwrap_or(255) }
 }
 
-/// The shutdown future: SIGTERM (systemd stop) or SIGINT (Ctrl-C).
-async fn shutdown_signal() {
-    let term = signal(SignalKind::terminate());
-    let int = signal(SignalKind::interrupt());
-    match (term, int) {
-        (Ok(mut t), Ok(mut i)) => {
-            tokio::select! {
-                _ = t.recv() => tracing::info!(signal = "SIGTERM", "shutting down"),
-                _ = i.recv() => tracing::info!(signal = "SIGINT", "shutting down"),
+/// Installs the handlers; the returned future completes with the first stop signal's number. SIGHUP is
+/// logged and ignored.
+fn stop_signals() -> Result<impl std::future::Future<Output = i32>> {
+    let (tx, mut rx) = tokio::sync::mpsc::unbounded_channel::<i32>();
+    let named = STOP_SIGNALS.iter().copied().chain(REALTIME.map(|n| ("a real-time signal", n)));
+    for (name, n) in named {
+        let mut s = signal(SignalKind::from_raw(n)).with_context(|| format!("installing a handler for signal {n} ({name})"))?;
+        let tx = tx.clone();
+        tokio::spawn(async move {
+            while s.recv().await.is_some() {
+                let _ = tx.send(n);
             }
-        }
-        _ => {
-            tracing::error!("cannot install signal handlers; stop with SIGKILL");
-            std::future::pending::<()>().await;
-        }
+        });
     }
+    let mut hup = signal(SignalKind::hangup()).context("installing a handler for SIGHUP")?;
+    tokio::spawn(async move {
+        while hup.recv().await.is_some() {
+            tracing::warn!(signal = "SIGHUP", "ignored: navd does not reload its configuration; restart it to apply a new one");
+        }
+    });
+    Ok(async move {
+        let n = rx.recv().await.unwrap_or(15);
+        let name = STOP_SIGNALS.iter().find(|(_, k)| *k == n).map_or_else(|| format!("SIGRTMIN+{}", n - 34), |(s, _)| (*s).to_owned());
+        tracing::info!(signal = %name, number = n, exit_code = exit_code(n), "stopping: saving the state first");
+        n
+    })
 }
 
-pub async fn run(config: &Path) -> Result<()> {
+/// Runs until a stop signal; returns the process exit code (see the module doc).
+pub async fn run(config: &Path) -> Result<u8> {
     let cfg = Config::load(config)?;
     let rate = cfg.output.as_ref().map_or(10.0, |o| o.rate_hz);
     let mut pipe = Pipeline::new(&cfg, rate)?;
@@ -107,18 +160,18 @@ pub async fn run(config: &Path) -> Result<()> {
         })
     });
     let mut last_mode = None;
-    let persist_cfg = cfg.persist.clone();
+    let live = LiveStatus::default();
+    let saver = cfg.persist.as_ref().map(|p| StateSaver::start(p.path.clone(), live.clone())).transpose()?;
+    let interval_ns = cfg.persist.as_ref().map_or(i64::MAX, |p| (p.interval_s * 1e9) as i64);
     let mut last_save_ns: Option<i64> = None;
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
-        let state = PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
-        if let Some(p) = &persist_cfg {
-            let due = last_save_ns.is_none_or(|t| e.t_ns - t >= (p.interval_s * 1e9) as i64);
-            if due {
-                match persist::save(&p.path, &state) {
-                    Ok(()) => last_save_ns = Some(e.t_ns),
-                    Err(err) => tracing::error!(path = %p.path.display(), error = %err, "saving state failed"),
-                }
+        // Saved at the epoch's time on the monotonic clock; labelled with the wall clock.
+        let state = PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: clock::wall_ns() };
+        if let Some(s) = &saver {
+            if last_save_ns.is_none_or(|t| e.t_ns - t >= interval_ns) {
+                s.save(state);
+                last_save_ns = Some(e.t_ns);
             }
         }
         last_state = Some(state);
@@ -138,17 +191,21 @@ pub async fn run(config: &Path) -> Result<()> {
         let bus = if bus == NMEA_SOURCE { "nmea" } else { names.get(bus).map_or("?", String::as_str) };
         tracing::error!(bus = %bus, error = %e, "input transport error; reading again");
     };
-    // Output keeps going while inputs are silent, judged on the host's clock (the frames' clock live).
-    let opts = Options { tick: Some((std::time::Duration::from_secs_f64(1.0 / rate), now_ns)), ..Options::default() };
-    let report: RunReport = run_with_nmea(&mut pipe, inputs, nmea, output, shutdown_signal(), on_epoch, opts, on_error).await?;
+    // Output keeps going while inputs are silent, judged on the monotonic clock that stamps the frames.
+    let opts = Options { tick: Some((Duration::from_secs_f64(1.0 / rate), clock::monotonic_ns)), live: Some(live.clone()), ..Options::default() };
+    let stop = stop_signals()?;
+    let mut signo = 15;
+    let shutdown = async { signo = stop.await };
+    let report: RunReport = run_with_nmea(&mut pipe, inputs, nmea, output, shutdown, on_epoch, opts, on_error).await?;
     notifier.notify("STOPPING=1");
     if let Some(w) = watchdog {
         w.abort();
     }
-    if let (Some(p), Some(s)) = (&cfg.persist, last_state) {
-        match persist::save(&p.path, &s) {
-            Ok(()) => tracing::info!(path = %p.path.display(), total_distance_m = s.total_distance_m, "state saved"),
-            Err(err) => tracing::error!(path = %p.path.display(), error = %err, "saving state at shutdown failed"),
+    if let (Some(p), Some(s)) = (&cfg.persist, saver) {
+        match s.finish(last_state) {
+            Some((st, true)) => tracing::info!(path = %p.path.display(), total_distance_m = st.total_distance_m, "state saved"),
+            Some((st, false)) => tracing::error!(path = %p.path.display(), total_distance_m = st.total_distance_m, "saving state at shutdown failed"),
+            None => tracing::info!(path = %p.path.display(), "no epoch yet: state not saved"),
         }
     }
     let c = pipe.counters;
@@ -166,7 +223,8 @@ pub async fn run(config: &Path) -> Result<()> {
         frames_sent = report.frames_sent,
         send_errors = report.send_errors,
         input_errors = report.input_errors,
+        save_failures = live.save_failures.load(Ordering::Relaxed),
         "navd stopped"
     );
-    Ok(())
+    Ok(exit_code(signo))
 }

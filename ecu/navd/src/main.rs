@@ -52,7 +52,8 @@ enum Cmd {
         #[arg(long)]
         frames_out: Option<PathBuf>,
     },
-    /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT.
+    /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT (exit
+    /// 0) or another stop signal (state saved, exit 128 + its number); SIGHUP is ignored.
     Run {
         /// The configuration file.
         #[arg(long)]
@@ -73,19 +74,20 @@ enum Cmd {
     },
 }
 
-fn main() -> Result<()> {
+fn main() -> Result<std::process::ExitCode> {
     match Cli::parse().cmd {
         Cmd::Run { config, log_json, log_journald } => {
             init_logging(log_json, log_journald);
             let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
-            rt.block_on(live::run(&config))
+            // 0 after SIGTERM or SIGINT, 128 + the signal number after any other stop signal.
+            rt.block_on(live::run(&config)).map(std::process::ExitCode::from)
         }
         Cmd::CheckConfig { config } => {
             let cfg = Config::load(&config)?;
             let dbs = cfg.load_databases()?;
             Pipeline::with_databases(&cfg, dbs, 10.0)?;
             println!("{}: ok ({} buses, estimator {:?})", config.display(), cfg.bus.len(), cfg.estimator);
-            Ok(())
+            Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {
             let (mut cfg, dbs) = match &config {
@@ -112,7 +114,7 @@ fn main() -> Result<()> {
                 None => Box::new(DEMO_LOG.as_bytes()),
             };
             let name = drive.as_ref().map_or("embedded demo drive".to_owned(), |p| p.display().to_string());
-            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out)
+            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out).map(|()| std::process::ExitCode::SUCCESS)
         }
     }
 }

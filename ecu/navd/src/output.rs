@@ -70,6 +70,26 @@ pub struct Status {
     pub rejected: u64,
 }
 
+/// What NAV_STATUS says that only the live service knows (`SAVE_FAILING`, `INPUT_FAULTS`); all zero in
+/// replays, so replayed frames are unchanged by it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ServiceStatus {
+    /// The latest state save failed.
+    pub save_failing: bool,
+    /// Frames, datagrams and NMEA sentences dropped or found faulty at the inputs since start (sent mod 8).
+    pub input_faults: u64,
+}
+
+/// A health state in words, for logs.
+pub fn health_word(h: Health) -> &'static str {
+    match h {
+        Health::Ok => "ok",
+        Health::NotConfigured => "not configured",
+        Health::Stopped => "stopped",
+        Health::Implausible => "implausible",
+    }
+}
+
 const N: usize = 6;
 const NAMES: [&str; N] = ["NAV_POS_LAT", "NAV_POS_LON", "NAV_VELOCITY", "NAV_HEADING", "NAV_DISTANCE", "NAV_STATUS"];
 
@@ -79,6 +99,7 @@ pub struct OutputEncoder {
     db: Database,
     msgs: [usize; N],
     counter: u8,
+    service: ServiceStatus,
 }
 
 fn mode_code(m: Mode) -> f64 {
@@ -106,7 +127,12 @@ impl OutputEncoder {
                 .message_index(name)
                 .ok_or_else(|| Error::Config { key: "output dbc".into(), reason: format!("has no message {name}") })?;
         }
-        Ok(Self { db, msgs, counter: 0 })
+        Ok(Self { db, msgs, counter: 0, service: ServiceStatus::default() })
+    }
+
+    /// Sets what the next epochs' NAV_STATUS says of the live service.
+    pub fn set_service(&mut self, s: ServiceStatus) {
+        self.service = s;
     }
 
     /// The output database (for receivers and tests).
@@ -153,6 +179,8 @@ impl OutputEncoder {
                 Some(h[5]),
                 Some((status.rejected % 256) as f64),
                 Some(or(Some(e.std.distance_m), 25.4)),
+                Some(f64::from(u8::from(self.service.save_failing))),
+                Some((self.service.input_faults % 8) as f64),
             ],
         ];
         let opts = EncodeOptions { out_of_range: OutOfRange::Clamp, missing: Missing::RawZero };
@@ -229,6 +257,17 @@ mod tests {
         assert_eq!(val(&f[5], &mut buf, "HEALTH_GNSS"), 2.0);
         assert_eq!(val(&f[5], &mut buf, "HEALTH_SPEED"), 3.0);
         assert_eq!(val(&f[5], &mut buf, "REJECTED"), 44.0);
+        assert_eq!((val(&f[5], &mut buf, "SAVE_FAILING"), val(&f[5], &mut buf, "INPUT_FAULTS")), (0.0, 0.0), "replays send 0");
+        // The live service's summary: set, it shows; the bytes of every other signal stay as they were.
+        let mut live = OutputEncoder::new().unwrap();
+        live.counter = 0;
+        live.set_service(ServiceStatus { save_failing: true, input_faults: 13 });
+        let l = live.encode(31_000_000_000, &e, -0.1, 98_765_432.0, &st);
+        assert_eq!((val(&l[5], &mut buf, "SAVE_FAILING"), val(&l[5], &mut buf, "INPUT_FAULTS")), (1.0, 5.0));
+        assert_eq!(l[5].data()[5] & 0x0F, f[5].data()[5] & 0x0F, "health bits unchanged");
+        assert_eq!((&l[5].data()[1..5], &l[5].data()[6..]), (&f[5].data()[1..5], &f[5].data()[6..]));
+        assert!(check_crc(&l[5]));
+        assert_eq!(&l[..5], &f[..5]);
         // The next epoch steps the counter; a flipped bit breaks the CRC.
         assert_eq!(val(&g[0], &mut buf, "COUNTER"), 1.0);
         let mut bad = g[2].data().to_vec();

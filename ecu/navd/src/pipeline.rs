@@ -17,7 +17,7 @@ use crate::config::Config;
 use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
 use crate::nmea::{NmeaCounters, NmeaDecoder};
-use crate::output::{HealthBits, OutputEncoder, Status};
+use crate::output::{HealthBits, OutputEncoder, ServiceStatus, Status};
 use crate::rolling::{RollingCheck, Verdict};
 
 /// One output epoch: the estimate, the input health and the six encoded output frames.
@@ -173,7 +173,9 @@ pub struct Pipeline {
     encoder: OutputEncoder,
     last_gyro_z: Option<f64>,
     last_yaw_rate: Option<f64>,
-    last_frame_ns: Option<i64>,
+    /// When an input last drove the output (a frame that decoded, NMEA bytes), or when the service's
+    /// tick first saw silence: the start of the current silence for [`Pipeline::tick`].
+    last_input_ns: Option<i64>,
     /// Lifetime distance before this trip (from the persisted state), m.
     pub total_distance_base_m: f64,
     /// Counters.
@@ -209,7 +211,7 @@ impl Pipeline {
             encoder: OutputEncoder::new()?,
             last_gyro_z: None,
             last_yaw_rate: None,
-            last_frame_ns: None,
+            last_input_ns: None,
             total_distance_base_m: 0.0,
             dbs,
             mapper,
@@ -249,7 +251,9 @@ impl Pipeline {
     /// One frame of bus `bus` received at `t_ns`. The output epochs due by `t_ns` go to `out`.
     pub fn on_frame(&mut self, bus: usize, t_ns: i64, frame: &Frame, out: &mut impl FnMut(&Epoch)) {
         self.counters.frames += 1;
-        self.last_frame_ns = Some(t_ns);
+        // Frames that decode to nothing (unknown ids, remote and error frames, decode errors) are counted
+        // and drive no output: they do not count as input for the tick either, so other traffic on the bus
+        // never holds the silent-input epochs back.
         let Some(db) = self.dbs.get(bus) else {
             self.counters.unknown_id += 1;
             return;
@@ -286,6 +290,7 @@ impl Pipeline {
         };
         let mut feed = feeder!(self, stale);
         self.mapper.on_decoded(bus, t_ns, msg, &self.buf, &mut |s: Sample| feed.feed(&s));
+        self.last_input_ns = Some(t_ns);
         self.emit_due(t_ns, out);
     }
 
@@ -293,11 +298,17 @@ impl Pipeline {
     /// and the output epochs due by `t_ns` to `out`. Without `[inputs.nmea]` the bytes are ignored.
     pub fn on_nmea(&mut self, t_ns: i64, bytes: &[u8], out: &mut impl FnMut(&Epoch)) {
         let Some(mut dec) = self.nmea.take() else { return };
-        self.last_frame_ns = Some(t_ns);
+        self.last_input_ns = Some(t_ns);
         let mut feed = feeder!(self, false);
         dec.push(t_ns, bytes, &mut |g| feed.feed(&Sample::Gnss(g)));
         self.nmea = Some(dec);
         self.emit_due(t_ns, out);
+    }
+
+    /// What the next epochs' NAV_STATUS says of the live service (save failing, input faults); never set in
+    /// replays, where those signals stay 0.
+    pub fn set_service_status(&mut self, s: ServiceStatus) {
+        self.encoder.set_service(s);
     }
 
     /// The NMEA decoder's counters (all zero without `[inputs.nmea]`).
@@ -305,12 +316,16 @@ impl Pipeline {
         self.nmea.as_ref().map(NmeaDecoder::counters).unwrap_or_default()
     }
 
-    /// The service's clock tick while inputs are silent: when no frame has arrived for two output periods
-    /// before `now_ns`, the due epoch is emitted anyway, with input health judged at `now_ns` (so receivers
-    /// see the inputs as stopped in NAV_STATUS instead of seeing nothing). While frames flow this does
-    /// nothing, so a live run and the offline replay of its recording stay identical.
+    /// The service's clock tick while inputs are silent: when no input has driven the output for two output
+    /// periods before `now_ns` (no frame that decoded, no NMEA bytes; frames of other ids, remote and error
+    /// frames do not count), the due epoch is emitted anyway, with input health judged at `now_ns` (so
+    /// receivers see the inputs as stopped in NAV_STATUS instead of seeing nothing). Before the first input
+    /// the silence counts from the first tick, so a service that never hears a sensor still reports every
+    /// input stopped. While inputs flow this does nothing, so a live run and the offline replay of its
+    /// recording stay identical. `now_ns` must be on the clock that stamps the frames.
     pub fn tick(&mut self, now_ns: i64, out: &mut impl FnMut(&Epoch)) {
-        let (Some(last), Some(next)) = (self.last_frame_ns, self.next_output_ns) else { return };
+        let last = *self.last_input_ns.get_or_insert(now_ns);
+        let next = self.next_output_ns.unwrap_or(now_ns);
         if now_ns.saturating_sub(last) > 2 * self.output_period_ns && now_ns >= next {
             self.emit_due(now_ns, out);
         }

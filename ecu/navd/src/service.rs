@@ -3,16 +3,26 @@
 //! One task per input transport forwards its frames, tagged with the bus index, into one channel; the
 //! pipeline consumes them in arrival order, so with a single input bus the order is exactly the bus's. Time
 //! is what the transports stamp on frames; shutdown is a future the caller passes in (a signal in the
-//! binary, a test's trigger in tests). Nothing here reads a clock.
+//! binary, a test's trigger in tests). Nothing here reads a clock but the tick's, given in [`Options`].
+//!
+//! With [`Options::live`] (`navd run`) the loop also, at every tick, sums up what was dropped at the inputs
+//! into NAV_STATUS (`INPUT_FAULTS`, `SAVE_FAILING`; see docs/output-frames.md) and logs one `health` line
+//! with every counter as a field every [`LiveStatus::health_every`].
 
 use std::future::Future;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
+use std::time::{Duration, Instant};
 
 use tokio::sync::mpsc;
 
 use crate::Error;
 use crate::pipeline::{Epoch, Pipeline};
+use crate::output::ServiceStatus;
+use crate::persist::{self, PersistedState};
 use crate::transport::nmea::{Chunk, NmeaStream};
-use crate::transport::{Received, Transport};
+use crate::transport::{LinkCounters, LinkStats, Received, Transport};
 
 /// Why [`run`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,8 +46,26 @@ pub struct RunReport {
     pub input_errors: u64,
 }
 
+/// What only the live service knows, shared between its parts: the state saver sets the save flags, the
+/// service loop reads them into NAV_STATUS and the health line.
+#[derive(Debug, Clone)]
+pub struct LiveStatus {
+    /// Set while the latest state save failed (cleared by the next one that works).
+    pub save_failing: Arc<AtomicBool>,
+    /// State saves that failed since start.
+    pub save_failures: Arc<AtomicU64>,
+    /// Period of the `health` log line (on the tick clock); zero logs none.
+    pub health_every: std::time::Duration,
+}
+
+impl Default for LiveStatus {
+    fn default() -> Self {
+        Self { save_failing: Arc::default(), save_failures: Arc::default(), health_every: std::time::Duration::from_secs(10) }
+    }
+}
+
 /// Live-service options.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Options {
     /// When set, every period the pipeline gets a [`Pipeline::tick`] at `clock()`: output goes on (with
     /// the inputs reported stopped) while no frames arrive. `None` for replays and tests that must stay
@@ -45,11 +73,15 @@ pub struct Options {
     pub tick: Option<(std::time::Duration, fn() -> i64)>,
     /// After an input transport error, wait this long before reading it again (a bus that is down).
     pub retry: std::time::Duration,
+    /// The live service's status (needs `tick`): NAV_STATUS's input-fault and save summary and the
+    /// periodic health log line. `None` (replays, tests comparing with the offline pipeline): the summary
+    /// signals stay 0, so the frames equal the offline replay's.
+    pub live: Option<LiveStatus>,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Self { tick: None, retry: std::time::Duration::from_millis(100) }
+        Self { tick: None, retry: std::time::Duration::from_millis(100), live: None }
     }
 }
 
@@ -118,6 +150,7 @@ where
     let (mut frames_open, mut nmea_open) = (true, nmea_task.is_some());
     let (tx, mut rx) = mpsc::channel::<Result<(usize, Received), (usize, Error)>>(4096);
     let mut tasks = Vec::with_capacity(inputs.len());
+    let links: Vec<Arc<LinkStats>> = inputs.iter().filter_map(|(_, t)| t.link_stats()).collect();
     for (bus, mut t) in inputs {
         let tx = tx.clone();
         let retry = opts.retry;
@@ -142,6 +175,7 @@ where
     let mut report = RunReport { stopped: Stopped::InputsEnded, frames_sent: 0, send_errors: 0, input_errors: 0 };
     let mut epochs: Vec<Epoch> = Vec::with_capacity(4);
     tokio::pin!(shutdown);
+    let mut last_health_ns: Option<i64> = None;
     let mut ticker = opts.tick.map(|(period, clock)| {
         let mut i = tokio::time::interval(period);
         i.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -180,6 +214,16 @@ where
                 continue;
             }
             now = tick => {
+                if let Some(live) = &opts.live {
+                    let link = link_counters(&links);
+                    let save_failing = live.save_failing.load(Ordering::Relaxed);
+                    pipeline.set_service_status(ServiceStatus { save_failing, input_faults: input_faults(pipeline, &link) });
+                    let every = i64::try_from(live.health_every.as_nanos()).unwrap_or(i64::MAX);
+                    if every > 0 && last_health_ns.is_none_or(|t| now.saturating_sub(t) >= every) {
+                        last_health_ns = Some(now);
+                        log_health(pipeline, &link, live, &report, now);
+                    }
+                }
                 epochs.clear();
                 pipeline.tick(now, &mut |e: &Epoch| epochs.push(*e));
                 send_epochs(&epochs, &mut output, &mut on_epoch, &mut report).await;
@@ -205,19 +249,199 @@ where
     for t in tasks.into_iter().chain(nmea_task) {
         t.abort();
     }
+    if let (Some(live), Some((_, clock))) = (&opts.live, opts.tick) {
+        // The last health line, with the counts at the stop.
+        log_health(pipeline, &link_counters(&links), live, &report, clock());
+    }
     Ok(report)
+}
+
+/// The link counters of every input transport that keeps them, summed.
+fn link_counters(links: &[Arc<LinkStats>]) -> LinkCounters {
+    links.iter().map(|l| l.snapshot()).fold(LinkCounters::default(), |a, b| LinkCounters {
+        datagrams: a.datagrams + b.datagrams,
+        bad_datagrams: a.bad_datagrams + b.bad_datagrams,
+        seq_gaps: a.seq_gaps + b.seq_gaps,
+        foreign_datagrams: a.foreign_datagrams + b.foreign_datagrams,
+    })
+}
+
+/// Everything dropped or found faulty at the inputs since start: frames (decode errors, remote and error
+/// frames, short frames, rolling-counter jumps and repeats), NMEA bytes and sentences, datagrams (bad,
+/// foreign, sequence gaps). Unknown ids are not faults (other ECUs' traffic on a shared bus); samples the
+/// estimator rejected are NAV_STATUS's `REJECTED`.
+pub fn input_faults(p: &Pipeline, link: &LinkCounters) -> u64 {
+    let c = &p.counters;
+    c.decode_errors + c.not_data + c.short_frames + c.counter_jumps + c.counter_repeats + p.nmea_counters().dropped() + link.dropped()
+}
+
+/// The periodic `health` line: every rejection counter as a field.
+fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &RunReport, now_ns: i64) {
+    let c = &p.counters;
+    let r = &c.rejected;
+    let (m, n) = (p.map_counters(), p.nmea_counters());
+    let health = p.health(now_ns);
+    let h = |k: usize| crate::output::health_word(health[k]);
+    tracing::info!(
+        frames = c.frames,
+        unknown_id = c.unknown_id,
+        decode_errors = c.decode_errors,
+        not_data = c.not_data,
+        short_frames = c.short_frames,
+        counter_jumps = c.counter_jumps,
+        counter_lost = c.counter_lost,
+        counter_repeats = c.counter_repeats,
+        stale_samples = c.stale_samples,
+        imu_unpaired = m.imu_unpaired,
+        gnss_incomplete = m.gnss_incomplete,
+        rejected_non_finite = r[0],
+        rejected_out_of_range = r[1],
+        rejected_duplicate = r[2],
+        rejected_out_of_order = r[3],
+        rejected_time_gap = r[4],
+        rejected_no_fix = r[5],
+        rejected_numerical = r[6],
+        nmea_samples = n.samples,
+        nmea_dropped = n.dropped(),
+        udp_datagrams = link.datagrams,
+        udp_bad_datagrams = link.bad_datagrams,
+        udp_seq_gaps = link.seq_gaps,
+        udp_foreign_datagrams = link.foreign_datagrams,
+        input_faults = input_faults(p, link),
+        input_errors = report.input_errors,
+        frames_sent = report.frames_sent,
+        send_errors = report.send_errors,
+        save_failing = live.save_failing.load(Ordering::Relaxed),
+        save_failures = live.save_failures.load(Ordering::Relaxed),
+        estimates = c.estimates,
+        imu = h(0),
+        gnss = h(1),
+        wheels = h(2),
+        yaw_rate = h(3),
+        vehicle_speed = h(4),
+        mag = h(5),
+        "health"
+    );
+}
+
+/// How often a save that keeps failing is logged again.
+const SAVE_LOG_EVERY: Duration = Duration::from_secs(60);
+
+#[derive(Debug, Default)]
+struct Slot {
+    /// The newest state not yet saved (a newer one replaces it).
+    pending: Option<PersistedState>,
+    stop: bool,
+}
+
+/// The state saver of the live service: a thread that writes ([`persist::save`]: write, fsync, rename,
+/// fsync of the directory) the newest state handed to it, one save at a time, so the event loop never waits
+/// for the disk. A state handed over while a save is in flight waits; a newer one replaces it. A failing
+/// save sets [`LiveStatus::save_failing`], is logged once, then at most once a minute while it keeps
+/// failing, and once more when a save works again.
+#[derive(Debug)]
+pub struct StateSaver {
+    slot: Arc<(Mutex<Slot>, Condvar)>,
+    thread: Option<std::thread::JoinHandle<Option<(PersistedState, bool)>>>,
+}
+
+impl StateSaver {
+    /// Starts the thread that saves to `path`, reporting into `status`.
+    pub fn start(path: PathBuf, status: LiveStatus) -> Result<Self, Error> {
+        let slot: Arc<(Mutex<Slot>, Condvar)> = Arc::default();
+        let s = Arc::clone(&slot);
+        let thread = std::thread::Builder::new()
+            .name("navd-save".into())
+            .spawn(move || save_loop(&path, &s, &status))
+            .map_err(|source| Error::Io { what: "starting the state-saving thread".into(), source })?;
+        Ok(Self { slot, thread: Some(thread) })
+    }
+
+    /// Hands `state` over (replacing one not yet saved) and returns at once.
+    pub fn save(&self, state: PersistedState) {
+        let (m, cv) = &*self.slot;
+        m.lock().unwrap_or_else(PoisonError::into_inner).pending = Some(state);
+        cv.notify_one();
+    }
+
+    /// Saves `last` (if any) after what is in flight, stops the thread and returns the last save's state
+    /// and whether it worked.
+    pub fn finish(mut self, last: Option<PersistedState>) -> Option<(PersistedState, bool)> {
+        {
+            let (m, cv) = &*self.slot;
+            let mut g = m.lock().unwrap_or_else(PoisonError::into_inner);
+            if last.is_some() {
+                g.pending = last;
+            }
+            g.stop = true;
+            cv.notify_one();
+        }
+        self.thread.take().and_then(|t| t.join().ok().flatten())
+    }
+}
+
+impl Drop for StateSaver {
+    /// Without [`StateSaver::finish`]: what is pending is still saved, then the thread stops.
+    fn drop(&mut self) {
+        if let Some(t) = self.thread.take() {
+            let (m, cv) = &*self.slot;
+            m.lock().unwrap_or_else(PoisonError::into_inner).stop = true;
+            cv.notify_one();
+            let _ = t.join();
+        }
+    }
+}
+
+fn save_loop(path: &Path, slot: &(Mutex<Slot>, Condvar), status: &LiveStatus) -> Option<(PersistedState, bool)> {
+    let (m, cv) = slot;
+    let (mut failing_since, mut failures, mut last_log) = (None::<Instant>, 0u64, None::<Instant>);
+    let mut last = None;
+    loop {
+        let state = {
+            let mut g = m.lock().unwrap_or_else(PoisonError::into_inner);
+            while g.pending.is_none() && !g.stop {
+                g = cv.wait(g).unwrap_or_else(PoisonError::into_inner);
+            }
+            match g.pending.take() {
+                Some(s) => s,
+                None => return last,
+            }
+        };
+        match persist::save(path, &state) {
+            Ok(()) => {
+                if failures > 0 {
+                    tracing::info!(path = %path.display(), failures, failing_for_s = failing_since.map_or(0.0, |t| t.elapsed().as_secs_f64()), "saving state works again");
+                }
+                (failing_since, failures, last_log) = (None, 0, None);
+                status.save_failing.store(false, Ordering::Relaxed);
+                last = Some((state, true));
+            }
+            Err(err) => {
+                failures += 1;
+                status.save_failures.fetch_add(1, Ordering::Relaxed);
+                status.save_failing.store(true, Ordering::Relaxed);
+                let since = *failing_since.get_or_insert_with(Instant::now);
+                if last_log.is_none_or(|t| t.elapsed() >= SAVE_LOG_EVERY) {
+                    last_log = Some(Instant::now());
+                    if failures == 1 {
+                        tracing::error!(path = %path.display(), error = %err, "saving state failed (logged again at most once a minute while it fails)");
+                    } else {
+                        tracing::error!(path = %path.display(), error = %err, failures, failing_for_s = since.elapsed().as_secs_f64(), "saving state still failing");
+                    }
+                }
+                last = Some((state, false));
+            }
+        }
+    }
 }
 
 async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_epoch: &mut impl FnMut(&Epoch), report: &mut RunReport) {
     for e in epochs {
         on_epoch(e);
         if let Some(out) = output {
-            for f in &e.frames {
-                match out.send(f).await {
-                    Ok(()) => report.frames_sent += 1,
-                    Err(_) => report.send_errors += 1,
-                }
-            }
+            let (sent, refused) = out.send_all(&e.frames).await;
+            report.frames_sent += sent;
+            report.send_errors += refused;
         }
     }
 }

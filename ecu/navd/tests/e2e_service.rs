@@ -100,9 +100,10 @@ async fn udp_output_equals_offline(cfg: &Config, input: Vec<(i64, Frame)>) {
     // Rig -> navd on one UDP pair, navd -> rig on another.
     let mut navd_in = Cannelloni::bind(lo, lo).await.unwrap();
     let mut rig_tx = Cannelloni::bind(lo, navd_in.local_addr().unwrap()).await.unwrap();
+    // navd reads only the rig's socket: its address and port.
+    navd_in.set_peer(rig_tx.local_addr().unwrap());
     let mut rig_rx = Cannelloni::bind(lo, lo).await.unwrap();
     let navd_out = Cannelloni::bind(lo, rig_rx.local_addr().unwrap()).await.unwrap();
-    let _ = (&mut navd_in, &mut rig_tx);
     let seen = Arc::new(Mutex::new(Vec::new()));
     let tap = Tap { inner: navd_in, seen: seen.clone() };
     let n_in = input.len();

@@ -55,7 +55,7 @@ pub async fn run(a: Args) -> Result<()> {
     }
     println!(
         "hil bridge: {to_udp} frames {} -> udp, {to_can} frames udp -> {}, {errors} errors, {} bad datagrams, {} sequence gaps",
-        a.iface, a.iface, udp.counters.bad_datagrams, udp.counters.seq_gaps
+        a.iface, a.iface, udp.counters().bad_datagrams, udp.counters().seq_gaps
     );
     Ok(())
 }

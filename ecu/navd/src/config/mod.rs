@@ -23,8 +23,12 @@ pub enum TransportConfig {
         /// Local address (default 127.0.0.1:20000: loopback unless configured).
         #[serde(default = "default_bind")]
         bind: std::net::SocketAddr,
-        /// The peer's address; only its datagrams are accepted.
+        /// The peer's address and port; only its datagrams are accepted (port 0 is refused).
         peer: std::net::SocketAddr,
+        /// A `bind` that is not loopback (`0.0.0.0`, `[::]`, a NIC's address) lets other hosts reach the
+        /// input: it is refused unless this is `true` (and then logged as a warning).
+        #[serde(default)]
+        allow_remote: bool,
     },
     /// The interface of a candump log that carries this bus's frames (for `navd replay`).
     Replay {
@@ -157,6 +161,14 @@ impl Config {
             }
             if b.dbc.is_empty() {
                 return Err(err(format!("bus[{i}].dbc"), "names no DBC file"));
+            }
+            if let TransportConfig::Cannelloni { bind, peer, allow_remote } = &b.transport {
+                if !bind.ip().is_loopback() && !allow_remote {
+                    return Err(err(format!("bus[{i}].transport.bind"), "is not a loopback address: other hosts could send frames; set allow_remote = true to allow it"));
+                }
+                if peer.port() == 0 {
+                    return Err(err(format!("bus[{i}].transport.peer"), "needs the peer's port: only datagrams from that address and port are read"));
+                }
             }
         }
         if let Some(o) = &self.output {

@@ -3,7 +3,7 @@
 use super::memory::MemoryBus;
 use super::socketcan::SocketCan;
 use super::udp::Cannelloni;
-use super::{Received, Transport};
+use super::{LinkStats, Received, Transport};
 use crate::Error;
 use dbc::Frame;
 
@@ -32,6 +32,22 @@ impl Transport for AnyTransport {
             Self::SocketCan(t) => t.send(frame).await,
             Self::Cannelloni(t) => t.send(frame).await,
             Self::Memory(t) => t.send(frame).await,
+        }
+    }
+
+    async fn send_all(&mut self, frames: &[Frame]) -> (u64, u64) {
+        match self {
+            Self::SocketCan(t) => t.send_all(frames).await,
+            Self::Cannelloni(t) => t.send_all(frames).await,
+            Self::Memory(t) => t.send_all(frames).await,
+        }
+    }
+
+    fn link_stats(&self) -> Option<std::sync::Arc<LinkStats>> {
+        match self {
+            Self::SocketCan(t) => t.link_stats(),
+            Self::Cannelloni(t) => t.link_stats(),
+            Self::Memory(t) => t.link_stats(),
         }
     }
 }

@@ -82,6 +82,26 @@ impl Transport for MemoryBus {
         let t = self.clock_ns;
         self.send_at(t, frame).await
     }
+
+    /// One wait per run of free queue slots, and so one wake-up of the peer, for all of `frames`.
+    async fn send_all(&mut self, frames: &[Frame]) -> (u64, u64) {
+        let t_ns = self.clock_ns;
+        let mut rest = frames;
+        let mut sent = 0u64;
+        while !rest.is_empty() {
+            let n = rest.len().min(self.tx.capacity().max(1));
+            let Ok(permits) = self.tx.reserve_many(n).await else {
+                return (sent, rest.len() as u64);
+            };
+            let (now, later) = rest.split_at(n);
+            for (p, frame) in permits.zip(now) {
+                p.send(Received { t_ns, frame: *frame });
+            }
+            sent += n as u64;
+            rest = later;
+        }
+        (sent, 0)
+    }
 }
 
 #[cfg(test)]
@@ -100,6 +120,16 @@ mod tests {
             let r = b.recv().await.unwrap().unwrap();
             assert_eq!((r.t_ns, r.frame.id, r.frame.data()), (i64::from(i) * 10, 0x100 + i, &[i as u8][..]));
         }
+        // A run of frames at once: all of them, in order, at this end's time.
+        a.set_time_ns(77);
+        let run: Vec<Frame> = (0..5u32).map(|i| Frame::new(0x300 + i, false, &[i as u8], false).unwrap()).collect();
+        let feeder = tokio::spawn(async move { (a.send_all(&run).await, a) });
+        for i in 0..5u32 {
+            let r = b.recv().await.unwrap().unwrap();
+            assert_eq!((r.t_ns, r.frame.id), (77, 0x300 + i));
+        }
+        let (counts, a) = feeder.await.unwrap();
+        assert_eq!(counts, (5, 0));
         drop(a);
         assert_eq!(b.recv().await.unwrap(), None);
         assert!(b.send(&Frame::new(1, false, &[], false).unwrap()).await.is_err());

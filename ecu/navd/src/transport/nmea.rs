@@ -1,6 +1,6 @@
 //! NMEA 0183 byte streams: a TCP stream (a receiver's network port, `gpsd`'s raw NMEA relay, a rig), a
 //! serial device (`/dev/ttyUSB0`, `/dev/ttyACM0`) or a pseudo-terminal. Each read is one [`Chunk`] of bytes
-//! stamped with the host's clock on arrival; the sans-IO [`crate::nmea::NmeaDecoder`] in the pipeline
+//! stamped with the host's monotonic clock on arrival ([`super::clock`]); the sans-IO [`crate::nmea::NmeaDecoder`] in the pipeline
 //! turns chunks into GNSS samples.
 //!
 //! A tty is opened non-blocking without becoming the controlling terminal, switched to raw mode (no line
@@ -10,7 +10,7 @@
 
 use std::io::Read;
 use std::os::unix::fs::OpenOptionsExt;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
 use nix::fcntl::OFlag;
 use nix::sys::termios::{self, BaudRate, SetArg};
@@ -27,7 +27,7 @@ pub const CHUNK: usize = 512;
 /// Bytes read at once, and when they arrived.
 #[derive(Debug, Clone, Copy)]
 pub struct Chunk {
-    /// Receive time, integer ns (Unix epoch, the host's clock).
+    /// Receive time, integer ns (the host's monotonic clock, [`super::clock`]).
     pub t_ns: i64,
     /// How many of `bytes` are valid.
     pub len: usize,
@@ -62,7 +62,7 @@ pub struct NmeaStream {
 }
 
 fn now_ns() -> i64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+    super::clock::monotonic_ns()
 }
 
 /// The termios speed for a baud rate (the ones serial GNSS receivers use).

@@ -5,6 +5,11 @@
 //! subscribed to (all error classes) so bus-off and controller problems reach the service as frames of
 //! [`FrameKind::Error`]. On a kernel without CAN (`EAFNOSUPPORT`) or a missing interface, [`SocketCan::open`]
 //! fails with an error naming the interface.
+//!
+//! Time: the kernel's receive timestamp is on the wall clock (`CLOCK_REALTIME`), which steps; each frame's
+//! stamp is moved onto the service's monotonic clock ([`super::clock`]) by its age at the moment it is
+//! read, at most [`MAX_QUEUE_AGE_NS`], and never before the previous frame of this interface, so a wall
+//! clock step never reaches the filter.
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -18,6 +23,9 @@ use super::{Received, Transport};
 use crate::Error;
 use dbc::frame::{Frame, FrameKind};
 
+/// The oldest a frame can be when read (frames wait in the socket's queue while the service is busy).
+pub const MAX_QUEUE_AGE_NS: i64 = 1_000_000_000;
+
 /// `CAN_ERR_MASK`: every error class.
 const CAN_ERR_MASK: u32 = 0x1FFF_FFFF;
 
@@ -27,6 +35,7 @@ pub struct SocketCan {
     iface: String,
     sock: CanFdSocket,
     reopen: bool,
+    last_t_ns: i64,
     /// Read errors seen (interface down, removed, bus errors at the socket).
     pub read_errors: u64,
 }
@@ -36,7 +45,7 @@ impl SocketCan {
     /// error frames enabled.
     pub fn open(iface: &str) -> Result<Self, Error> {
         let io = |source: std::io::Error| Error::Io { what: format!("SocketCAN interface {iface}"), source };
-        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, read_errors: 0 })
+        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, last_t_ns: i64::MIN, read_errors: 0 })
     }
 
     fn socket(iface: &str) -> std::io::Result<CanFdSocket> {
@@ -52,8 +61,8 @@ impl SocketCan {
     }
 }
 
-/// The kernel timestamp in integer nanoseconds, truncated to the microsecond: candump -L records
-/// microseconds, so a recording of the bus replays through the pipeline with exactly the times navd saw.
+/// The kernel timestamp (wall clock) in integer nanoseconds, truncated to the microsecond as candump -L
+/// records it.
 fn to_ns(t: SystemTime) -> i64 {
     let ns = match t.duration_since(UNIX_EPOCH) {
         Ok(d) => i64::try_from(d.as_nanos()).unwrap_or(i64::MAX),
@@ -116,7 +125,9 @@ impl Transport for SocketCan {
             // A frame the kernel delivers always converts; a None here would be a socketcan invariant broken,
             // and dropping that one frame is the safe answer.
             if let Some(frame) = from_socketcan(&frame) {
-                return Ok(Some(Received { t_ns: to_ns(t), frame }));
+                let t_ns = super::clock::wall_stamp_to_monotonic(to_ns(t), MAX_QUEUE_AGE_NS).max(self.last_t_ns);
+                self.last_t_ns = t_ns;
+                return Ok(Some(Received { t_ns, frame }));
             }
         }
     }

@@ -1,35 +1,27 @@
 //! CAN over UDP in the cannelloni format (see [`crate::cannelloni`]), so a remote rig, a `cannelloni`
 //! instance bridging a real or virtual CAN interface, or a host without kernel CAN can reach `navd`.
 //!
-//! It binds loopback unless configured otherwise. Frames are stamped with the host's clock when the
+//! It binds loopback unless configured otherwise (a non-loopback bind needs `allow_remote = true` in the
+//! configuration). Only datagrams from the configured peer, address *and* port, are read: anything else
+//! (another local process, another host) is counted as foreign and dropped unread, so nobody but the peer
+//! can inject frames. Frames are stamped with the host's monotonic clock ([`super::clock`]) when the
 //! datagram arrives (cannelloni carries no timestamps). A datagram that does not decode is counted and its
-//! good frames are still delivered; it never stops the transport.
+//! good frames are still delivered; it never stops the transport. The counters ([`LinkCounters`]) are
+//! shared with the service, which logs them and sums them up in NAV_STATUS.
 
 use std::collections::VecDeque;
 use std::net::SocketAddr;
 use std::sync::Arc;
-use std::time::{SystemTime, UNIX_EPOCH};
 
 use tokio::net::UdpSocket;
 
-use super::{Received, Transport};
+use super::{LinkCounters, LinkStats, Received, Transport};
 use crate::Error;
 use crate::cannelloni;
 use dbc::Frame;
 
 /// Largest datagram accepted (cannelloni's own buffers are smaller).
 const MAX_DATAGRAM: usize = 65_535;
-
-/// Counters of a UDP transport.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct UdpCounters {
-    /// Datagrams received.
-    pub datagrams: u64,
-    /// Datagrams that did not fully decode (truncated, wrong version, trailing bytes...).
-    pub bad_datagrams: u64,
-    /// Gaps in the peer's sequence numbers (datagrams lost or reordered).
-    pub seq_gaps: u64,
-}
 
 /// A cannelloni UDP endpoint.
 #[derive(Debug)]
@@ -40,39 +32,42 @@ pub struct Cannelloni {
     pending: VecDeque<Received>,
     tx_seq: u8,
     rx_seq: Option<u8>,
-    /// Counters.
-    pub counters: UdpCounters,
+    stats: Arc<LinkStats>,
+}
+
+/// Whether a datagram from `from` is the peer's. A peer port of 0 (only in code: the configuration refuses
+/// it) stands for "any port of the peer's address", for in-process rigs whose port is not known yet.
+fn is_peer(from: SocketAddr, peer: SocketAddr) -> bool {
+    from.ip() == peer.ip() && (peer.port() == 0 || from.port() == peer.port())
 }
 
 impl Cannelloni {
-    /// Binds `bind` and sends to `peer`; only datagrams from `peer`'s address are accepted.
+    /// Binds `bind` and sends to `peer`; only datagrams from `peer` (address and port) are accepted.
     pub async fn bind(bind: SocketAddr, peer: SocketAddr) -> Result<Self, Error> {
         let sock = UdpSocket::bind(bind).await.map_err(|source| Error::Io { what: format!("binding UDP {bind}"), source })?;
-        Ok(Self { sock: Arc::new(sock), peer, buf: vec![0; MAX_DATAGRAM], pending: VecDeque::with_capacity(256), tx_seq: 0, rx_seq: None, counters: UdpCounters::default() })
+        Ok(Self { sock: Arc::new(sock), peer, buf: vec![0; MAX_DATAGRAM], pending: VecDeque::with_capacity(256), tx_seq: 0, rx_seq: None, stats: Arc::default() })
     }
 
     /// A second handle on the same socket, for sending (the service reads with one and writes with the
-    /// other); its own sequence numbers start at 0.
+    /// other); its own sequence numbers start at 0, its counters are its own (it receives nothing).
     pub fn sender(&self) -> Self {
-        Self {
-            sock: Arc::clone(&self.sock),
-            peer: self.peer,
-            buf: Vec::new(),
-            pending: VecDeque::new(),
-            tx_seq: 0,
-            rx_seq: None,
-            counters: UdpCounters::default(),
-        }
+        Self { sock: Arc::clone(&self.sock), peer: self.peer, buf: Vec::new(), pending: VecDeque::new(), tx_seq: 0, rx_seq: None, stats: Arc::default() }
+    }
+
+    /// Changes the peer (a test rig that binds its own socket after this one).
+    pub fn set_peer(&mut self, peer: SocketAddr) {
+        self.peer = peer;
     }
 
     /// The bound address (useful with port 0).
     pub fn local_addr(&self) -> Result<SocketAddr, Error> {
         self.sock.local_addr().map_err(|source| Error::Io { what: "UDP local address".into(), source })
     }
-}
 
-fn now_ns() -> i64 {
-    SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+    /// The counters now.
+    pub fn counters(&self) -> LinkCounters {
+        self.stats.snapshot()
+    }
 }
 
 impl Transport for Cannelloni {
@@ -86,24 +81,29 @@ impl Transport for Cannelloni {
                 .recv_from(&mut self.buf)
                 .await
                 .map_err(|source| Error::Io { what: "receiving UDP".into(), source })?;
-            if from.ip() != self.peer.ip() {
+            if !is_peer(from, self.peer) {
+                self.stats.foreign();
                 continue;
             }
-            self.counters.datagrams += 1;
-            let t_ns = now_ns();
+            self.stats.datagram();
+            let t_ns = super::clock::monotonic_ns();
             let pending = &mut self.pending;
             match cannelloni::decode(&self.buf[..n], |frame| pending.push_back(Received { t_ns, frame })) {
                 Ok(h) => {
                     if let Some(prev) = self.rx_seq {
                         if h.seq != prev.wrapping_add(1) {
-                            self.counters.seq_gaps += 1;
+                            self.stats.seq_gap();
                         }
                     }
                     self.rx_seq = Some(h.seq);
                 }
-                Err(_) => self.counters.bad_datagrams += 1,
+                Err(_) => self.stats.bad_datagram(),
             }
         }
+    }
+
+    fn link_stats(&self) -> Option<Arc<LinkStats>> {
+        Some(Arc::clone(&self.stats))
     }
 
     async fn send(&mut self, frame: &Frame) -> Result<(), Error> {
@@ -127,19 +127,24 @@ mod tests {
     use super::*;
 
     #[tokio::test]
-    async fn frames_cross_loopback_and_bad_datagrams_are_counted() {
+    async fn frames_cross_loopback_bad_datagrams_are_counted_and_only_the_peer_is_read() {
         let loopback: SocketAddr = "127.0.0.1:0".parse().unwrap();
         let mut a = Cannelloni::bind(loopback, loopback).await.unwrap();
         let mut b = Cannelloni::bind(loopback, a.local_addr().unwrap()).await.unwrap();
-        a.peer = b.local_addr().unwrap();
+        a.set_peer(b.local_addr().unwrap());
+        let to_b = b.local_addr().unwrap();
         let frames: Vec<Frame> = (0..5).map(|i| Frame::new(0x100 + i, false, &[i as u8; 3], false).unwrap()).collect();
         for f in &frames {
             a.send(f).await.unwrap();
         }
-        // A truncated datagram and garbage from the peer's address: counted, the transport goes on.
-        let raw = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-        raw.send_to(&[2, 0, 9, 0, 2, 0, 0, 1], b.local_addr().unwrap()).unwrap();
-        raw.send_to(b"hello", b.local_addr().unwrap()).unwrap();
+        // A truncated datagram and garbage from the peer's own socket: counted, the transport goes on.
+        a.sock.send_to(&[2, 0, 9, 0, 2, 0, 0, 1], to_b).await.unwrap();
+        a.sock.send_to(b"hello", to_b).await.unwrap();
+        // A well-formed datagram from another port of the peer's address: foreign, never delivered.
+        let intruder = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut buf = [0u8; 64];
+        let (n, _) = cannelloni::encode(0, &[Frame::new(0x666, false, &[6; 8], false).unwrap()], &mut buf);
+        intruder.send_to(&buf[..n], to_b).unwrap();
         a.send(&frames[0]).await.unwrap();
         let mut got = Vec::new();
         for _ in 0..6 {
@@ -147,8 +152,9 @@ mod tests {
         }
         assert_eq!(&got[..5], &frames[..]);
         assert_eq!(got[5], frames[0]);
-        assert_eq!(b.counters.bad_datagrams, 2);
-        assert_eq!(b.counters.datagrams, 8);
-        assert_eq!(b.counters.seq_gaps, 0);
+        let c = b.counters();
+        assert_eq!((c.bad_datagrams, c.datagrams, c.seq_gaps, c.foreign_datagrams), (2, 8, 0, 1), "{c:?}");
+        assert_eq!(c.dropped(), 3);
+        assert_eq!(b.link_stats().unwrap().snapshot(), c, "the service sees the same counts");
     }
 }
