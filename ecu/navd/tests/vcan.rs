@@ -59,8 +59,9 @@ async fn canplayer_replay_arrives_through_socketcan() {
     for (i, (g, e)) in got.iter().zip(&expected).enumerate() {
         assert_eq!(g, e, "frame {i} differs");
     }
-    let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_nanos() as i64;
-    assert!((now - last_t).abs() < 120_000_000_000, "receive timestamps are on the host's clock");
+    // Kernel stamps are moved onto navd's monotonic clock (a wall-clock step never reaches the filter).
+    let now = navd::transport::clock::monotonic_ns();
+    assert!(last_t <= now && now - last_t < 120_000_000_000, "receive timestamps are on the monotonic clock");
     eprintln!("vcan ({}): {} frames from canplayer received identically", std::env::var("VCAN_KERNEL").unwrap_or_default(), got.len());
 }
 

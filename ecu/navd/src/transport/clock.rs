@@ -33,15 +33,53 @@ pub fn wall_ns() -> i64 {
     }
 }
 
-/// A wall-clock stamp taken just before now (a kernel receive timestamp, `SO_TIMESTAMPNS`, which is
-/// `CLOCK_REALTIME`) moved onto the monotonic clock: the stamp's age on the wall clock, subtracted from the
-/// monotonic now. A stamp from before a wall-clock step would be off by the step; its age is therefore
-/// bounded to [0, `max_age_ns`] (a frame is never stamped in the future, nor older than the socket could
-/// have held it), so a step costs at most that much error on the frames read across it.
-pub fn wall_stamp_to_monotonic(stamp_wall_ns: i64, max_age_ns: i64) -> i64 {
-    let (wall, mono) = (wall_ns(), monotonic_ns());
-    let age = wall.saturating_sub(stamp_wall_ns).clamp(0, max_age_ns.max(0));
-    mono - age
+/// Moves wall-clock stamps taken just before now (kernel receive timestamps, `SO_TIMESTAMPNS`, are
+/// `CLOCK_REALTIME`) onto the monotonic clock by one constant offset, `wall - monotonic`, taken at the
+/// first stamp: the stamps keep their exact spacing (a recording of the bus replays with the same
+/// intervals navd saw). The offset is taken again when the wall clock has stepped: a stamp that lands
+/// after now (stepped forward), before the previous stamp or more than `max_age_ns` before now (stepped
+/// back). The stamp is then bounded to [now - `max_age_ns`, now] and never before the previous one, so a
+/// step costs at most that error on the frames read across it and never reaches the filter.
+#[derive(Debug, Clone, Copy)]
+pub struct WallToMonotonic {
+    offset_ns: Option<i64>,
+    last_ns: i64,
+    max_age_ns: i64,
+    /// Times the offset was taken again (wall-clock steps seen).
+    pub steps: u64,
+}
+
+/// Tolerance for a stamp that lands after now: the two clock reads of the offset are not simultaneous.
+const AFTER_NOW_SLACK_NS: i64 = 1_000_000;
+
+impl WallToMonotonic {
+    /// A converter for stamps at most `max_age_ns` old when read.
+    pub fn new(max_age_ns: i64) -> Self {
+        Self { offset_ns: None, last_ns: i64::MIN, max_age_ns: max_age_ns.max(0), steps: 0 }
+    }
+
+    /// `stamp_wall_ns` on the monotonic clock, reading both clocks now.
+    pub fn convert(&mut self, stamp_wall_ns: i64) -> i64 {
+        let mono = monotonic_ns();
+        let wall = wall_ns();
+        self.convert_at(stamp_wall_ns, wall, mono)
+    }
+
+    /// As [`WallToMonotonic::convert`] with the clocks' readings given (for tests).
+    pub fn convert_at(&mut self, stamp_wall_ns: i64, wall_now_ns: i64, mono_now_ns: i64) -> i64 {
+        let off = *self.offset_ns.get_or_insert(wall_now_ns - mono_now_ns);
+        let mut t = stamp_wall_ns - off;
+        if t > mono_now_ns + AFTER_NOW_SLACK_NS || t < self.last_ns || t < mono_now_ns - self.max_age_ns {
+            let off = wall_now_ns - mono_now_ns;
+            if self.offset_ns.replace(off) != Some(off) && self.last_ns != i64::MIN {
+                self.steps += 1;
+            }
+            t = (stamp_wall_ns - off).clamp(mono_now_ns - self.max_age_ns, mono_now_ns);
+        }
+        t = t.max(self.last_ns);
+        self.last_ns = t;
+        t
+    }
 }
 
 #[cfg(test)]
@@ -53,15 +91,25 @@ mod tests {
         let a = monotonic_ns();
         let b = monotonic_ns();
         assert!(a >= ORIGIN_NS && b >= a);
-        // A stamp 5 ms old on the wall clock is about 5 ms before the monotonic now.
-        let t = wall_stamp_to_monotonic(wall_ns() - 5_000_000, 1_000_000_000);
-        let age = monotonic_ns() - t;
-        assert!((5_000_000..50_000_000).contains(&age), "age {age} ns");
-        // A stamp from the future (the wall clock stepped back since) is taken as now; one from long ago
-        // (stepped forward) as the oldest a socket could hold.
-        let now = monotonic_ns();
-        assert!(wall_stamp_to_monotonic(wall_ns() + 30_000_000_000, 1_000_000_000) >= now);
-        let old = wall_stamp_to_monotonic(wall_ns() - 30_000_000_000, 1_000_000_000);
-        assert!(monotonic_ns() - old <= 1_100_000_000);
+        // Stamps keep their exact spacing; a step of the wall clock either way is absorbed.
+        let mut c = WallToMonotonic::new(1_000_000_000);
+        let (wall0, mono0) = (1_700_000_000_000_000_000i64, 5_000_000_000i64);
+        let at = |c: &mut WallToMonotonic, stamp_ms: i64, now_ms: i64, wall_step_ms: i64| {
+            c.convert_at(wall0 + stamp_ms * 1_000_000 + wall_step_ms * 1_000_000, wall0 + now_ms * 1_000_000 + wall_step_ms * 1_000_000, mono0 + now_ms * 1_000_000)
+        };
+        let t: Vec<i64> = [(0, 1), (10, 11), (20, 25), (30, 31)].iter().map(|&(s, n)| at(&mut c, s, n, 0)).collect();
+        assert_eq!(t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>(), [10_000_000; 3], "exact spacing");
+        assert_eq!(t[0], mono0, "read 1 ms after it was stamped: 1 ms before the monotonic now");
+        // 30 s back, then 60 s forward: still 10 ms apart, the step seen twice.
+        let back = at(&mut c, 40, 41, -30_000);
+        let back2 = at(&mut c, 50, 51, -30_000);
+        let fwd = at(&mut c, 60, 61, 30_000);
+        let fwd2 = at(&mut c, 70, 71, 30_000);
+        assert_eq!((back - t[3], back2 - back, fwd - back2, fwd2 - fwd), (10_000_000, 10_000_000, 10_000_000, 10_000_000));
+        assert_eq!(c.steps, 2);
+        // A frame that waited in the queue longer than the bound is stamped at the bound, never before
+        // the previous one.
+        let late = at(&mut c, 72, 5_000, 30_000);
+        assert_eq!(late, mono0 + 4_000_000_000);
     }
 }

@@ -6,10 +6,10 @@
 //! [`FrameKind::Error`]. On a kernel without CAN (`EAFNOSUPPORT`) or a missing interface, [`SocketCan::open`]
 //! fails with an error naming the interface.
 //!
-//! Time: the kernel's receive timestamp is on the wall clock (`CLOCK_REALTIME`), which steps; each frame's
-//! stamp is moved onto the service's monotonic clock ([`super::clock`]) by its age at the moment it is
-//! read, at most [`MAX_QUEUE_AGE_NS`], and never before the previous frame of this interface, so a wall
-//! clock step never reaches the filter.
+//! Time: the kernel's receive timestamp is on the wall clock (`CLOCK_REALTIME`), which steps; the stamps
+//! are moved onto the service's monotonic clock by one constant offset, taken again when the wall clock
+//! steps ([`super::clock::WallToMonotonic`], frames at most [`MAX_QUEUE_AGE_NS`] old), so their spacing
+//! is exactly what candump records and a wall-clock step never reaches the filter.
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
@@ -35,7 +35,7 @@ pub struct SocketCan {
     iface: String,
     sock: CanFdSocket,
     reopen: bool,
-    last_t_ns: i64,
+    clock: super::clock::WallToMonotonic,
     /// Read errors seen (interface down, removed, bus errors at the socket).
     pub read_errors: u64,
 }
@@ -45,7 +45,7 @@ impl SocketCan {
     /// error frames enabled.
     pub fn open(iface: &str) -> Result<Self, Error> {
         let io = |source: std::io::Error| Error::Io { what: format!("SocketCAN interface {iface}"), source };
-        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, last_t_ns: i64::MIN, read_errors: 0 })
+        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, clock: super::clock::WallToMonotonic::new(MAX_QUEUE_AGE_NS), read_errors: 0 })
     }
 
     fn socket(iface: &str) -> std::io::Result<CanFdSocket> {
@@ -125,9 +125,7 @@ impl Transport for SocketCan {
             // A frame the kernel delivers always converts; a None here would be a socketcan invariant broken,
             // and dropping that one frame is the safe answer.
             if let Some(frame) = from_socketcan(&frame) {
-                let t_ns = super::clock::wall_stamp_to_monotonic(to_ns(t), MAX_QUEUE_AGE_NS).max(self.last_t_ns);
-                self.last_t_ns = t_ns;
-                return Ok(Some(Received { t_ns, frame }));
+                return Ok(Some(Received { t_ns: self.clock.convert(to_ns(t)), frame }));
             }
         }
     }
