@@ -1,6 +1,9 @@
 //! Service benchmarks, as a bench binary (`cargo bench -p navd --bench service`):
 //! - frame-in to frame-out latency through the in-memory bus over the whole demo drive (p50/p99/max), next to
 //!   the pipeline's own time for the same frame called directly (the baseline, measured in the same run);
+//! - the same with the persisted state saved at every epoch, once on the event loop (`persist::save` in
+//!   `on_epoch`, as navd did before) and once through `navd::service::StateSaver` (its own thread, what
+//!   navd does now), to show the event loop no longer waits for the fsync;
 //! - heap allocations per frame in steady state, counted by a global allocator wrapper;
 //! - peak RSS of `navd replay` (GNU time), next to `/bin/true` as the baseline.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -13,9 +16,11 @@ use std::time::{Duration, Instant};
 mod common;
 
 use common::{demo_frames, here};
+use dbc::Frame;
 use navd::config::Config;
-use navd::pipeline::Pipeline;
-use navd::service::{Options, run};
+use navd::persist::{self, PersistedState};
+use navd::pipeline::{Epoch, Pipeline};
+use navd::service::{LiveStatus, Options, StateSaver, run};
 use navd::transport::Transport;
 use navd::transport::memory::MemoryBus;
 
@@ -49,6 +54,33 @@ static GLOBAL: Counting = Counting;
 fn pct(v: &mut [Duration], p: f64) -> Duration {
     v.sort();
     v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+/// Send-to-sixth-output-frame latency of every epoch-completing frame (`triggers`) through the service
+/// loop on in-memory buses, with `on_epoch` run for every epoch.
+async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], on_epoch: Box<dyn FnMut(&Epoch) + Send>) -> Vec<Duration> {
+    let (mut feeder, navd_in) = MemoryBus::pair(16);
+    let (navd_out, mut out) = MemoryBus::pair(64);
+    let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
+    let svc = tokio::spawn(async move {
+        run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), on_epoch, Options::default(), |_, _| {}).await
+    });
+    let mut lat = Vec::with_capacity(triggers.len());
+    let mut next = 0;
+    for (i, (t, f)) in frames.iter().enumerate() {
+        let t0 = Instant::now();
+        feeder.send_at(*t, f).await.unwrap();
+        if next < triggers.len() && triggers[next] == i {
+            for _ in 0..6 {
+                out.recv().await.unwrap().unwrap();
+            }
+            lat.push(t0.elapsed());
+            next += 1;
+        }
+    }
+    drop(feeder);
+    let _ = svc.await;
+    lat
 }
 
 fn main() {
@@ -87,40 +119,38 @@ fn main() {
     // Through the in-memory bus: the feeder sends frames; after each epoch-completing frame it waits for that
     // epoch's six output frames and records the time from send to the sixth.
     let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
-    let mut bus_lat = rt.block_on(async {
-        let (mut feeder, navd_in) = MemoryBus::pair(16);
-        let (navd_out, mut out) = MemoryBus::pair(64);
-        let mut pipe = Pipeline::new(&cfg, 10.0).unwrap();
-        let svc = tokio::spawn(async move {
-            run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), |_| {}, Options::default(), |_, _| {}).await
-        });
-        let mut lat = Vec::with_capacity(triggers.len());
-        let mut next = 0;
-        for (i, (t, f)) in frames.iter().enumerate() {
-            let t0 = Instant::now();
-            feeder.send_at(*t, f).await.unwrap();
-            if next < triggers.len() && triggers[next] == i {
-                for _ in 0..6 {
-                    out.recv().await.unwrap().unwrap();
-                }
-                lat.push(t0.elapsed());
-                next += 1;
-            }
-        }
-        drop(feeder);
-        let _ = svc.await;
-        lat
-    });
+    let dir = std::env::temp_dir().join(format!("navd-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let state = |e: &Epoch| PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
+    let mut bus_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {})));
+    let inline_path = dir.join("inline.json");
+    let mut inline_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| {
+        persist::save(&inline_path, &state(e)).unwrap();
+    })));
+    let saver = std::sync::Arc::new(StateSaver::start(dir.join("thread.json"), LiveStatus::default()).unwrap());
+    let s2 = saver.clone();
+    let mut thread_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| s2.save(state(e)))));
+    drop(saver);
     let n = bus_lat.len();
     let (b50, b99) = (pct(&mut bus_lat, 0.5), pct(&mut bus_lat, 0.99));
     let bmax = *bus_lat.last().unwrap();
     let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
     let dmax = *direct.last().unwrap();
-    println!("frame-in to frame-out through the in-memory bus ({n} epochs): p50 {b50:?}, p99 {b99:?}, max {bmax:?}");
+    println!("frame-in to frame-out through the in-memory bus ({n} epochs): p50 {b50:?}, p99 {b99:?}, max {bmax:?} (goal p99 <= 50us)");
     println!(
-        "baseline, the pipeline called directly for the same frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}; RATIO bus/direct p50 {:.1}x",
-        b50.as_secs_f64() / d50.as_secs_f64()
+        "baseline, the pipeline called directly for the same frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}; RATIO bus/direct p50 {:.1}x, p99 {:.1}x",
+        b50.as_secs_f64() / d50.as_secs_f64(),
+        b99.as_secs_f64() / d99.as_secs_f64()
     );
+    for (name, lat) in [("saved on the event loop (before)", &mut inline_lat), ("saved by StateSaver's thread (now)", &mut thread_lat)] {
+        let (p50, p99) = (pct(lat, 0.5), pct(lat, 0.99));
+        println!(
+            "with the state {name} at every epoch: p50 {p50:?}, p99 {p99:?}, max {:?}; RATIO to no saves p99 {:.1}x",
+            *lat.last().unwrap(),
+            p99.as_secs_f64() / b99.as_secs_f64()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 
     // Peak RSS of `navd replay` of the embedded demo drive, and of /bin/true as the floor.
     let navd = env!("CARGO_MANIFEST_DIR").to_owned() + "/../../target/release/navd";
