@@ -1,6 +1,8 @@
 //! Service benchmarks, as a bench binary (`cargo bench -p navd --bench service`):
 //! - frame-in to frame-out latency through the in-memory bus over the whole demo drive (p50/p99/max), next to
 //!   the pipeline's own time for the same frame called directly (the baseline, measured in the same run);
+//!   the service loop on a current-thread runtime of its own thread (as `navd run` runs it), and also as a
+//!   task on the bench's 2-worker runtime (the original set-up);
 //! - the same with the persisted state saved at every epoch, once on the event loop (`persist::save` in
 //!   `on_epoch`, as navd did before) and once through `navd::service::StateSaver` (its own thread, what
 //!   navd does now), to show the event loop no longer waits for the fsync;
@@ -56,15 +58,31 @@ fn pct(v: &mut [Duration], p: f64) -> Duration {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
+/// Where the service loop runs in [`bus_latency`].
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Loop {
+    /// A task on the bench's 2-worker multi-thread runtime (the bench's original set-up).
+    Spawned,
+    /// A current-thread runtime on a thread of its own: how `navd run` runs it.
+    OwnThread,
+}
+
 /// Send-to-sixth-output-frame latency of every epoch-completing frame (`triggers`) through the service
 /// loop on in-memory buses, with `on_epoch` run for every epoch.
-async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], on_epoch: Box<dyn FnMut(&Epoch) + Send>) -> Vec<Duration> {
+async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], on_epoch: Box<dyn FnMut(&Epoch) + Send>, where_: Loop) -> Vec<Duration> {
     let (mut feeder, navd_in) = MemoryBus::pair(16);
     let (navd_out, mut out) = MemoryBus::pair(64);
     let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
-    let svc = tokio::spawn(async move {
+    let service = async move {
         run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), on_epoch, Options::default(), |_, _| {}).await
-    });
+    };
+    let (svc, thread) = match where_ {
+        Loop::Spawned => (Some(tokio::spawn(service)), None),
+        Loop::OwnThread => {
+            let t = std::thread::spawn(move || tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(service));
+            (None, Some(t))
+        }
+    };
     let mut lat = Vec::with_capacity(triggers.len());
     let mut next = 0;
     for (i, (t, f)) in frames.iter().enumerate() {
@@ -79,7 +97,12 @@ async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], 
         }
     }
     drop(feeder);
-    let _ = svc.await;
+    if let Some(s) = svc {
+        let _ = s.await;
+    }
+    if let Some(t) = thread {
+        let _ = t.join();
+    }
     lat
 }
 
@@ -122,21 +145,28 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("navd-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let state = |e: &Epoch| PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
-    let mut bus_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {})));
+    let mut spawned_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {}), Loop::Spawned));
+    let mut bus_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {}), Loop::OwnThread));
     let inline_path = dir.join("inline.json");
-    let mut inline_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| {
-        persist::save(&inline_path, &state(e)).unwrap();
-    })));
+    let mut inline_lat = rt.block_on(bus_latency(
+        &cfg,
+        &frames,
+        &triggers,
+        Box::new(move |e: &Epoch| persist::save(&inline_path, &state(e)).unwrap()),
+        Loop::OwnThread,
+    ));
     let saver = std::sync::Arc::new(StateSaver::start(dir.join("thread.json"), LiveStatus::default()).unwrap());
     let s2 = saver.clone();
-    let mut thread_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| s2.save(state(e)))));
+    let mut thread_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| s2.save(state(e))), Loop::OwnThread));
     drop(saver);
+    let (s50, s99) = (pct(&mut spawned_lat, 0.5), pct(&mut spawned_lat, 0.99));
+    println!("through the in-memory bus, the service spawned on the bench's multi-thread runtime: p50 {s50:?}, p99 {s99:?}, max {:?}", *spawned_lat.last().unwrap());
     let n = bus_lat.len();
     let (b50, b99) = (pct(&mut bus_lat, 0.5), pct(&mut bus_lat, 0.99));
     let bmax = *bus_lat.last().unwrap();
     let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
     let dmax = *direct.last().unwrap();
-    println!("frame-in to frame-out through the in-memory bus ({n} epochs): p50 {b50:?}, p99 {b99:?}, max {bmax:?} (goal p99 <= 50us)");
+    println!("frame-in to frame-out through the in-memory bus ({n} epochs), the service on its own current-thread runtime as navd runs it: p50 {b50:?}, p99 {b99:?}, max {bmax:?} (goal p99 <= 50us)");
     println!(
         "baseline, the pipeline called directly for the same frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}; RATIO bus/direct p50 {:.1}x, p99 {:.1}x",
         b50.as_secs_f64() / d50.as_secs_f64(),
