@@ -322,6 +322,29 @@ fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &Run
         mag = h(5),
         "health"
     );
+    if n.framer.bytes > 0 {
+        // The NMEA source's counts by reason (nmea_dropped above sums half sentences, overlong, bad chars,
+        // bad checksums, malformed, implausible, invalid fixes, incomplete, repeated and superseded).
+        let f = &n.framer;
+        tracing::info!(
+            bytes = f.bytes,
+            noise_bytes = f.noise_bytes,
+            half_sentences = f.half,
+            overlong = f.overlong,
+            bad_chars = f.bad_chars,
+            sentences = n.sentences,
+            bad_checksum = n.bad_checksum,
+            malformed = n.malformed,
+            unsupported = n.unsupported,
+            implausible = n.implausible,
+            invalid_fix = n.invalid_fix,
+            incomplete = n.incomplete,
+            repeated = n.repeated,
+            superseded = n.superseded,
+            samples = n.samples,
+            "health of the NMEA source"
+        );
+    }
 }
 
 /// How often a save that keeps failing is logged again.
