@@ -184,9 +184,16 @@ fn main() {
 
     // Peak RSS of `navd replay` of the embedded demo drive, and of /bin/true as the floor.
     let navd = env!("CARGO_MANIFEST_DIR").to_owned() + "/../../target/release/navd";
-    let exe = std::env::var("NAVD_BIN").unwrap_or(navd);
+    // NAVD_BIN relative to the workspace root (as `NAVD_BIN=target/release/navd cargo bench` is typed there;
+    // cargo runs the bench in the package directory).
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let exe = std::env::var("NAVD_BIN").map_or(navd, |b| if std::path::Path::new(&b).is_relative() { root.join(b).display().to_string() } else { b });
     let rss = |args: &[&str]| -> Option<u64> {
         let o = std::process::Command::new("/usr/bin/time").args(["-f", "%M"]).args(args).output().ok()?;
+        // A command that did not run (not found) measures nothing.
+        if !o.status.success() {
+            return None;
+        }
         String::from_utf8_lossy(&o.stderr).lines().last()?.trim().parse().ok()
     };
     match (rss(&[&exe, "replay"]), rss(&["/bin/true"])) {
