@@ -52,7 +52,8 @@ enum Cmd {
         #[arg(long)]
         frames_out: Option<PathBuf>,
     },
-    /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT.
+    /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT (exit
+    /// 0) or another stop signal (state saved, exit 128 + its number); SIGHUP is ignored.
     Run {
         /// The configuration file.
         #[arg(long)]
@@ -73,12 +74,13 @@ enum Cmd {
     },
 }
 
-fn main() -> Result<()> {
+fn main() -> Result<std::process::ExitCode> {
     match Cli::parse().cmd {
         Cmd::Run { config, log_json, log_journald } => {
             init_logging(log_json, log_journald);
             let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
-            rt.block_on(live::run(&config))
+            // 0 after SIGTERM or SIGINT, 128 + the signal number after any other stop signal.
+            rt.block_on(live::run(&config)).map(std::process::ExitCode::from)
         }
         Cmd::CheckConfig { config } => {
             let cfg = Config::load(&config)?;
@@ -88,7 +90,7 @@ fn main() -> Result<()> {
             if let Some(n) = &cfg.outputs.nmea {
                 println!("{}", n.describe());
             }
-            Ok(())
+            Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {
             let (mut cfg, dbs) = match &config {
@@ -115,7 +117,7 @@ fn main() -> Result<()> {
                 None => Box::new(DEMO_LOG.as_bytes()),
             };
             let name = drive.as_ref().map_or("embedded demo drive".to_owned(), |p| p.display().to_string());
-            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out)
+            replay(&cfg, dbs, reader, &name, output_hz, estimates_csv, frames_out).map(|()| std::process::ExitCode::SUCCESS)
         }
     }
 }
