@@ -20,6 +20,26 @@ pub enum Mode {
     Degraded,
 }
 
+impl Mode {
+    /// Every mode, in the order of the output frames' mode code.
+    pub const NAMES: [&'static str; 4] = ["aligning", "GNSS-aided", "dead reckoning", "degraded"];
+
+    /// Index into [`Mode::NAMES`] (0 aligning, 1 GNSS-aided, 2 dead reckoning, 3 degraded).
+    pub const fn index(&self) -> usize {
+        match self {
+            Mode::Aligning => 0,
+            Mode::GnssAided => 1,
+            Mode::DeadReckoning { .. } => 2,
+            Mode::Degraded => 3,
+        }
+    }
+
+    /// The mode in words, for people.
+    pub const fn name(&self) -> &'static str {
+        Self::NAMES[self.index()]
+    }
+}
+
 /// One-sigma standard deviations of the reported quantities (from the estimator's own covariance).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub struct EstimateStd {

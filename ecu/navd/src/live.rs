@@ -167,7 +167,8 @@ pub async fn run(config: &Path) -> Result<u8> {
     let mut last_save_ns: Option<i64> = None;
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
-        nmea_out.on_epoch(e);
+        // the sentences' UTC is the wall clock's label of this monotonic-clock epoch
+        nmea_out.on_epoch_at(e, clock::wall_ns());
         // Saved at the epoch's time on the monotonic clock; labelled with the wall clock. A calibration
         // outside its plausible bounds (a filter that has not converged or has diverged) is not saved: the
         // distance still is, and the restore would refuse it anyway.

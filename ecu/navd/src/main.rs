@@ -16,7 +16,13 @@ use ecu::estimator::Rejection;
 use navd::config::{Config, TransportConfig};
 use navd::pipeline::{Pipeline, SAMPLE_NAMES};
 
+/// The estimator names `--estimator` takes (from the core's registry, so `--help` lists them all).
+fn estimator_names() -> clap::builder::PossibleValuesParser {
+    clap::builder::PossibleValuesParser::new(ecu::EstimatorKind::ALL.iter().map(|k| clap::builder::PossibleValue::new(k.as_str())))
+}
+
 mod live;
+mod replay_summary;
 
 const DEMO_CONFIG: &str = include_str!("../config/demo.toml");
 const DEMO_DBC: &str = include_str!("../../../dbc/data/navecu_sensors.dbc");
@@ -39,8 +45,8 @@ enum Cmd {
         /// The configuration (default: the embedded demo configuration).
         #[arg(long)]
         config: Option<PathBuf>,
-        /// Override the configured estimator (lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold).
-        #[arg(long)]
+        /// Override the configured estimator.
+        #[arg(long, value_parser = estimator_names())]
         estimator: Option<String>,
         /// Estimate output rate, Hz.
         #[arg(long, default_value_t = 10.0)]
@@ -86,7 +92,8 @@ fn main() -> Result<std::process::ExitCode> {
             let cfg = Config::load(&config)?;
             let dbs = cfg.load_databases()?;
             Pipeline::with_databases(&cfg, dbs, 10.0)?;
-            println!("{}: ok ({} buses, estimator {:?})", config.display(), cfg.bus.len(), cfg.estimator);
+            let buses = if cfg.bus.len() == 1 { "1 bus".to_string() } else { format!("{} buses", cfg.bus.len()) };
+            println!("{}: ok ({buses}, estimator {})", config.display(), cfg.estimator);
             if let Some(n) = &cfg.outputs.nmea {
                 println!("{}", n.describe());
             }
@@ -106,9 +113,7 @@ fn main() -> Result<std::process::ExitCode> {
                 }
             };
             if let Some(name) = estimator {
-                cfg.estimator = toml::Value::String(name.clone())
-                    .try_into()
-                    .with_context(|| format!("unknown estimator {name:?}"))?;
+                cfg.estimator = name.parse().map_err(|e| anyhow::anyhow!("--estimator {name}: {e}"))?;
             }
             let reader: Box<dyn BufRead> = match &drive {
                 Some(p) => Box::new(std::io::BufReader::new(
@@ -176,6 +181,7 @@ fn replay(
     let (mut other_iface, mut first_t, mut last_t) = (0u64, None, 0i64);
     let mut last: Option<Estimate> = None;
     let mut last_health = None;
+    let mut modes = replay_summary::ModeTimes::default();
     let mut frames_out = match &frames {
         Some(p) => Some(std::io::BufWriter::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)),
         None => None,
@@ -191,6 +197,9 @@ fn replay(
         last_t = rec.t_ns;
         pipe.on_frame(bus, rec.t_ns, &rec.frame, &mut |ep: &navd::pipeline::Epoch| {
             let e = &ep.estimate;
+            if replay_summary::has_state(e) {
+                modes.push(ep.t_ns, &e.mode);
+            }
             if let Some(w) = &mut frames_out {
                 for f in &ep.frames {
                     if let Err(err) = dbc::candump::write_record(w, ep.t_ns, "can2", f) {
@@ -198,14 +207,14 @@ fn replay(
                     }
                 }
             }
-            if let Some(f) = &mut csv_out {
+            if let Some(f) = csv_out.as_mut().filter(|_| replay_summary::has_state(e)) {
                 use std::io::Write;
                 let (lat, lon) = e.lat_lon_alt.map_or((f64::NAN, f64::NAN), |p| (p[0].to_degrees(), p[1].to_degrees()));
                 let r = writeln!(
                     f,
-                    "{:.6},{:?},{lat:.9},{lon:.9},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4}",
+                    "{:.6},{},{lat:.9},{lon:.9},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4}",
                     e.t_ns as f64 * 1e-9,
-                    e.mode,
+                    e.mode.name(),
                     e.vel_ned_mps[0],
                     e.vel_ned_mps[1],
                     e.speed_mps,
@@ -260,7 +269,19 @@ fn replay(
         println!("|---|---|---|");
         let tr = pipe.health_transitions();
         for k in 0..6 {
-            println!("| {} | {:?} | {} times |", navd::health::INPUT_NAMES[k], h[k], tr[k]);
+            println!("| {} | {} | {} times |", navd::health::INPUT_NAMES[k], replay_summary::health_name(h[k]), tr[k]);
+        }
+    }
+    if modes.total_s() > 0.0 {
+        println!();
+        print!("{}", modes.table());
+    }
+    let to_vehicle = cfg.inputs.imu.as_ref().map(|i| i.to_vehicle);
+    let warnings = replay_summary::warnings(pipe.estimator().still_force_anomaly(), to_vehicle, &modes);
+    if !warnings.is_empty() {
+        println!();
+        for w in &warnings {
+            println!("warning: {w}");
         }
     }
     if let Some(e) = last {
@@ -268,7 +289,7 @@ fn replay(
         println!("| final estimate | value |");
         println!("|---|---|");
         println!("| time | {:.3} s |", e.t_ns as f64 * 1e-9);
-        println!("| mode | {:?} |", e.mode);
+        println!("| mode | {} |", e.mode.name());
         if let Some(p) = e.lat_lon_alt {
             println!("| position | {:.7} deg, {:.7} deg, {:.2} m |", p[0].to_degrees(), p[1].to_degrees(), p[2]);
         }

@@ -334,12 +334,15 @@ fn sighup_is_ignored_and_sigusr1_saves_before_stopping() {
 #[test]
 fn a_failing_save_is_logged_once_and_shows_in_nav_status() {
     let rig = Rig::new("savefail");
-    // The state file's directory is a regular file: every save fails (ENOTDIR) and keeps failing.
-    let blocker = rig.dir.join("not-a-directory");
-    std::fs::write(&blocker, b"x").unwrap();
+    // The state directory exists at start (the configuration check requires it), then is replaced by a
+    // regular file: every save fails (ENOTDIR) and keeps failing. (Permissions would not stop root.)
+    let blocker = rig.dir.join("state-dir");
+    std::fs::create_dir_all(&blocker).unwrap();
     let state = blocker.join("state.json");
     let cfg = rig.config(&format!("[persist]\npath = {state:?}\ninterval_s = 0.05\n"));
     let mut child = rig.spawn(&cfg, &[]);
+    std::fs::remove_dir_all(&blocker).unwrap();
+    std::fs::write(&blocker, b"x").unwrap();
     let done = Arc::new(AtomicBool::new(false));
     let collector = rig.collect(done.clone());
     let start = Instant::now();

@@ -47,14 +47,21 @@ impl Schedule {
         Self { period_ns: ((1e9 / rate_hz).round() as i64).max(1), next_ns: None, gnss_seen: false }
     }
 
-    /// `Some(utc)` if a set is due at `t_ns` (the inner option: the UTC to send, when known).
+    /// `Some(utc)` if a set is due at `t_ns` (the inner option: the UTC to send, when known), when the
+    /// epoch clock is also the UTC label (a replayed log).
     pub fn due(&mut self, t_ns: i64, mode: &Mode) -> Option<Option<i64>> {
+        self.due_at(t_ns, t_ns, mode)
+    }
+
+    /// As [`Schedule::due`], with the UTC label `utc_ns` given apart from the epoch clock `t_ns`: the live
+    /// service's epochs are on the monotonic clock, and the wall clock only labels them.
+    pub fn due_at(&mut self, t_ns: i64, utc_ns: i64, mode: &Mode) -> Option<Option<i64>> {
         self.gnss_seen |= matches!(mode, Mode::GnssAided);
         if self.next_ns.is_some_and(|n| t_ns < n) {
             return None;
         }
         self.next_ns = Some((t_ns.div_euclid(self.period_ns) + 1) * self.period_ns);
-        Some((self.gnss_seen && t_ns >= UTC_PLAUSIBLE_FROM_NS).then_some(t_ns))
+        Some((self.gnss_seen && utc_ns >= UTC_PLAUSIBLE_FROM_NS).then_some(utc_ns))
     }
 }
 
@@ -140,10 +147,16 @@ impl NmeaOut {
         Ok(Self { inner: Some(inner) })
     }
 
-    /// One pipeline epoch: encodes and sends a set when one is due. Never waits.
+    /// One pipeline epoch whose time is also its UTC label (a replay): see [`NmeaOut::on_epoch_at`].
     pub fn on_epoch(&mut self, e: &Epoch) {
+        self.on_epoch_at(e, e.t_ns);
+    }
+
+    /// One pipeline epoch, labelled `utc_ns` (the wall clock, Unix ns: the live service's epochs are on the
+    /// monotonic clock): encodes and sends a set when one is due. Never waits.
+    pub fn on_epoch_at(&mut self, e: &Epoch, utc_ns: i64) {
         let Some(a) = &mut self.inner else { return };
-        let Some(utc) = a.schedule.due(e.t_ns, &e.estimate.mode) else { return };
+        let Some(utc) = a.schedule.due_at(e.t_ns, utc_ns, &e.estimate.mode) else { return };
         let st = a.encoder.encode(e.t_ns, &e.estimate, utc, &mut a.buf);
         a.counters.sets += 1;
         a.counters.by_status[match st {
