@@ -19,5 +19,6 @@ pub mod rolling;
 pub mod service;
 pub mod transport;
 pub mod units;
+pub mod vss;
 
 pub use error::Error;

@@ -93,6 +93,7 @@ pub async fn run(config: &Path) -> Result<()> {
         None => None,
     };
     let mut nmea_out = navd::nmea_out::NmeaOut::open(cfg.outputs.nmea.as_ref()).await.context("outputs.nmea")?;
+    let mut vss = navd::vss::VssOut::open(cfg.vss.as_ref(), rate).context("vss")?;
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
     let notifier = std::sync::Arc::new(navd::notify::Notifier::from_env());
     notifier.notify(&format!("READY=1\nSTATUS=running, estimator {}", pipe.estimator().name()));
@@ -113,6 +114,7 @@ pub async fn run(config: &Path) -> Result<()> {
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
         nmea_out.on_epoch(e);
+        vss.on_epoch(e);
         let state = PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
         if let Some(p) = &persist_cfg {
             let due = last_save_ns.is_none_or(|t| e.t_ns - t >= (p.interval_s * 1e9) as i64);
@@ -145,6 +147,7 @@ pub async fn run(config: &Path) -> Result<()> {
     let report: RunReport = run_with_nmea(&mut pipe, inputs, nmea, output, shutdown_signal(), on_epoch, opts, on_error).await?;
     notifier.notify("STOPPING=1");
     nmea_out.log_summary();
+    vss.log_summary();
     if let Some(w) = watchdog {
         w.abort();
     }

@@ -88,6 +88,9 @@ fn main() -> Result<()> {
             if let Some(n) = &cfg.outputs.nmea {
                 println!("{}", n.describe());
             }
+            if let Some(v) = &cfg.vss {
+                println!("{}", v.describe());
+            }
             Ok(())
         }
         Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {

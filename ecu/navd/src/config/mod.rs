@@ -105,6 +105,9 @@ pub struct Config {
     /// Other outputs: `[outputs.nmea]`, NMEA 0183 for gpsd (see `crate::nmea_out`).
     #[serde(default)]
     pub outputs: crate::nmea_out::Outputs,
+    /// `[vss]`: the estimates as VSS signals to a Kuksa databroker (see `crate::vss`); off when absent.
+    #[serde(default)]
+    pub vss: Option<crate::vss::VssConfig>,
     /// Which estimator runs; default the production fusion filter (`fusion-ekf`, docs/fusion.md), the only
     /// one that learns a calibration for the persisted state to restore.
     #[serde(default = "default_kind")]
@@ -182,6 +185,9 @@ impl Config {
             n.validate()?;
         }
         self.outputs.validate(self.output.as_ref().map_or(10.0, |o| o.rate_hz))?;
+        if let Some(v) = &self.vss {
+            v.validate(self.output.as_ref().map_or(10.0, |o| o.rate_hz))?;
+        }
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
 

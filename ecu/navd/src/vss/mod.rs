@@ -1,0 +1,234 @@
+//! VSS provider: navd publishes its estimates to the Eclipse Kuksa databroker (`kuksa.val.v2` gRPC API) as
+//! COVESA VSS signals, so in-vehicle applications read `Vehicle.Speed` or `Vehicle.CurrentLocation.*` from
+//! the broker instead of decoding navd's CAN frames.
+//!
+//! - [`map`] (sans-IO) turns each pipeline [`Epoch`] into VSS values in the configured release's datatypes
+//!   and units, leaving out what the filter does not know, and rate-limits each signal on the epoch clock.
+//! - The filter loop hands the due values to a shared slot of one entry per signal ([`VssOut::on_epoch`]):
+//!   a value not yet sent is overwritten by the newer one (newest wins, counted as `overwritten`), so the
+//!   loop never waits and the queue never grows.
+//! - [`client`] is a tokio task that publishes the slot with `PublishValue`, one call per signal, and on a
+//!   lost or absent broker logs it, marks the link down ([`VssOut::link`]) and reconnects with backoff
+//!   (0.25 s doubling to 10 s). A signal the broker refuses (not in its catalogue, wrong type, no
+//!   permission) is counted and logged once per connection; the others go on.
+
+pub mod client;
+pub mod config;
+pub mod map;
+pub mod proto;
+#[cfg(test)]
+mod tests;
+
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering::Relaxed};
+use std::sync::{Arc, Mutex, MutexGuard};
+
+pub use config::VssConfig;
+pub use map::{EpochView, Limiter, Signal, VssRelease, VssValue};
+
+use crate::Error;
+use crate::pipeline::Epoch;
+use map::N;
+
+/// The state of the link to the databroker.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkState {
+    /// Connecting (at start or after a failure's backoff).
+    Connecting,
+    /// Connected: values are being published.
+    Up,
+    /// Not connected; waiting to try again.
+    Down,
+}
+
+impl LinkState {
+    /// In words, for logs and status lines.
+    pub fn words(self) -> &'static str {
+        match self {
+            Self::Connecting => "connecting",
+            Self::Up => "up",
+            Self::Down => "down",
+        }
+    }
+}
+
+type Slot = [Option<(i64, VssValue)>; N];
+
+/// What the filter loop and the gRPC task share.
+#[derive(Debug, Default)]
+pub struct Shared {
+    pending: Mutex<Slot>,
+    wake: tokio::sync::Notify,
+    link: AtomicU8,
+    /// Values the broker accepted, per signal.
+    pub published: [AtomicU64; N],
+    /// Values the broker refused, per signal.
+    pub refused: [AtomicU64; N],
+    /// Values replaced by a newer one before they were sent, per signal.
+    pub overwritten: [AtomicU64; N],
+    /// Successful connections.
+    pub connects: AtomicU64,
+    /// Connections lost.
+    pub losses: AtomicU64,
+}
+
+impl Shared {
+    fn lock_pending(&self) -> MutexGuard<'_, Slot> {
+        // Nothing panics while holding it; a poisoned lock still holds a valid slot.
+        self.pending.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+    fn set_link(&self, s: LinkState) {
+        self.link.store(s as u8, Relaxed);
+    }
+    /// The link now.
+    pub fn link(&self) -> LinkState {
+        match self.link.load(Relaxed) {
+            0 => LinkState::Connecting,
+            1 => LinkState::Up,
+            _ => LinkState::Down,
+        }
+    }
+}
+
+/// Totals over all signals.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct VssCounters {
+    /// Epochs that had at least one value due.
+    pub epochs: u64,
+    /// Values handed to the task.
+    pub queued: u64,
+    /// Values the broker accepted.
+    pub published: u64,
+    /// Values the broker refused.
+    pub refused: u64,
+    /// Values replaced by a newer one before they were sent (broker slow or absent).
+    pub overwritten: u64,
+    /// Successful connections.
+    pub connects: u64,
+    /// Connections lost.
+    pub losses: u64,
+}
+
+/// The VSS provider; disabled (does nothing) without `[vss]`.
+#[derive(Debug, Default)]
+pub struct VssOut {
+    inner: Option<Active>,
+}
+
+#[derive(Debug)]
+struct Active {
+    release: VssRelease,
+    limiter: Limiter,
+    gnss_seen: bool,
+    epochs: u64,
+    queued: u64,
+    shared: Arc<Shared>,
+    task: Option<tokio::task::JoinHandle<()>>,
+}
+
+impl Drop for Active {
+    fn drop(&mut self) {
+        if let Some(t) = &self.task {
+            t.abort();
+        }
+    }
+}
+
+impl VssOut {
+    /// Starts the provider's task on the current tokio runtime; `None` is disabled. Fails only on a bad
+    /// configuration or an unreadable token file, never because the broker is absent.
+    pub fn open(cfg: Option<&VssConfig>, estimate_rate_hz: f64) -> Result<Self, Error> {
+        let Some(c) = cfg else { return Ok(Self::default()) };
+        let mut out = Self::detached(c, estimate_rate_hz)?;
+        if let Some(p) = &c.token_file {
+            client::read_token(p).map_err(|reason| Error::Config { key: "vss.token_file".into(), reason })?;
+        }
+        if let Some(a) = &mut out.inner {
+            tracing::info!(broker = %c.broker, release = c.release.name(), rate_hz = c.rate_hz, "VSS provider on");
+            a.task = Some(tokio::spawn(client::run(c.broker.clone(), c.token_file.clone(), a.shared.clone())));
+        }
+        Ok(out)
+    }
+
+    /// The provider without its gRPC task (values stay in the slot): for tests and benchmarks.
+    pub fn detached(c: &VssConfig, estimate_rate_hz: f64) -> Result<Self, Error> {
+        c.validate(estimate_rate_hz)?;
+        let inner = Active { release: c.release, limiter: Limiter::new(c.rates_hz()), gnss_seen: false, epochs: 0, queued: 0, shared: Arc::default(), task: None };
+        Ok(Self { inner: Some(inner) })
+    }
+
+    /// One pipeline epoch: maps, rate-limits and queues the due values. Never waits for the broker.
+    pub fn on_epoch(&mut self, e: &Epoch) {
+        self.on_view(&EpochView::from(e));
+    }
+
+    /// [`Self::on_epoch`] on what the mapping reads.
+    pub fn on_view(&mut self, v: &EpochView<'_>) {
+        let Some(a) = &mut self.inner else { return };
+        a.gnss_seen |= matches!(v.estimate.mode, ecu::estimate::Mode::GnssAided);
+        let mut values = map::map(v, a.release, a.gnss_seen);
+        a.limiter.filter(v.t_ns, &mut values);
+        if values.iter().all(Option::is_none) {
+            return;
+        }
+        a.epochs += 1;
+        {
+            let mut slot = a.shared.lock_pending();
+            for (k, val) in values.into_iter().enumerate() {
+                if let Some(val) = val {
+                    if slot[k].is_some() {
+                        a.shared.overwritten[k].fetch_add(1, Relaxed);
+                    }
+                    slot[k] = Some((v.t_ns, val));
+                    a.queued += 1;
+                }
+            }
+        }
+        a.shared.wake.notify_one();
+    }
+
+    /// The values waiting to be sent (newest per signal), taken out of the slot: for tests of a detached
+    /// provider.
+    pub fn take_pending(&self) -> Vec<(Signal, i64, VssValue)> {
+        let Some(a) = &self.inner else { return Vec::new() };
+        let slot = std::mem::take(&mut *a.shared.lock_pending());
+        slot.into_iter().enumerate().filter_map(|(k, e)| e.map(|(t, v)| (Signal::ALL[k], t, v))).collect()
+    }
+
+    /// The link to the broker (`None`: the provider is off).
+    pub fn link(&self) -> Option<LinkState> {
+        self.inner.as_ref().map(|a| a.shared.link())
+    }
+
+    /// The counters (all zero when off).
+    pub fn counters(&self) -> VssCounters {
+        let Some(a) = &self.inner else { return VssCounters::default() };
+        let s = &a.shared;
+        let sum = |x: &[AtomicU64; N]| x.iter().map(|c| c.load(Relaxed)).sum();
+        VssCounters {
+            epochs: a.epochs,
+            queued: a.queued,
+            published: sum(&s.published),
+            refused: sum(&s.refused),
+            overwritten: sum(&s.overwritten),
+            connects: s.connects.load(Relaxed),
+            losses: s.losses.load(Relaxed),
+        }
+    }
+
+    /// Logs the counters and the link (at shutdown).
+    pub fn log_summary(&self) {
+        let Some(a) = &self.inner else { return };
+        let c = self.counters();
+        tracing::info!(
+            link = a.shared.link().words(),
+            epochs = c.epochs,
+            queued = c.queued,
+            published = c.published,
+            refused = c.refused,
+            overwritten = c.overwritten,
+            connects = c.connects,
+            losses = c.losses,
+            "VSS provider stopped"
+        );
+    }
+}
