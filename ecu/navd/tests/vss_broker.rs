@@ -1,0 +1,312 @@
+//! navd as a VSS provider to the real Eclipse Kuksa databroker, read back by an independent client.
+//!
+//! The broker (built from ../shared/vendor/kuksa-databroker by `.ci/run`, binary cached outside the clone)
+//! loads VSS 6.0, the newest release it ships. `navd run` gets the demo drive over cannelloni UDP at its own
+//! pace, sends its CAN output frames back to the rig, and publishes to the broker. While the rig pauses
+//! (the estimate then holds still), `scripts/vss_read.py` reads the signals with kuksa-client's own
+//! kuksa.val.v2 stubs; they must equal what navd's CAN output frames (decoded with navecu_output.dbc) say,
+//! within the frames' resolution, and the broker's metadata must give the datatypes and units navd's table
+//! names. Then the broker is killed (SIGKILL) mid-drive: navd keeps sending CAN output frames; the broker
+//! is started again on the same port; after the next pause the values have resumed and equal the newer
+//! estimate. navd's log must report the link lost and up again.
+//!
+//! The same run goes against `scripts/vss_stub_broker.py` (a small kuksa.val.v2 server on kuksa-client's
+//! generated stubs, with the catalogue of the same JSON) with a bearer token that navd reads from its
+//! `token_file`: it runs where the broker is not built, and covers the token.
+//!
+//! Needs the broker binary (`NAVD_KUKSA_DATABROKER`, else the cache path below), ../shared (the VSS JSON)
+//! and python3 with kuksa-client 0.6.0; says SKIPPED loudly when one is missing (fails under
+//! NAVECU_REQUIRE_SHARED=1). About 25 s of wall time per run.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::collections::HashMap;
+use std::io::BufRead;
+use std::net::UdpSocket;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
+use std::time::{Duration, Instant};
+
+mod common;
+
+use common::{demo_frames, here, send_paced};
+use dbc::Frame;
+use navd::vss::{Signal, VssRelease};
+
+/// The vendored broker's commit: `.ci/run` builds it into this cache folder.
+const BROKER_COMMIT: &str = "e37f1388c561b1aef217fd4de600e5c630b6056b";
+const RELEASE: VssRelease = VssRelease::V6_0;
+
+fn broker_bin() -> Option<PathBuf> {
+    let p = std::env::var_os("NAVD_KUKSA_DATABROKER")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(format!("/var/cache/navecu/kuksa-databroker-{BROKER_COMMIT}/src/target/release/databroker")));
+    if p.exists() {
+        return Some(p);
+    }
+    let vendored = shared_data::root().join("vendor/kuksa-databroker").exists();
+    assert!(!(vendored && shared_data::required()), "the Kuksa databroker binary {} is missing although ../shared has its source: .ci/run builds it", p.display());
+    eprintln!("SKIPPED: vss_broker: no Kuksa databroker binary at {} (set NAVD_KUKSA_DATABROKER)", p.display());
+    None
+}
+
+fn python_client() -> bool {
+    let ok = Command::new("python3").args(["-c", "import kuksa.val.v2.val_pb2_grpc"]).stderr(Stdio::null()).status().is_ok_and(|s| s.success());
+    assert!(ok || !shared_data::required(), "python3 cannot import kuksa-client's kuksa.val.v2 stubs (pip install kuksa-client==0.6.0)");
+    if !ok {
+        eprintln!("SKIPPED: vss_broker: python3 has no kuksa-client (pip install kuksa-client==0.6.0)");
+    }
+    ok
+}
+
+/// Kills the children we started (by their own handles) however the test ends.
+struct Reaper(Vec<Child>);
+
+impl Drop for Reaper {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn strip_ansi(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut esc = false;
+    for ch in s.chars() {
+        match (esc, ch) {
+            (false, '\x1b') => esc = true,
+            (true, c) if c.is_ascii_alphabetic() => esc = false,
+            (true, _) => {}
+            (false, c) => out.push(c),
+        }
+    }
+    out
+}
+
+/// What the test talks to: the real broker, or the kuksa-client stub server (`scripts/vss_stub_broker.py`,
+/// which checks the bearer token when it has one).
+#[derive(Clone)]
+enum Server {
+    Broker(PathBuf),
+    Stub { token: Option<String> },
+}
+
+/// Starts the server on `port` (0: an ephemeral one) and returns it with the port it listens on.
+fn start(server: &Server, vss: &PathBuf, port: u16) -> (Child, u16) {
+    let mut cmd = match server {
+        Server::Broker(bin) => {
+            let mut c = Command::new(bin);
+            c.args(["--insecure", "--disable-authorization", "--address", "127.0.0.1", "--port", &port.to_string(), "--vss"]).arg(vss);
+            c
+        }
+        Server::Stub { token } => {
+            let mut c = Command::new("python3");
+            c.arg(here().join("scripts/vss_stub_broker.py")).arg(vss).args(["--port", &port.to_string()]);
+            if let Some(t) = token {
+                c.args(["--token", t]);
+            }
+            c
+        }
+    };
+    let mut child = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let (tx, rx) = mpsc::channel();
+    for out in [Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>, Box::new(child.stderr.take().unwrap())] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(out).lines().map_while(Result::ok) {
+                let _ = tx.send(strip_ansi(&line));
+            }
+        });
+    }
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while let Ok(line) = rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+        if let Some(rest) = line.split("istening on ").nth(1) {
+            let addr = rest.split_whitespace().next().unwrap();
+            let p: u16 = addr.rsplit(':').next().unwrap().parse().unwrap();
+            // Keep draining its output so the server never blocks on a full pipe.
+            std::thread::spawn(move || while rx.recv().is_ok() {});
+            return (child, p);
+        }
+    }
+    let _ = child.kill();
+    panic!("the VSS server did not report its address within 20 s");
+}
+
+/// The broker's view of every signal: (value as f64 or string, VSS datatype name, unit).
+fn read_back(port: u16) -> serde_json::Value {
+    let paths: Vec<&str> = Signal::ALL.iter().map(|s| s.path()).collect();
+    let out = Command::new("python3").arg(here().join("scripts/vss_read.py")).arg(port.to_string()).args(&paths).output().unwrap();
+    assert!(out.status.success(), "vss_read.py: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The last value of each output signal navd sent on CAN, decoded with the output DBC.
+fn last_can(frames: &[Frame]) -> HashMap<&'static str, f64> {
+    let db = dbc::load::load_file(&here().join("../../dbc/data/navecu_output.dbc")).unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
+    let mut out = HashMap::new();
+    let want = [("NAV_POS_LAT", "LATITUDE"), ("NAV_POS_LAT", "POS_STD_N"), ("NAV_POS_LON", "LONGITUDE"), ("NAV_POS_LON", "POS_STD_E"), ("NAV_VELOCITY", "SPEED"), ("NAV_HEADING", "HEADING"), ("NAV_DISTANCE", "TRIP_DISTANCE"), ("NAV_STATUS", "MODE")];
+    for (msg, sig) in want {
+        let m = db.message_by_name(msg).unwrap();
+        let Some(f) = frames.iter().rev().find(|f| f.id == m.id) else { continue };
+        m.decode_into(f.data(), &mut buf).unwrap();
+        out.insert(sig, buf.value(m.signal_index(sig).unwrap()).unwrap());
+    }
+    out
+}
+
+fn num(v: &serde_json::Value, s: Signal) -> f64 {
+    let e = &v["values"][s.path()];
+    e["value"].as_f64().unwrap_or_else(|| panic!("{} has no value at the broker: {e}", s.path()))
+}
+
+/// Broker values equal the CAN output's, each within the frame's resolution (plus the VSS float's).
+fn assert_equal(v: &serde_json::Value, can: &HashMap<&str, f64>, what: &str) {
+    let check = |s: Signal, want: f64, tol: f64| {
+        let got = num(v, s);
+        assert!((got - want).abs() <= tol, "{what}: {} is {got} at the broker, navd's CAN output says {want} (tolerance {tol})", s.path());
+    };
+    check(Signal::Latitude, can["LATITUDE"], 1.01e-7);
+    check(Signal::Longitude, can["LONGITUDE"], 1.01e-7);
+    check(Signal::Speed, can["SPEED"] * 3.6, 0.002 * 3.6 + 1e-3);
+    let h = num(v, Signal::Heading);
+    let dh = ((h - can["HEADING"] + 540.0) % 360.0 - 180.0).abs();
+    assert!(dh <= 0.011, "{what}: heading {h} at the broker, {} on CAN", can["HEADING"]);
+    // VSS 6.0: whole metres (floor); the frame has 0.1 m.
+    check(Signal::TraveledDistance, can["TRIP_DISTANCE"], 1.05);
+    check(Signal::HorizontalAccuracy, can["POS_STD_N"].hypot(can["POS_STD_E"]), 0.015);
+    assert_eq!(v["values"][Signal::Timestamp.path()]["type"], "string");
+}
+
+#[test]
+fn navd_publishes_to_the_real_broker_and_resumes_after_a_broker_restart() {
+    let Some(bin) = broker_bin() else { return };
+    scenario(&Server::Broker(bin));
+}
+
+/// The same run against the kuksa-client stub server, with a bearer token navd reads from its file: runs
+/// where the broker is not built, and covers the token.
+#[test]
+fn navd_publishes_with_a_token_to_the_kuksa_client_stub_and_resumes_after_a_restart() {
+    scenario(&Server::Stub { token: Some("navd-test-token-1".into()) });
+}
+
+fn scenario(server: &Server) {
+    if !python_client() {
+        return;
+    }
+    let Some(vss) = shared_data::path("VSS 6.0 of the Kuksa databroker", "vendor/kuksa-databroker/data/vss-core/vss_release_6.0.json") else { return };
+    let (child, port) = start(server, &vss, 0);
+    let mut reaper = Reaper(vec![child]);
+
+    // The broker's metadata: every signal navd publishes, with navd's datatype and unit.
+    let md = read_back(port);
+    for s in Signal::ALL {
+        let m = &md["metadata"][s.path()];
+        let dt = format!("DATA_TYPE_{:?}", s.datatype(RELEASE)).to_uppercase();
+        assert_eq!(m["data_type"].as_str(), Some(dt.as_str()), "{}: {m}", s.path());
+        assert_eq!(m["entry_type"], "ENTRY_TYPE_SENSOR");
+        assert_eq!(m["unit"].as_str().filter(|u| !u.is_empty()), s.unit(RELEASE), "{}", s.path());
+    }
+
+    let tag = if matches!(server, Server::Broker(_)) { "broker" } else { "stub" };
+    let dir = std::env::temp_dir().join(format!("navd-vss-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rig = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let demo = std::fs::read_to_string(here().join("config/demo.toml")).unwrap();
+    let dbc = here().join("../../dbc/data/navecu_sensors.dbc");
+    let cfg = demo.replace("[\"../../../dbc/data/navecu_sensors.dbc\"]", &format!("[{dbc:?}]")).replace(
+        "transport = { kind = \"replay\", log_iface = \"can1\" }",
+        &format!("transport = {{ kind = \"cannelloni\", bind = \"127.0.0.1:{navd_port}\", peer = \"{}\" }}", rig.local_addr().unwrap()),
+    );
+    assert!(cfg.contains("cannelloni") && !cfg.contains("../../../dbc"), "the demo configuration changed shape");
+    let mut cfg = format!("{cfg}\n[output]\nbus = \"sensor\"\nrate_hz = 10.0\n\n[vss]\nbroker = \"http://127.0.0.1:{port}\"\nrelease = \"6.0\"\nrate_hz = 10.0\n");
+    if let Server::Stub { token: Some(t) } = server {
+        std::fs::write(dir.join("token"), format!("{t}\n")).unwrap();
+        cfg.push_str(&format!("token_file = {:?}\n", dir.join("token")));
+    }
+    std::fs::write(dir.join("navd.toml"), &cfg).unwrap();
+    let log = dir.join("navd.log");
+    let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(dir.join("navd.toml"))
+        .env("RUST_LOG", "info")
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    reaper.0.push(navd);
+
+    // The rig's receiver: navd's CAN output frames.
+    let got: Arc<Mutex<Vec<Frame>>> = Arc::default();
+    let stop = Arc::new(AtomicBool::new(false));
+    let rx = {
+        let sock = rig.try_clone().unwrap();
+        sock.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+        let (got, stop) = (got.clone(), stop.clone());
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 1500];
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(n) = sock.recv(&mut buf) {
+                    let _ = navd::cannelloni::decode(&buf[..n], |f| got.lock().unwrap().push(f));
+                }
+            }
+        })
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    let frames = demo_frames();
+    let t0 = frames[0].0;
+    let upto = |s: f64| frames.iter().position(|(t, _)| (t - t0) as f64 * 1e-9 >= s).unwrap_or(frames.len());
+    let pause = || std::thread::sleep(Duration::from_millis(1500));
+    let sent = |from: usize, to: usize| send_paced(&rig, navd_port, &frames[from..to], 1, Instant::now(), Duration::ZERO, Duration::from_secs(30));
+
+    // Part 1: 0-6.5 s of the drive (the filter aligns at 5 s), then a pause: the broker holds the estimate.
+    let a = upto(6.5);
+    assert_eq!(sent(0, a), a);
+    pause();
+    let v1 = read_back(port);
+    let can1 = last_can(&got.lock().unwrap());
+    assert!(can1.get("MODE").is_some(), "navd sent no CAN output");
+    assert_equal(&v1, &can1, "after 6.5 s");
+
+    // Part 2: the broker dies; navd keeps navigating (CAN output goes on) through 6.5-8.5 s.
+    let b = upto(8.5);
+    reaper.0[0].kill().unwrap();
+    reaper.0[0].wait().unwrap();
+    let before = got.lock().unwrap().len();
+    assert_eq!(sent(a, b), b - a);
+    let during = got.lock().unwrap().len() - before;
+    assert!(during >= 6 * 15, "navd's CAN output stalled while the broker was down: {during} frames in 2 s");
+
+    // Part 3: the broker is back on the same port (empty: it keeps no values); 8.5 s to the end, a pause.
+    let (broker, p2) = start(server, &vss, port);
+    assert_eq!(p2, port);
+    reaper.0[0] = broker;
+    assert_eq!(sent(b, frames.len()), frames.len() - b);
+    pause();
+    pause();
+    let v2 = read_back(port);
+    let can2 = last_can(&got.lock().unwrap());
+    assert_equal(&v2, &can2, "after the broker restart");
+    assert!(num(&v2, Signal::TraveledDistance) > num(&v1, Signal::TraveledDistance), "the odometer moved on");
+    let t1 = v1["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
+    let t2 = v2["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
+    assert!(t2 > t1 + 3_000_000_000, "the values after the restart are newer ({t1} -> {t2} ns)");
+
+    stop.store(true, Ordering::Relaxed);
+    rx.join().unwrap();
+    let navd = reaper.0.pop().unwrap();
+    let _ = Command::new("kill").args(["-TERM", &navd.id().to_string()]).status();
+    let mut navd = navd;
+    let status = navd.wait().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "navd exit {status}: {text}");
+    assert!(text.matches("VSS databroker link up").count() >= 2, "{text}");
+    assert!(text.contains("VSS databroker link lost") || text.contains("VSS databroker unreachable"), "{text}");
+    assert!(text.contains("VSS provider stopped"), "{text}");
+    eprintln!("vss_broker ({tag}): the server's values equal navd's CAN output before and after a restart on port {port}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
