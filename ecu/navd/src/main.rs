@@ -89,6 +89,7 @@ fn main() -> Result<()> {
                 println!("{}", n.describe());
             }
             if let Some(v) = &cfg.vss {
+                v.check_token()?;
                 println!("{}", v.describe());
             }
             Ok(())

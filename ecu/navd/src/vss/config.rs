@@ -77,6 +77,13 @@ impl VssConfig {
         Ok(())
     }
 
+    /// Reads the token file (when one is configured) the way the provider will: for `navd check-config`
+    /// and start-up. The error names the key and says why.
+    pub fn check_token(&self) -> Result<(), Error> {
+        let Some(p) = &self.token_file else { return Ok(()) };
+        super::client::read_token(p).map(|_| ()).map_err(|reason| Error::Config { key: "vss.token_file".into(), reason })
+    }
+
     /// The rate of every signal, Hz, in [`Signal::ALL`] order.
     pub fn rates_hz(&self) -> [f64; N] {
         Signal::ALL.map(|s| self.rates.get(s.path()).copied().unwrap_or(self.rate_hz))

@@ -139,9 +139,7 @@ impl VssOut {
     pub fn open(cfg: Option<&VssConfig>, estimate_rate_hz: f64) -> Result<Self, Error> {
         let Some(c) = cfg else { return Ok(Self::default()) };
         let mut out = Self::detached(c, estimate_rate_hz)?;
-        if let Some(p) = &c.token_file {
-            client::read_token(p).map_err(|reason| Error::Config { key: "vss.token_file".into(), reason })?;
-        }
+        c.check_token()?;
         if let Some(a) = &mut out.inner {
             tracing::info!(broker = %c.broker, release = c.release.name(), rate_hz = c.rate_hz, "VSS provider on");
             a.task = Some(tokio::spawn(client::run(c.broker.clone(), c.token_file.clone(), a.shared.clone())));
