@@ -181,6 +181,55 @@ fn assert_equal(v: &serde_json::Value, can: &HashMap<&str, f64>, what: &str) {
     assert_eq!(v["values"][Signal::Timestamp.path()]["type"], "string");
 }
 
+/// The server's metadata: every signal navd publishes, with navd's datatype and unit.
+fn assert_metadata(md: &serde_json::Value) {
+    for s in Signal::ALL {
+        let m = &md["metadata"][s.path()];
+        let dt = format!("DATA_TYPE_{:?}", s.datatype(RELEASE)).to_uppercase();
+        assert_eq!(m["data_type"].as_str(), Some(dt.as_str()), "{}: {m}", s.path());
+        assert_eq!(m["entry_type"], "ENTRY_TYPE_SENSOR");
+        assert_eq!(m["unit"].as_str().filter(|u| !u.is_empty()), s.unit(RELEASE), "{}", s.path());
+    }
+}
+
+/// navd.toml in `dir`: the demo configuration on cannelloni from the rig, CAN output back to it at 10 Hz,
+/// and `[vss]` to the server on `port` (with the stub's token in a file when it has one).
+fn write_config(dir: &std::path::Path, server: &Server, port: u16, navd_port: u16, rig: std::net::SocketAddr) {
+    let demo = std::fs::read_to_string(here().join("config/demo.toml")).unwrap();
+    let dbc = here().join("../../dbc/data/navecu_sensors.dbc");
+    let cfg = demo.replace("[\"../../../dbc/data/navecu_sensors.dbc\"]", &format!("[{dbc:?}]")).replace(
+        "transport = { kind = \"replay\", log_iface = \"can1\" }",
+        &format!("transport = {{ kind = \"cannelloni\", bind = \"127.0.0.1:{navd_port}\", peer = \"{rig}\" }}"),
+    );
+    assert!(cfg.contains("cannelloni") && !cfg.contains("../../../dbc"), "the demo configuration changed shape");
+    let mut cfg = format!("{cfg}\n[output]\nbus = \"sensor\"\nrate_hz = 10.0\n\n[vss]\nbroker = \"http://127.0.0.1:{port}\"\nrelease = \"6.0\"\nrate_hz = 10.0\n");
+    if let Server::Stub { token: Some(t) } = server {
+        std::fs::write(dir.join("token"), format!("{t}\n")).unwrap();
+        cfg.push_str(&format!("token_file = {:?}\n", dir.join("token")));
+    }
+    std::fs::write(dir.join("navd.toml"), &cfg).unwrap();
+}
+
+type Received = (Arc<Mutex<Vec<Frame>>>, Arc<AtomicBool>, std::thread::JoinHandle<()>);
+
+/// The rig's receiver: navd's CAN output frames, until the flag is set.
+fn receive_frames(rig: &UdpSocket) -> Received {
+    let got: Arc<Mutex<Vec<Frame>>> = Arc::default();
+    let stop = Arc::new(AtomicBool::new(false));
+    let sock = rig.try_clone().unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    let (g, st) = (got.clone(), stop.clone());
+    let h = std::thread::spawn(move || {
+        let mut buf = [0u8; 1500];
+        while !st.load(Ordering::Relaxed) {
+            if let Ok(n) = sock.recv(&mut buf) {
+                let _ = navd::cannelloni::decode(&buf[..n], |f| g.lock().unwrap().push(f));
+            }
+        }
+    });
+    (got, stop, h)
+}
+
 #[test]
 fn navd_publishes_to_the_real_broker_and_resumes_after_a_broker_restart() {
     let Some(bin) = broker_bin() else { return };
@@ -202,34 +251,14 @@ fn scenario(server: &Server) {
     let (child, port) = start(server, &vss, 0);
     let mut reaper = Reaper(vec![child]);
 
-    // The broker's metadata: every signal navd publishes, with navd's datatype and unit.
-    let md = read_back(port);
-    for s in Signal::ALL {
-        let m = &md["metadata"][s.path()];
-        let dt = format!("DATA_TYPE_{:?}", s.datatype(RELEASE)).to_uppercase();
-        assert_eq!(m["data_type"].as_str(), Some(dt.as_str()), "{}: {m}", s.path());
-        assert_eq!(m["entry_type"], "ENTRY_TYPE_SENSOR");
-        assert_eq!(m["unit"].as_str().filter(|u| !u.is_empty()), s.unit(RELEASE), "{}", s.path());
-    }
+    assert_metadata(&read_back(port));
 
     let tag = if matches!(server, Server::Broker(_)) { "broker" } else { "stub" };
     let dir = std::env::temp_dir().join(format!("navd-vss-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rig = UdpSocket::bind("127.0.0.1:0").unwrap();
     let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let demo = std::fs::read_to_string(here().join("config/demo.toml")).unwrap();
-    let dbc = here().join("../../dbc/data/navecu_sensors.dbc");
-    let cfg = demo.replace("[\"../../../dbc/data/navecu_sensors.dbc\"]", &format!("[{dbc:?}]")).replace(
-        "transport = { kind = \"replay\", log_iface = \"can1\" }",
-        &format!("transport = {{ kind = \"cannelloni\", bind = \"127.0.0.1:{navd_port}\", peer = \"{}\" }}", rig.local_addr().unwrap()),
-    );
-    assert!(cfg.contains("cannelloni") && !cfg.contains("../../../dbc"), "the demo configuration changed shape");
-    let mut cfg = format!("{cfg}\n[output]\nbus = \"sensor\"\nrate_hz = 10.0\n\n[vss]\nbroker = \"http://127.0.0.1:{port}\"\nrelease = \"6.0\"\nrate_hz = 10.0\n");
-    if let Server::Stub { token: Some(t) } = server {
-        std::fs::write(dir.join("token"), format!("{t}\n")).unwrap();
-        cfg.push_str(&format!("token_file = {:?}\n", dir.join("token")));
-    }
-    std::fs::write(dir.join("navd.toml"), &cfg).unwrap();
+    write_config(&dir, server, port, navd_port, rig.local_addr().unwrap());
     let log = dir.join("navd.log");
     let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
         .args(["run", "--config"])
@@ -240,22 +269,7 @@ fn scenario(server: &Server) {
         .unwrap();
     reaper.0.push(navd);
 
-    // The rig's receiver: navd's CAN output frames.
-    let got: Arc<Mutex<Vec<Frame>>> = Arc::default();
-    let stop = Arc::new(AtomicBool::new(false));
-    let rx = {
-        let sock = rig.try_clone().unwrap();
-        sock.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
-        let (got, stop) = (got.clone(), stop.clone());
-        std::thread::spawn(move || {
-            let mut buf = [0u8; 1500];
-            while !stop.load(Ordering::Relaxed) {
-                if let Ok(n) = sock.recv(&mut buf) {
-                    let _ = navd::cannelloni::decode(&buf[..n], |f| got.lock().unwrap().push(f));
-                }
-            }
-        })
-    };
+    let (got, stop, rx) = receive_frames(&rig);
     std::thread::sleep(Duration::from_millis(500));
     let frames = demo_frames();
     let t0 = frames[0].0;
