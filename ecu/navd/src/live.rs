@@ -97,6 +97,7 @@ pub async fn run(config: &Path) -> Result<()> {
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
     let notifier = std::sync::Arc::new(navd::notify::Notifier::from_env());
     notifier.notify(&format!("READY=1\nSTATUS=running, estimator {}", pipe.estimator().name()));
+    vss.report_status(notifier.clone(), format!("running, estimator {}", pipe.estimator().name()));
     // The watchdog is fed from the runtime: a stalled event loop stops feeding it and systemd restarts us.
     let watchdog = navd::notify::Notifier::watchdog_interval().map(|period| {
         let n = notifier.clone();

@@ -260,10 +260,27 @@ fn scenario(server: &Server) {
     let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     write_config(&dir, server, port, navd_port, rig.local_addr().unwrap());
     let log = dir.join("navd.log");
+    // A service manager's notification socket: the link's changes come as STATUS= lines.
+    let notify = std::os::unix::net::UnixDatagram::bind(dir.join("notify.sock")).unwrap();
+    notify.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    let notes: Arc<Mutex<Vec<String>>> = Arc::default();
+    let notes_stop = Arc::new(AtomicBool::new(false));
+    let notes_rx = {
+        let (notes, stop) = (notes.clone(), notes_stop.clone());
+        std::thread::spawn(move || {
+            let mut buf = [0u8; 4096];
+            while !stop.load(Ordering::Relaxed) {
+                if let Ok(n) = notify.recv(&mut buf) {
+                    notes.lock().unwrap().push(String::from_utf8_lossy(&buf[..n]).into_owned());
+                }
+            }
+        })
+    };
     let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
         .args(["run", "--config"])
         .arg(dir.join("navd.toml"))
         .env("RUST_LOG", "info")
+        .env("NOTIFY_SOCKET", dir.join("notify.sock"))
         .stderr(std::fs::File::create(&log).unwrap())
         .spawn()
         .unwrap();
@@ -321,6 +338,12 @@ fn scenario(server: &Server) {
     assert!(text.matches("VSS databroker link up").count() >= 2, "{text}");
     assert!(text.contains("VSS databroker link lost") || text.contains("VSS databroker unreachable"), "{text}");
     assert!(text.contains("VSS provider stopped"), "{text}");
+    notes_stop.store(true, Ordering::Relaxed);
+    notes_rx.join().unwrap();
+    let status: Vec<String> = notes.lock().unwrap().iter().filter(|n| n.contains("VSS databroker link")).cloned().collect();
+    let seq: Vec<&str> = status.iter().map(|n| if n.ends_with("link up") { "up" } else { "down" }).collect();
+    assert!(seq.starts_with(&["up", "down"]) && seq.last() == Some(&"up"), "systemd STATUS lines of the link: {status:?}");
+    assert!(status[0].starts_with("STATUS=running, estimator "), "{status:?}");
     eprintln!("vss_broker ({tag}): the server's values equal navd's CAN output before and after a restart on port {port}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -69,6 +69,10 @@ pub struct Shared {
     pub connects: AtomicU64,
     /// Connections lost.
     pub losses: AtomicU64,
+    /// Where link changes go as systemd `STATUS=` lines, with the service's own status before them.
+    status: Mutex<Option<(Arc<crate::notify::Notifier>, String)>>,
+    /// The link state last reported there (up or down; `u8::MAX`: none yet).
+    reported: AtomicU8,
 }
 
 impl Shared {
@@ -78,6 +82,14 @@ impl Shared {
     }
     fn set_link(&self, s: LinkState) {
         self.link.store(s as u8, Relaxed);
+        // Up and down go to the service manager's status line (connecting is a moment between them).
+        if s == LinkState::Connecting || self.reported.swap(s as u8, Relaxed) == s as u8 {
+            return;
+        }
+        let status = self.status.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some((n, base)) = status.as_ref() {
+            n.notify(&format!("STATUS={base}; VSS databroker link {}", s.words()));
+        }
     }
     /// The link now.
     pub fn link(&self) -> LinkState {
@@ -150,7 +162,8 @@ impl VssOut {
     /// The provider without its gRPC task (values stay in the slot): for tests and benchmarks.
     pub fn detached(c: &VssConfig, estimate_rate_hz: f64) -> Result<Self, Error> {
         c.validate(estimate_rate_hz)?;
-        let inner = Active { release: c.release, limiter: Limiter::new(c.rates_hz()), gnss_seen: false, epochs: 0, queued: 0, shared: Arc::default(), task: None };
+        let shared = Arc::new(Shared { reported: AtomicU8::new(u8::MAX), ..Shared::default() });
+        let inner = Active { release: c.release, limiter: Limiter::new(c.rates_hz()), gnss_seen: false, epochs: 0, queued: 0, shared, task: None };
         Ok(Self { inner: Some(inner) })
     }
 
@@ -190,6 +203,14 @@ impl VssOut {
         let Some(a) = &self.inner else { return Vec::new() };
         let slot = std::mem::take(&mut *a.shared.lock_pending());
         slot.into_iter().enumerate().filter_map(|(k, e)| e.map(|(t, v)| (Signal::ALL[k], t, v))).collect()
+    }
+
+    /// From now on, every change of the link between up and down is also sent to the service manager as
+    /// `STATUS=<base>; VSS databroker link up|down` (what `systemctl status navd` shows).
+    pub fn report_status(&self, notifier: Arc<crate::notify::Notifier>, base: String) {
+        if let Some(a) = &self.inner {
+            *a.shared.status.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some((notifier, base));
+        }
     }
 
     /// The link to the broker (`None`: the provider is off).
