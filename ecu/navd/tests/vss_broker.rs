@@ -132,6 +132,7 @@ fn start(server: &Server, vss: &PathBuf, port: u16) -> (Child, u16) {
         }
     }
     let _ = child.kill();
+    let _ = child.wait();
     panic!("the VSS server did not report its address within 20 s");
 }
 
@@ -145,7 +146,7 @@ fn read_back(port: u16) -> serde_json::Value {
 
 /// The last value of each output signal navd sent on CAN, decoded with the output DBC.
 fn last_can(frames: &[Frame]) -> HashMap<&'static str, f64> {
-    let db = dbc::load::load_file(&here().join("../../dbc/data/navecu_output.dbc")).unwrap();
+    let db = dbc::load::load_file(here().join("../../dbc/data/navecu_output.dbc")).unwrap();
     let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
     let mut out = HashMap::new();
     let want = [("NAV_POS_LAT", "LATITUDE"), ("NAV_POS_LAT", "POS_STD_N"), ("NAV_POS_LON", "LONGITUDE"), ("NAV_POS_LON", "POS_STD_E"), ("NAV_VELOCITY", "SPEED"), ("NAV_HEADING", "HEADING"), ("NAV_DISTANCE", "TRIP_DISTANCE"), ("NAV_STATUS", "MODE")];
@@ -300,7 +301,7 @@ fn scenario(server: &Server) {
     pause();
     let v1 = read_back(port);
     let can1 = last_can(&got.lock().unwrap());
-    assert!(can1.get("MODE").is_some(), "navd sent no CAN output");
+    assert!(can1.contains_key("MODE"), "navd sent no CAN output");
     assert_equal(&v1, &can1, "after 6.5 s");
 
     // Part 2: the broker dies; navd keeps navigating (CAN output goes on) through 6.5-8.5 s.
