@@ -2,8 +2,8 @@
 //! datatype and unit, and when a value is known at all. A value the filter does not know is `None` and is
 //! not published: never NaN, never a stand-in 0.
 //!
-//! Units and datatypes, from the releases' JSON (checked by `scripts/check_vss_signals.py` and
-//! `tests/vss_broker.rs` against the broker's metadata):
+//! Units and datatypes, from the releases' JSON (checked by `tests/vss_catalogue.rs` against the
+//! vendored VSS 4.0, 5.1 and 6.0 JSON, and by `tests/vss_broker.rs` against the broker's metadata):
 //!
 //! | signal | 4.0, 5.1 | 6.0 | from |
 //! |---|---|---|---|
