@@ -99,7 +99,8 @@ fn start(server: &Server, vss: &PathBuf, port: u16) -> (Child, u16) {
     let mut cmd = match server {
         Server::Broker(bin) => {
             let mut c = Command::new(bin);
-            c.args(["--insecure", "--disable-authorization", "--address", "127.0.0.1", "--port", &port.to_string(), "--vss"]).arg(vss);
+            // Its "Listening on ADDR" line is at info level, whatever RUST_LOG the test runs under.
+            c.env("RUST_LOG", "info").args(["--insecure", "--disable-authorization", "--address", "127.0.0.1", "--port", &port.to_string(), "--vss"]).arg(vss);
             c
         }
         Server::Stub { token } => {
