@@ -146,9 +146,11 @@ pub async fn run(config: &Path) -> Result<u8> {
         None => None,
     };
     let mut nmea_out = navd::nmea_out::NmeaOut::open(cfg.outputs.nmea.as_ref()).await.context("outputs.nmea")?;
+    let mut vss = navd::vss::VssOut::open(cfg.vss.as_ref(), rate).context("vss")?;
     tracing::info!(estimator = pipe.estimator().name(), output_hz = rate, config = %config.display(), "navd running");
     let notifier = std::sync::Arc::new(navd::notify::Notifier::from_env());
     notifier.notify(&format!("READY=1\nSTATUS=running, estimator {}", pipe.estimator().name()));
+    vss.report_status(notifier.clone(), format!("running, estimator {}", pipe.estimator().name()));
     // The watchdog is fed from the runtime: a stalled event loop stops feeding it and systemd restarts us.
     let watchdog = navd::notify::Notifier::watchdog_interval().map(|period| {
         let n = notifier.clone();
@@ -169,6 +171,7 @@ pub async fn run(config: &Path) -> Result<u8> {
     let on_epoch = |e: &Epoch| {
         // the sentences' UTC is the wall clock's label of this monotonic-clock epoch
         nmea_out.on_epoch_at(e, clock::wall_ns());
+        vss.on_epoch_at(e, clock::wall_ns());
         // Saved at the epoch's time on the monotonic clock; labelled with the wall clock. A calibration
         // outside its plausible bounds (a filter that has not converged or has diverged) is not saved: the
         // distance still is, and the restore would refuse it anyway.
@@ -205,6 +208,7 @@ pub async fn run(config: &Path) -> Result<u8> {
     let report: RunReport = run_with_nmea(&mut pipe, inputs, nmea, output, shutdown, on_epoch, opts, on_error).await?;
     notifier.notify("STOPPING=1");
     nmea_out.log_summary();
+    vss.log_summary();
     if let Some(w) = watchdog {
         w.abort();
     }

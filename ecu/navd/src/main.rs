@@ -97,6 +97,10 @@ fn main() -> Result<std::process::ExitCode> {
             if let Some(n) = &cfg.outputs.nmea {
                 println!("{}", n.describe());
             }
+            if let Some(v) = &cfg.vss {
+                v.check_token()?;
+                println!("{}", v.describe());
+            }
             Ok(std::process::ExitCode::SUCCESS)
         }
         Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {
