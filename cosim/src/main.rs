@@ -35,6 +35,12 @@ enum Source {
     Rtklibexplorer,
 }
 
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+enum CommaGyro {
+    Cal,
+    Uncal,
+}
+
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Simulate a motion profile into a generic CSV drive (with truth.csv).
@@ -57,6 +63,10 @@ enum Cmd {
         src: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        /// comma2k19 only: the gyro file, `cal` = imu_gyro.csv (bias removed by the phone), `uncal` =
+        /// imu_gyro_uncal.csv (raw, with its turn-on biases).
+        #[arg(long, value_enum, default_value = "cal")]
+        comma_gyro: CommaGyro,
     },
     /// Run the outage benchmark.
     Eval(EvalArgs),
@@ -323,10 +333,11 @@ fn main() -> Result<()> {
             Ok(())
         }
         Some(Cmd::Replay(a)) => cli_replay::replay(&a, load_drive),
-        Some(Cmd::Import { from, src, out }) => {
+        Some(Cmd::Import { from, src, out, comma_gyro }) => {
             let bar = spinner(&format!("importing {}", src.display()));
+            let gyro = if comma_gyro == CommaGyro::Uncal { import_comma::GyroFile::Uncalibrated } else { import_comma::GyroFile::Calibrated };
             let d = match from {
-                Source::Comma2k19 => import_comma::import(&src)?,
+                Source::Comma2k19 => import_comma::import_with(&src, gyro)?,
                 Source::Rtklibexplorer => import_rtk::import(&src)?,
             };
             bar.set_message(format!("writing {}", out.display()));

@@ -2,7 +2,8 @@
 //!
 //! All times are the device boot clock `t_boot_s`, kept as `t_s`.
 //! - IMU: `imu_accel.csv` + `imu_gyro.csv` (FRD already, the phone's gyro bias removed), joined on equal
-//!   timestamps; `to_vehicle` = identity.
+//!   timestamps; `to_vehicle` = identity. With [`GyroFile::Uncalibrated`] (`cosim import --comma-gyro
+//!   uncal`) the rates come from `imu_gyro_uncal.csv` instead: the raw gyro with its turn-on biases.
 //! - GNSS: `gnss_ublox_fix.csv` (10 Hz; the benchmark keeps 1 Hz): lat, lon, alt; velocity from speed and
 //!   bearing: `vn = s cos(b)`, `ve = s sin(b)`, vertical unknown (vu empty); no accuracy, fix unknown.
 //! - Wheels: `can_wheel_speed.csv` (upstream's decode, m/s) joined with `can_speed.csv` (speed_mps).
@@ -70,11 +71,37 @@ pub fn decode_yaw_rate_line(line: &str) -> Option<(i64, f64)> {
     Some((parse_s_to_ns(t)?, f64::from(raw) * 0.244 - 125.0))
 }
 
-/// Imports the segment from its folder `src`.
+/// Which of the phone's gyro files the IMU takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GyroFile {
+    /// `imu_gyro.csv`: the phone's bias-corrected gyro (the default).
+    #[default]
+    Calibrated,
+    /// `imu_gyro_uncal.csv`: the raw gyro with its turn-on biases (about 0.6 / 2.0 / 3.9 deg/s on x / y /
+    /// z on this segment), the sensor as a filter without the phone's calibration sees it.
+    Uncalibrated,
+}
+
+impl GyroFile {
+    fn file_name(self) -> &'static str {
+        match self {
+            GyroFile::Calibrated => "imu_gyro.csv",
+            GyroFile::Uncalibrated => "imu_gyro_uncal.csv",
+        }
+    }
+}
+
+/// Imports the segment from its folder `src` with the calibrated gyro.
 pub fn import(src: &Path) -> Result<Drive> {
+    import_with(src, GyroFile::Calibrated)
+}
+
+/// Imports the segment from its folder `src`, the IMU rates from `gyro`'s file (same columns and time
+/// stamps in both files).
+pub fn import_with(src: &Path, gyro: GyroFile) -> Result<Drive> {
     let mut d = Drive::empty("comma2k19-rav4-seg40");
     let acc = read_num(&src.join("imu_accel.csv"), &["ax_fwd_mps2", "ay_right_mps2", "az_down_mps2"])?;
-    let gyr = read_num(&src.join("imu_gyro.csv"), &["gx_radps", "gy_radps", "gz_radps"])?;
+    let gyr = read_num(&src.join(gyro.file_name()), &["gx_radps", "gy_radps", "gz_radps"])?;
     let gmap: HashMap<i64, &Vec<f64>> = gyr.iter().map(|(t, v)| (*t, v)).collect();
     for (t, a) in &acc {
         if let Some(g) = gmap.get(t) {
@@ -134,7 +161,7 @@ pub fn import(src: &Path) -> Result<Drive> {
         });
     }
     d.meta.notes.text = "Imported from commaai/comma2k19 Example_1 segment 40 of 2018-08-02--08-34-47 (MIT). t_s = \
-        device boot clock. IMU FRD (phone, gyro bias removed by the phone). GNSS: u-blox 10 Hz, velocity from \
+        device boot clock. IMU FRD (phone; gyro bias removed by the phone unless imported from imu_gyro_uncal.csv). GNSS: u-blox 10 Hz, velocity from \
         speed and bearing. Wheels: upstream decode of WHEEL_SPEEDS/SPEED (reads ~0.9 % low). Yaw rate: \
         KINEMATICS.YAW_RATE of can0 decoded by toyota_2017.dbc, sign flipped to FRD. Mag: phone frame, uT. \
         Truth: gt_pose_ecef (camera frame attitude; decimetre-to-metre class)."
