@@ -13,7 +13,8 @@
 //!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
 //! - ZARU `z = w_meas = C_nb^T w_ie + b_g`: `H_bg = I`;
 //! - CAN yaw rate `z = (C_vb (w_meas - b_g))_z + o` with its own offset state o: `H_bg = -(C_vb)_z`, `H_o = 1`;
-//! - magnetometer heading (IMU yaw): `H_phi,D = 1`.
+//! - magnetometer heading (IMU yaw): `H_phi,D = 1`; R = sigma_mag^2 + tan(I)^2 sigma_tilt^2 (the tilt
+//!   compensation uses the estimated roll/pitch; I = the field's inclination, from the levelled field).
 //!
 //! Gating: `NIS = y^T S^-1 y` above the chi-square quantile of `integrity.gate_probability` with
 //! m degrees of freedom = rejected and counted. Adaptive R: per kind, a scale s on R follows the
@@ -25,7 +26,7 @@ use super::state::{ATT, BG, MNT, Mn, N, ODO, POS, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Measurement kinds (counter index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -429,7 +430,13 @@ impl FusionEkf {
         let y = SVector::<f64, 1>::new(crate::estimate::wrap_pi(heading_imu - yaw));
         let mut h = SMatrix::<f64, 1, N>::zeros();
         h[(0, ATT + 2)] = 1.0;
+        // tilt compensation with the filter's own roll/pitch: a tilt error d moves the heading by about
+        // d tan(I) (I = inclination of the field, 72.5 deg in Riga: 3.2 d), so the tilt uncertainty
+        // (large while turn-on gyro biases are being learnt) adds to the heading variance
+        let m_level = UnitQuaternion::from_euler_angles(roll, pitch, 0.0) * mag_frd;
+        let tan_i = m_level.z.abs() / m_level.xy().norm().max(1e-9);
+        let tilt_var = self.p[(ATT, ATT)].max(self.p[(ATT + 1, ATT + 1)]);
         let s = self.cfg.mag.heading_std_deg.to_radians();
-        self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s));
+        self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s + tan_i * tan_i * tilt_var));
     }
 }

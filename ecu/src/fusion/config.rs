@@ -29,6 +29,17 @@ pub struct ImuNoiseConfig {
     pub gyro_bias_gm_std_radps: f64,
     /// Gyro bias correlation time, s.
     pub gyro_bias_gm_tau_s: f64,
+    /// Accelerometer turn-on bias, 1-sigma per axis, m/s^2: the uncertainty of the bias at power-up,
+    /// before anything measured it (the Gauss-Markov terms above are the in-run variation after that).
+    /// Consumer MEMS datasheets give zero-g offsets up to +-80 mg; 0.4 m/s^2 (~40 mg) puts that bound at
+    /// 2 sigma. Still at the start, the component along gravity is measured instead (`|f| - g`).
+    pub accel_bias_initial_std_mps2: f64,
+    /// Gyro turn-on bias, 1-sigma per axis, rad/s: consumer MEMS zero-rate offsets reach +-5 deg/s;
+    /// 0.0436 rad/s (2.5 deg/s) puts that at 2 sigma. Still at the start, the mean rate measures it.
+    pub gyro_bias_initial_std_radps: f64,
+    /// A standstill before alignment at least this long initialises the biases (gyro = mean rate minus
+    /// Earth rate, accelerometer along gravity = `|f| - g`), s.
+    pub still_bias_min_s: f64,
 }
 
 impl Default for ImuNoiseConfig {
@@ -41,6 +52,9 @@ impl Default for ImuNoiseConfig {
             accel_bias_gm_tau_s: 600.0,
             gyro_bias_gm_std_radps: 1.0e-3,
             gyro_bias_gm_tau_s: 600.0,
+            accel_bias_initial_std_mps2: 0.4,
+            gyro_bias_initial_std_radps: 0.0436,
+            still_bias_min_s: 1.0,
         }
     }
 }
@@ -406,6 +420,8 @@ impl FusionConfig {
         ensure(i.gyro_arw_z_radps_per_sqrt_hz.is_none_or(pos), "fusion.imu.gyro_arw_z_radps_per_sqrt_hz", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_std_mps2) && pos(i.gyro_bias_gm_std_radps), "fusion.imu.*_gm_std", "must be > 0")?;
         ensure(pos(i.accel_bias_gm_tau_s) && pos(i.gyro_bias_gm_tau_s), "fusion.imu.*_gm_tau_s", "must be > 0")?;
+        ensure(pos(i.accel_bias_initial_std_mps2) && pos(i.gyro_bias_initial_std_radps), "fusion.imu.*_bias_initial_std_*", "must be > 0")?;
+        ensure(i.still_bias_min_s.is_finite() && i.still_bias_min_s >= 0.1, "fusion.imu.still_bias_min_s", "must be >= 0.1 s")?;
         let m = &self.mounting;
         ensure(m.pitch_deg.abs() <= 45.0 && m.yaw_deg.abs() <= 45.0, "fusion.mounting.pitch_deg/yaw_deg", "must be within +-45 deg (put large rotations in to_vehicle)")?;
         ensure(pos(m.initial_std_deg) && pos(m.still_accel_tolerance_mps2) && pos(m.still_tilt_warning_deg), "fusion.mounting.*", "must be > 0")?;

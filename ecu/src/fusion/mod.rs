@@ -12,6 +12,7 @@
 //! Mode: `Aligning` until the heading is known; `GnssAided` while GNSS updates are accepted;
 //! `DeadReckoning { since_ns }` after `gnss.outage_s` without one; `Degraded` for
 //! `integrity.degraded_hold_s` after a glitch reset or an IMU time gap.
+//! - `turn_on`: the turn-on bias prior and its initialisation at a standstill before alignment.
 //! - [`ukf`]: the UKF variant (`fusion.variant = "ukf"`): unscented time update on the same error state.
 
 pub mod aiding;
@@ -19,6 +20,7 @@ mod calibration;
 pub mod config;
 pub mod earth;
 pub mod state;
+mod turn_on;
 pub mod ukf;
 
 pub use config::{FilterVariant, FusionConfig};
@@ -51,6 +53,8 @@ pub struct FusionStats {
     pub nhc_resets: u64,
     /// UKF time updates that fell back to the EKF step (covariance not positive definite).
     pub ukf_fallbacks: u64,
+    /// Alignments whose biases were initialised from a standstill (`imu.still_bias_min_s` or longer).
+    pub still_bias_inits: u64,
 }
 
 /// Running sums for the mean over an update period.
@@ -104,6 +108,11 @@ pub struct FusionEkf {
     pub(super) gyr_mean: Vector3<f64>,
     gyr_var: Vector3<f64>,
     detector_ready: bool,
+    /// Sums of the specific force and the rate (IMU frame) over the current or last standstill before
+    /// alignment, and its length: the turn-on biases at alignment ([`FusionEkf::init_biases_from_still`]).
+    still_sum_acc: Vector3<f64>,
+    still_sum_gyr: Vector3<f64>,
+    still_sum_s: f64,
     /// Kinematic acceleration of the vehicle (FRD) from the last two GNSS velocities and the yaw rate,
     /// removed from the low-passed specific force before levelling on the move.
     kin_accel_frd: Vector3<f64>,
@@ -175,6 +184,9 @@ impl FusionEkf {
             gyr_mean: Vector3::zeros(),
             gyr_var: Vector3::zeros(),
             detector_ready: false,
+            still_sum_acc: Vector3::zeros(),
+            still_sum_gyr: Vector3::zeros(),
+            still_sum_s: 0.0,
             kin_accel_frd: Vector3::zeros(),
             acc_ned: Vector3::zeros(),
             last_gyro: Vector3::zeros(),
@@ -232,8 +244,9 @@ impl FusionEkf {
         for k in 0..3 {
             d[POS + k] = pos_std * pos_std;
             d[VEL + k] = vel_std * vel_std;
-            d[BA + k] = c.imu.accel_bias_gm_std_mps2.powi(2);
-            d[BG + k] = c.imu.gyro_bias_gm_std_radps.powi(2);
+            // the turn-on bias is unknown to its datasheet range until something measures it
+            d[BA + k] = c.imu.accel_bias_initial_std_mps2.powi(2);
+            d[BG + k] = c.imu.gyro_bias_initial_std_radps.powi(2);
         }
         d[POS + 2] *= c.gnss.vertical_factor.powi(2);
         d[ATT] = tilt * tilt;
@@ -265,6 +278,7 @@ impl FusionEkf {
         self.nom.vel_ned = vel_ned;
         let pos_std = self.gnss_pos_std(fix);
         self.p = self.initial_covariance(pos_std, 1.0, heading_std_rad);
+        self.init_biases_from_still();
         self.aligned = true;
         self.stats.alignments += 1;
         self.last_gnss_update_ns = Some(fix.t_ns);
@@ -359,12 +373,23 @@ impl FusionEkf {
         self.gyr_var += (dg.component_mul(&dg) - self.gyr_var) * a;
         self.acc_mean += da * al;
         self.gyr_mean += dg * a;
+        if self.still && !self.aligned {
+            self.still_sum_acc += f * dt;
+            self.still_sum_gyr += w * dt;
+            self.still_sum_s += dt;
+        }
         let quiet = self.acc_var.sum().sqrt() < self.cfg.zupt.accel_std_max_mps2
             && self.gyr_var.sum().sqrt() < self.cfg.zupt.gyro_std_max_radps;
         let wheels_still = self.fresh_wheel_speed().is_none_or(|(_, still)| still);
         let slow = !self.aligned || self.nom.vel_ned.norm() < 1.0;
         self.was_still = self.still;
         self.still = quiet && wheels_still && slow;
+        if self.still && !self.was_still && !self.aligned {
+            // a new standstill before alignment: its means replace the last one's
+            self.still_sum_acc = Vector3::zeros();
+            self.still_sum_gyr = Vector3::zeros();
+            self.still_sum_s = 0.0;
+        }
         if self.still && !self.was_still {
             let g = earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m);
             let (roll, pitch) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
@@ -403,7 +428,7 @@ impl FusionEkf {
         };
         let speed = vel.map_or(0.0, |v| v.xy().norm());
         self.gnss_speed_mps = vel.map(|_| (g.t_ns, speed));
-        self.kin_accel_frd = Vector3::new(a_fwd, speed * self.gyr_mean.z, 0.0);
+        self.kin_accel_frd = Vector3::new(a_fwd, speed * self.levelling_yaw_rate(vel, prev, g.t_ns), 0.0);
         if !self.aligned {
             self.try_align(g, vel);
             return Ok(());
@@ -413,6 +438,22 @@ impl FusionEkf {
         self.gnss_update(g, vel, vel_d);
         self.maybe_realign(g, vel);
         Ok(())
+    }
+
+    /// The yaw rate of the centripetal term removed before levelling, rad/s: the GNSS course rate over the
+    /// last fix interval when both speeds allow a course (it carries no gyro bias, which before alignment
+    /// is unknown: a 3.9 deg/s turn-on offset at 8 m/s would be 0.54 m/s^2, a 3 deg roll error), else the
+    /// low-passed gyro z minus its nominal bias.
+    fn levelling_yaw_rate(&self, vel: Option<Vector3<f64>>, prev: Option<GnssSample>, t_ns: i64) -> f64 {
+        let vmin = self.cfg.align.course_min_speed_mps;
+        let course_rate = match (vel, prev.and_then(|p| p.vel_ned_mps.map(|pv| (p.t_ns, pv)))) {
+            (Some(v), Some((tp, pv))) if t_ns > tp && t_ns - tp <= 2_000_000_000 && v.xy().norm() >= vmin && pv[0].hypot(pv[1]) >= vmin => {
+                let dc = crate::estimate::wrap_pi(v.y.atan2(v.x) - pv[1].atan2(pv[0]));
+                Some(dc / ((t_ns - tp) as f64 * 1e-9))
+            }
+            _ => None,
+        };
+        course_rate.unwrap_or(self.gyr_mean.z - self.nom.gyro_bias.z)
     }
 
     fn try_align(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {

@@ -1,0 +1,61 @@
+//! Turn-on biases: the initial bias uncertainty of a raw consumer MEMS IMU, and its initialisation at a
+//! standstill before alignment.
+//!
+//! A MEMS gyro or accelerometer powers up with an offset that is constant for the run but unknown: the
+//! datasheet zero-rate offset of consumer gyros reaches +-5 deg/s per axis and the zero-g offset of
+//! consumer accelerometers +-80 mg. That is not the Gauss-Markov in-run variation (`imu.*_gm_*`, ~1e-3
+//! rad/s and ~0.02 m/s^2 here); so the covariance starts from `imu.*_bias_initial_std_*` (2-sigma = the
+//! datasheet bound) and the Gauss-Markov terms only drive the process noise. A filter that started
+//! from the steady-state sigma would treat a 3.9 deg/s offset as a 68-sigma event and diverge.
+//!
+//! At a standstill of at least `imu.still_bias_min_s` before alignment, the biases are measured:
+//! - gyro: the mean rate is Earth rate plus bias, `b_g = mean(w) - C_nb^T w_ie` with the attitude of
+//!   the alignment; 1-sigma `hypot(N_g / sqrt(T), sigma_GM)` (white noise averaged over T, plus the
+//!   in-run variation the filter follows from then on);
+//! - accelerometer: only the component along gravity is observable when still (a horizontal offset is
+//!   indistinguishable from a tilt until the vehicle turns): along the unit vector `u` of the mean
+//!   specific force, `b . u = |mean(f)| - g`; across it the bias keeps its turn-on uncertainty, so the
+//!   block is `s_par^2 u u^T + s_0^2 (I - u u^T)` with `s_par = hypot(N_a / sqrt(T), sigma_GM)`.
+//!
+//! In motion (no standstill, e.g. a drive that starts at 30 km/h), the biases are learnt from the aiding:
+//! the CAN yaw rate and the GNSS course observe the z rate, the NHC vertical constraint, the odometer and
+//! the GNSS velocity observe the tilt and so the x/y rates and the horizontal specific force.
+
+use super::FusionEkf;
+use super::earth;
+use super::state::{BA, BG};
+use nalgebra::{Matrix3, Vector3};
+
+impl FusionEkf {
+    /// At alignment (the attitude is set, the covariance is the prior): when the filter was still for
+    /// `imu.still_bias_min_s` or longer before, initialise the biases and their covariance from that
+    /// standstill's means (see the module doc). Counted in `stats().still_bias_inits`.
+    pub(super) fn init_biases_from_still(&mut self) {
+        let t = self.still_sum_s;
+        let i = self.cfg.imu;
+        if t < i.still_bias_min_s {
+            return;
+        }
+        let w_mean = self.still_sum_gyr / t;
+        let f_mean = self.still_sum_acc / t;
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        self.nom.gyro_bias = w_mean - c_nb.transpose() * earth::omega_ie_ned(self.nom.lat_rad);
+        let sg = (i.gyro_arw_z_radps_per_sqrt_hz.unwrap_or(0.0).max(i.gyro_arw_radps_per_sqrt_hz) / t.sqrt()).hypot(i.gyro_bias_gm_std_radps);
+        let g = earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m);
+        let n = f_mean.norm();
+        let u = if n > 0.5 * g { f_mean / n } else { Vector3::new(0.0, 0.0, -1.0) };
+        let b_par = if n > 0.5 * g { n - g } else { 0.0 };
+        self.nom.accel_bias = u * b_par;
+        let sa = (i.accel_vrw_mps2_per_sqrt_hz / t.sqrt()).hypot(i.accel_bias_gm_std_mps2);
+        let s0 = i.accel_bias_initial_std_mps2;
+        let uu = u * u.transpose();
+        let pa = uu * (sa * sa) + (Matrix3::identity() - uu) * (s0 * s0);
+        for r in 0..3 {
+            for c in 0..3 {
+                self.p[(BG + r, BG + c)] = if r == c { sg * sg } else { 0.0 };
+                self.p[(BA + r, BA + c)] = pa[(r, c)];
+            }
+        }
+        self.stats.still_bias_inits += 1;
+    }
+}
