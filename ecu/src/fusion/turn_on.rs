@@ -59,3 +59,57 @@ impl FusionEkf {
         self.stats.still_bias_inits += 1;
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimators::CommonConfig;
+    use crate::fusion::FusionConfig;
+
+    /// A level, north-facing IMU still for 10 s with a gyro bias and an accelerometer bias: the gyro bias
+    /// is recovered exactly (Earth rate removed), the accelerometer bias only along gravity, and the
+    /// covariance is the averaged-noise sigma there and the turn-on sigma across.
+    #[test]
+    fn still_means_give_gyro_bias_and_accel_bias_along_gravity() {
+        let cfg = FusionConfig::default();
+        let mut f = FusionEkf::new(cfg, CommonConfig::default());
+        f.nom.lat_rad = 0.9;
+        f.p = f.initial_covariance(1.0, 1.0, 0.1);
+        let g = earth::gravity_mps2(0.9, 0.0);
+        let b_g = Vector3::new(0.01, -0.035, 0.068);
+        let b_a = Vector3::new(0.3, -0.2, 0.5);
+        let t = 10.0;
+        let w_ie_b = earth::omega_ie_ned(0.9); // level and facing north: body = NED
+        f.still_sum_gyr = (w_ie_b + b_g) * t;
+        f.still_sum_acc = (Vector3::new(0.0, 0.0, -g) + b_a) * t;
+        f.still_sum_s = t;
+        f.init_biases_from_still();
+        assert_eq!(f.stats.still_bias_inits, 1);
+        assert!((f.nom.gyro_bias - b_g).norm() < 1e-12, "{:?}", f.nom.gyro_bias);
+        // along gravity (z up-down): |f| - g ~ -b_z for a bias 0.5 m/s^2 along +z (down), horizontal 0
+        let fm = Vector3::new(0.0, 0.0, -g) + b_a;
+        let want = fm / fm.norm() * (fm.norm() - g);
+        assert!((f.nom.accel_bias - want).norm() < 1e-12);
+        assert!((f.nom.accel_bias.z - b_a.z).abs() < 0.02, "{:?}", f.nom.accel_bias);
+        let sg = (cfg.imu.gyro_arw_radps_per_sqrt_hz / t.sqrt()).hypot(cfg.imu.gyro_bias_gm_std_radps);
+        assert!((f.p[(BG + 2, BG + 2)].sqrt() - sg).abs() < 1e-12);
+        assert!(f.p[(BA + 2, BA + 2)].sqrt() < 0.03, "along gravity measured");
+        assert!((f.p[(BA, BA)].sqrt() - cfg.imu.accel_bias_initial_std_mps2).abs() < 0.02, "across it the turn-on sigma");
+    }
+
+    #[test]
+    fn a_short_standstill_changes_nothing() {
+        let mut f = FusionEkf::new(FusionConfig::default(), CommonConfig::default());
+        f.p = f.initial_covariance(1.0, 1.0, 0.1);
+        f.still_sum_gyr = Vector3::new(0.05, 0.0, 0.0) * 0.5;
+        f.still_sum_acc = Vector3::new(0.0, 0.0, -9.8) * 0.5;
+        f.still_sum_s = 0.5;
+        let p0 = f.p;
+        f.init_biases_from_still();
+        assert_eq!(f.stats.still_bias_inits, 0);
+        assert_eq!(f.nom.gyro_bias, Vector3::zeros());
+        assert_eq!(f.p, p0);
+        assert!((p0[(BG, BG)].sqrt() - 0.0436).abs() < 1e-12, "the turn-on prior, not the GM steady state");
+    }
+}
