@@ -37,6 +37,12 @@ enum Source {
     Rtklibexplorer,
 }
 
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+enum CommaGyro {
+    Cal,
+    Uncal,
+}
+
 #[derive(Subcommand, Debug)]
 enum Cmd {
     /// Simulate a motion profile into a generic CSV drive (with truth.csv).
@@ -62,6 +68,10 @@ enum Cmd {
         /// Treat the drive check's warnings as errors.
         #[arg(long)]
         strict: bool,
+        /// comma2k19 only: the gyro file, `cal` = imu_gyro.csv (bias removed by the phone), `uncal` =
+        /// imu_gyro_uncal.csv (raw, with its turn-on biases).
+        #[arg(long, value_enum, default_value = "cal")]
+        comma_gyro: CommaGyro,
     },
     /// Run the outage benchmark (every drive passes the drive check first).
     Eval(EvalArgs),
@@ -204,10 +214,11 @@ fn main() -> Result<()> {
             Ok(())
         }
         Some(Cmd::Replay(a)) => cli_replay::replay(&a, |s| cli_check::load_checked(s, false)),
-        Some(Cmd::Import { from, src, out, strict }) => {
+        Some(Cmd::Import { from, src, out, strict, comma_gyro }) => {
             let bar = spinner(&format!("importing {}", src.display()));
+            let gyro = if comma_gyro == CommaGyro::Uncal { import_comma::GyroFile::Uncalibrated } else { import_comma::GyroFile::Calibrated };
             let mut d = match from {
-                Source::Comma2k19 => import_comma::import(&src)?,
+                Source::Comma2k19 => import_comma::import_with(&src, gyro)?,
                 Source::Rtklibexplorer => import_rtk::import(&src)?,
             };
             bar.suspend(|| cli_check::check_in_memory(&format!("import of {}", src.display()), &mut d, strict))?;
