@@ -13,6 +13,7 @@
 //! file in place, and [`save`] refuses to replace it. [`check_path`] finds these before start-up. Reads are
 //! bounded and never block; the temporary file is created `O_CREAT|O_EXCL|O_NOFOLLOW`.
 
+use crate::config::files::kind_of;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -271,23 +272,6 @@ fn move_aside(path: &Path) -> Result<PathBuf, PersistError> {
         }
     }
     Err(PersistError::Directory { path: path.to_owned(), why: "holds 10000 corrupt files already".into() })
-}
-
-fn kind_of(ft: std::fs::FileType) -> &'static str {
-    use std::os::unix::fs::FileTypeExt;
-    if ft.is_dir() {
-        "a directory"
-    } else if ft.is_symlink() {
-        "a symbolic link"
-    } else if ft.is_fifo() {
-        "a FIFO"
-    } else if ft.is_char_device() || ft.is_block_device() {
-        "a device"
-    } else if ft.is_socket() {
-        "a socket"
-    } else {
-        "not a regular file"
-    }
 }
 
 /// Loads the state: `Ok(None)` when there is no file yet. The file is opened without following a

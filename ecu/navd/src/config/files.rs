@@ -31,10 +31,13 @@ impl std::fmt::Display for ReadError {
     }
 }
 
-fn kind_of(ft: std::fs::FileType) -> &'static str {
+/// What a file that is not a regular one is, in words (for the errors of the config and state files).
+pub fn kind_of(ft: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
     if ft.is_dir() {
         "a directory"
+    } else if ft.is_symlink() {
+        "a symbolic link"
     } else if ft.is_fifo() {
         "a FIFO"
     } else if ft.is_char_device() || ft.is_block_device() {
