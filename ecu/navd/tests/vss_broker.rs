@@ -96,6 +96,33 @@ enum Server {
 
 /// Starts the server on `port` (0: an ephemeral one) and returns it with the port it listens on.
 fn start(server: &Server, vss: &PathBuf, port: u16) -> (Child, u16) {
+    match try_start(server, vss, port) {
+        Ok(x) => x,
+        Err(said) => panic!("the VSS server did not report its address within 20 s; it said:\n{said}"),
+    }
+}
+
+/// Starts the server again on the port it had: the real broker does not set SO_REUSEADDR, so while the
+/// connections of the killed one sit in TIME_WAIT (60 s on Linux) its bind fails with "Address already in
+/// use"; a supervisor (systemd's Restart=) retries the same way. Returns the server and how long it took.
+fn restart(server: &Server, vss: &PathBuf, port: u16) -> (Child, Duration) {
+    let t0 = Instant::now();
+    loop {
+        match try_start(server, vss, port) {
+            Ok((c, p)) => {
+                assert_eq!(p, port);
+                return (c, t0.elapsed());
+            }
+            Err(said) if said.contains("Address already in use") && t0.elapsed() < Duration::from_secs(90) => {
+                std::thread::sleep(Duration::from_secs(2));
+            }
+            Err(said) => panic!("the VSS server did not start again on port {port}; it said:\n{said}"),
+        }
+    }
+}
+
+/// [`start`], or what the server said when it did not report its address (it exited, or 20 s passed).
+fn try_start(server: &Server, vss: &PathBuf, port: u16) -> Result<(Child, u16), String> {
     let mut cmd = match server {
         Server::Broker(bin) => {
             let mut c = Command::new(bin);
@@ -122,19 +149,23 @@ fn start(server: &Server, vss: &PathBuf, port: u16) -> (Child, u16) {
             }
         });
     }
+    // only the readers hold senders now: a server that exits ends the wait at once
+    drop(tx);
     let deadline = Instant::now() + Duration::from_secs(20);
+    let mut said = Vec::new();
     while let Ok(line) = rx.recv_timeout(deadline.saturating_duration_since(Instant::now())) {
+        said.push(line.clone());
         if let Some(rest) = line.split("istening on ").nth(1) {
             let addr = rest.split_whitespace().next().unwrap();
             let p: u16 = addr.rsplit(':').next().unwrap().parse().unwrap();
             // Keep draining its output so the server never blocks on a full pipe.
             std::thread::spawn(move || while rx.recv().is_ok() {});
-            return (child, p);
+            return Ok((child, p));
         }
     }
     let _ = child.kill();
     let _ = child.wait();
-    panic!("the VSS server did not report its address within 20 s");
+    Err(said.join("\n"))
 }
 
 /// The broker's view of every signal: (value as f64 or string, VSS datatype name, unit).
@@ -315,18 +346,24 @@ fn scenario(server: &Server) {
     assert!(during >= 6 * 15, "navd's CAN output stalled while the broker was down: {during} frames in 2 s");
 
     // Part 3: the broker is back on the same port (empty: it keeps no values); 8.5 s to the end, a pause.
-    let (broker, p2) = start(server, &vss, port);
-    assert_eq!(p2, port);
+    let (broker, waited) = restart(server, &vss, port);
+    eprintln!("the server listened again on port {port} after {:.1} s", waited.as_secs_f64());
     reaper.0[0] = broker;
     assert_eq!(sent(b, frames.len()), frames.len() - b);
-    pause();
-    pause();
-    let v2 = read_back(port);
+    // navd reconnects on its own backoff (at most 10 s between tries once the broker was gone a while)
+    let t1 = v1["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
+    let speed_t = |v: &serde_json::Value| v["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap_or(0);
+    let resumed = Instant::now();
+    let mut v2 = read_back(port);
+    while speed_t(&v2) <= t1 + 3_000_000_000 && resumed.elapsed() < Duration::from_secs(25) {
+        pause();
+        v2 = read_back(port);
+    }
+    eprintln!("values resumed {:.1} s after the drive's last frame", resumed.elapsed().as_secs_f64());
     let can2 = last_can(&got.lock().unwrap());
     assert_equal(&v2, &can2, "after the broker restart");
     assert!(num(&v2, Signal::TraveledDistance) > num(&v1, Signal::TraveledDistance), "the odometer moved on");
-    let t1 = v1["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
-    let t2 = v2["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
+    let t2 = speed_t(&v2);
     assert!(t2 > t1 + 3_000_000_000, "the values after the restart are newer ({t1} -> {t2} ns)");
 
     stop.store(true, Ordering::Relaxed);
