@@ -444,9 +444,10 @@ fn cannelloni_bridge_to_navd_and_back() {
         }
         (n, v)
     };
-    let last_in = input.last().unwrap().0;
-    // Live epochs while the inputs flowed (the tick's status-only epochs come after), against offline ones.
-    let mut live = output.iter().filter(|(t, _)| *t <= last_in + 200_000_000).map(|(_, f)| *f);
+    let (first_in, last_in) = (input[0].0, input.last().unwrap().0);
+    // Live epochs while the inputs flowed, against offline ones: navd's tick also sends status-only epochs
+    // before the first frame and after the last (its inputs reported stopped), which a replay has not.
+    let mut live = output.iter().filter(|(t, _)| *t >= first_in && *t <= last_in + 200_000_000).map(|(_, f)| *f);
     let (n_live, trip_live) = last_trip(&mut live, &mut buf);
     let (n_off, trip_off) = last_trip(&mut expected.iter().copied(), &mut buf);
     assert!(n_off >= 90, "offline epochs {n_off}");
