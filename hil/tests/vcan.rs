@@ -352,7 +352,8 @@ fn latency_through_navd_on_vcan() {
     // one, so a few instants show as unanswered; a stimulus inside an epoch (the guest once took over 4 ms
     // to send one) takes none of it (split_epochs, a few in a guest). At least 80 % answered, never more
     // than the epochs.
-    assert!((320..=400).contains(&answered), "answered {answered}\n{text}");
+    // (navd's own 10 Hz tick can fit 401 epochs into the 40 s: the bound is the epochs it sent)
+    assert!(answered >= 320 && answered <= responses / 6, "answered {answered} of {} epochs\n{text}", responses / 6);
     assert!(r["split_epochs"].as_u64().unwrap() <= 40, "{text}");
     let f = &r["first"];
     let (p50, p99, max) = (f["p50_ns"].as_i64().unwrap(), f["p99_ns"].as_i64().unwrap(), f["max_ns"].as_i64().unwrap());
