@@ -273,7 +273,7 @@ fn replay(
         println!("|---|---|---|");
         let tr = pipe.health_transitions();
         for k in 0..6 {
-            println!("| {} | {} | {} times |", navd::health::INPUT_NAMES[k], replay_summary::health_name(h[k]), tr[k]);
+            println!("| {} | {} | {} times |", navd::health::INPUT_NAMES[k], navd::output::health_word(h[k]), tr[k]);
         }
     }
     if modes.total_s() > 0.0 {

@@ -109,17 +109,6 @@ pub fn warnings(anomaly: Option<StillForceAnomaly>, to_vehicle: Option<[[f64; 3]
     out
 }
 
-/// An input's health in words.
-pub fn health_name(h: navd::output::Health) -> &'static str {
-    use navd::output::Health;
-    match h {
-        Health::Ok => "ok",
-        Health::NotConfigured => "not configured",
-        Health::Stopped => "stopped",
-        Health::Implausible => "implausible",
-    }
-}
-
 /// Whether an estimate is worth a row: nothing is known before the first IMU sample (time 0, no state).
 pub fn has_state(e: &Estimate) -> bool {
     e.t_ns != 0 || e.lat_lon_alt.is_some()
