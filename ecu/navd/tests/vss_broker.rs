@@ -360,6 +360,10 @@ fn scenario(server: &Server) {
         v2 = read_back(port);
     }
     eprintln!("values resumed {:.1} s after the drive's last frame", resumed.elapsed().as_secs_f64());
+    // The link is up again, but navd may still be working through the last frames of the drive and the
+    // broker holds the publication of up to 100 ms before: compare once both have settled (as in part 1).
+    pause();
+    let v2 = read_back(port);
     let can2 = last_can(&got.lock().unwrap());
     assert_equal(&v2, &can2, "after the broker restart");
     assert!(num(&v2, Signal::TraveledDistance) > num(&v1, Signal::TraveledDistance), "the odometer moved on");
