@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 mod common;
 
-use common::{here, read_log, send_paced};
+use common::{here, send_paced};
 use dbc::Frame;
 
 /// Seconds of the drive sent, and the GNSS outage within it (from the first frame).
@@ -32,71 +32,13 @@ fn tool(name: &str) -> bool {
     Command::new("sh").args(["-c", &format!("command -v {name}")]).stdout(Stdio::null()).status().is_ok_and(|s| s.success())
 }
 
-/// The RAV4 frames (car CAN + sensor frames from the drive's IMU and u-blox CSVs), GNSS removed during the
-/// outage, and the inputs TOML; `None` when ../shared is absent.
+/// The RAV4 frames (`common::rav4`), GNSS removed during the outage and the drive cut at `DRIVE_S`, and
+/// the inputs TOML; `None` when ../shared is absent.
 fn drive() -> Option<(String, Vec<(i64, Frame)>)> {
-    let shared = here().join("../../../shared");
-    let dir = shared.join("drives/comma2k19-rav4-seg40");
-    let toyota = shared.join("dbc/opendbc/toyota_2017.dbc");
-    if !dir.exists() || !toyota.exists() {
-        return None;
-    }
-    let sensors = here().join("../../dbc/data/navecu_sensors.dbc");
-    let inputs = format!(
-        "dbc = [{sensors:?}, {toyota:?}]\n@TRANSPORT@\n\
-         [inputs.wheels]\nbus = \"car\"\nmessage = \"WHEEL_SPEEDS\"\nsignals = [\"WHEEL_SPEED_FL\", \"WHEEL_SPEED_FR\", \"WHEEL_SPEED_RL\", \"WHEEL_SPEED_RR\"]\nunit = \"km/h\"\n\
-         [inputs.vehicle_speed]\nbus = \"car\"\nsignal = {{ message = \"SPEED\", signal = \"SPEED\", unit = \"km/h\" }}\n\
-         [inputs.yaw_rate]\nbus = \"car\"\nsignal = {{ message = \"KINEMATICS\", signal = \"YAW_RATE\", unit = \"deg/s\", scale = -1.0 }}\n\
-         [inputs.imu]\nbus = \"car\"\naccel = {{ message = \"IMU_ACCEL\", signals = [\"ACCEL_X\", \"ACCEL_Y\", \"ACCEL_Z\"], unit = \"m/s^2\" }}\n\
-         gyro = {{ message = \"IMU_GYRO\", signals = [\"GYRO_X\", \"GYRO_Y\", \"GYRO_Z\"], unit = \"rad/s\" }}\n\
-         [inputs.gnss]\nbus = \"car\"\ntrigger = \"GNSS_VEL_NED\"\n\
-         lat = {{ message = \"GNSS_LAT_LON\", signal = \"LATITUDE\", unit = \"deg\" }}\nlon = {{ message = \"GNSS_LAT_LON\", signal = \"LONGITUDE\", unit = \"deg\" }}\n\
-         alt = {{ message = \"GNSS_ALT_QUALITY\", signal = \"ALTITUDE\", unit = \"m\" }}\n\
-         vel_ned = {{ message = \"GNSS_VEL_NED\", signals = [\"VEL_N\", \"VEL_E\", \"VEL_D\"], unit = \"m/s\" }}\n\
-         vel_valid = {{ message = \"GNSS_ALT_QUALITY\", signal = \"VEL_VALID\" }}\n\
-         fix = {{ message = \"GNSS_ALT_QUALITY\", signal = \"FIX_TYPE\", map = {{ \"1\" = \"fix3d\" }} }}\n"
-    );
-    let db = {
-        let mut a = dbc::load::load_file(&sensors).unwrap();
-        a.merge(dbc::load::load_file(&toyota).unwrap());
-        a
-    };
-    let mut v = read_log(&dir.join("vehicle_can.log"), Some("can0"));
-    let csv = |name: &str| -> Vec<Vec<f64>> {
-        std::fs::read_to_string(dir.join(name)).unwrap().lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
-    };
-    let ns = |t_s: f64| (t_s * 1e9).round() as i64;
-    let opts = dbc::codec::EncodeOptions { out_of_range: dbc::codec::OutOfRange::Clamp, missing: dbc::codec::Missing::RawZero };
-    let enc = |name: &str, vals: &[(&str, f64)]| -> Frame {
-        let m = db.message_by_name(name).unwrap();
-        let mut x = vec![None; m.signals.len()];
-        for (s, val) in vals {
-            x[m.signal_index(s).unwrap()] = Some(*val);
-        }
-        m.encode(&x, opts).unwrap()
-    };
-    for (k, (a, g)) in csv("imu_accel.csv").iter().zip(csv("imu_gyro.csv")).enumerate() {
-        let c = (k % 16) as f64;
-        v.push((ns(a[0]), enc("IMU_ACCEL", &[("ACCEL_X", a[1]), ("ACCEL_Y", a[2]), ("ACCEL_Z", a[3]), ("COUNTER", c)])));
-        v.push((ns(g[0]) + 1_000, enc("IMU_GYRO", &[("GYRO_X", g[1]), ("GYRO_Y", g[2]), ("GYRO_Z", g[3]), ("COUNTER", c)])));
-    }
-    v.sort_by_key(|(t, _)| *t);
-    let t0 = v[0].0;
-    let in_outage = |t: i64| ((t - t0) as f64 * 1e-9) >= OUTAGE_S.0 && ((t - t0) as f64 * 1e-9) < OUTAGE_S.1;
-    for (k, f) in csv("gnss_ublox_fix.csv").iter().enumerate() {
-        // t_boot_s, lat_deg, lon_deg, speed_mps, utc_ms, alt_m, bearing_deg
-        let (t, b) = (ns(f[0]), f[6].to_radians());
-        if in_outage(t) {
-            continue;
-        }
-        v.push((t, enc("GNSS_LAT_LON", &[("LATITUDE", f[1]), ("LONGITUDE", f[2])])));
-        v.push((t + 1_000, enc("GNSS_ALT_QUALITY", &[("ALTITUDE", f[5]), ("FIX_TYPE", 1.0), ("NUM_SATS", 12.0), ("VEL_VALID", 1.0)])));
-        let c = (k % 16) as f64;
-        v.push((t + 2_000, enc("GNSS_VEL_NED", &[("VEL_N", f[3] * b.cos()), ("VEL_E", f[3] * b.sin()), ("VEL_D", 0.0), ("COUNTER", c)])));
-    }
-    v.sort_by_key(|(t, _)| *t);
-    v.retain(|(t, _)| ((t - t0) as f64 * 1e-9) < DRIVE_S);
-    Some((inputs, v))
+    let mut r = common::rav4(|s| !(OUTAGE_S.0..OUTAGE_S.1).contains(&s))?;
+    let t0 = r.frames[0].0;
+    r.frames.retain(|(t, _)| ((t - t0) as f64 * 1e-9) < DRIVE_S);
+    Some((r.inputs, r.frames))
 }
 
 /// Kills a child we started (by its own handle) when the test ends, however it ends.
@@ -178,10 +120,7 @@ fn parse_capture(bytes: &[u8]) -> HashMap<String, Sent> {
 
 #[test]
 fn gpsd_reads_navd_as_a_dead_reckoning_receiver() {
-    let Some((inputs, frames)) = drive() else {
-        eprintln!("SKIPPED: ../shared/drives/comma2k19-rav4-seg40 is absent: the gpsd test did not run");
-        return;
-    };
+    let Some((inputs, frames)) = drive() else { return };
     if !tool("gpsd") || !tool("gpspipe") {
         eprintln!("SKIPPED: gpsd or gpspipe not installed (apt-get install gpsd gpsd-clients): the gpsd test did not run");
         return;
