@@ -11,13 +11,7 @@ use cosim::drive::csv_io::{read_drive_raw, write_drive};
 use cosim::drive::{Drive, import_comma, import_rtk};
 
 fn shared(sub: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives").join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (../shared not found): real drives not checked", p.display());
-        None
-    }
+    shared_data::path("real drives for the drive check", &format!("drives/{sub}"))
 }
 
 fn passes(d: &Drive, tag: &str) {

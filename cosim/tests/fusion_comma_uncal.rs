@@ -12,13 +12,7 @@ use cosim::bench::{self, NavFactory, estimators};
 use cosim::drive::import_comma::{self, GyroFile};
 
 fn shared(sub: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives").join(sub);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} not found (../shared not found); the comma2k19 uncalibrated-gyro test did NOT run", p.display());
-        None
-    }
+    shared_data::path("the comma2k19 drive with its uncalibrated gyro", &format!("drives/{sub}"))
 }
 
 #[test]

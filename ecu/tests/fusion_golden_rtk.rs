@@ -15,8 +15,7 @@ use fusion_drive::{Window, golden_line, replay, window_metrics};
 use std::path::Path;
 
 fn shared_drive() -> Option<std::path::PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/drives/rtklibexplorer-drive0708");
-    p.join("imu_1934_gpst.csv").exists().then_some(p)
+    shared_data::path("the rtk golden test's drive", "drives/rtklibexplorer-drive0708/imu_1934_gpst.csv").and_then(|p| p.parent().map(Path::to_path_buf))
 }
 
 fn config() -> EstimatorConfig {
@@ -26,10 +25,7 @@ fn config() -> EstimatorConfig {
 
 #[test]
 fn rtk_drive_replay_matches_snapshot_and_bounds() {
-    let Some(dir) = shared_drive() else {
-        eprintln!("SKIPPED: rtk golden test: ../shared not found (../shared/drives/rtklibexplorer-drive0708)");
-        return;
-    };
+    let Some(dir) = shared_drive() else { return };
     let d = fusion_drive::rtk_raw::load(&dir, 243_258.5 + 160.0);
     let first_gnss = d.stream.iter().find_map(|s| if let Sample::Gnss(g) = s { Some(g.t_ns) } else { None }).unwrap();
     let w = Window { length_s: 30, start_ns: first_gnss + 120_000_000_000, end_ns: first_gnss + 150_000_000_000 };
