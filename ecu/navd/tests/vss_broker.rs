@@ -1,7 +1,10 @@
 //! navd as a VSS provider to the real Eclipse Kuksa databroker, read back by an independent client.
 //!
 //! The broker (built from ../shared/vendor/kuksa-databroker by `.ci/run`, binary cached outside the clone)
-//! loads VSS 6.0, the newest release it ships. `navd run` gets the demo drive over cannelloni UDP at its own
+//! loads VSS 6.0, the newest release it ships, and checks JWT access tokens as deployed (its own dev key
+//! pair and tokens in the vendor folder: navd publishes with `jwt/provide-all.token` from its `token_file`,
+//! the reader reads with `jwt/read-all.token`). A second run gives navd the read-only token: the broker
+//! refuses every publication, navd says so once per signal and keeps navigating. `navd run` gets the demo drive over cannelloni UDP at its own
 //! pace, sends its CAN output frames back to the rig, and publishes to the broker. While the rig pauses
 //! (the estimate then holds still), `scripts/vss_read.py` reads the signals with kuksa-client's own
 //! kuksa.val.v2 stubs; they must equal what navd's CAN output frames (decoded with navecu_output.dbc) say,
@@ -90,7 +93,8 @@ fn strip_ansi(s: &str) -> String {
 /// which checks the bearer token when it has one).
 #[derive(Clone)]
 enum Server {
-    Broker(PathBuf),
+    /// The real broker with JWT authorization (`--jwt-public-key`): navd's token file is `jwt/<token>`.
+    Broker { bin: PathBuf, token: &'static str },
     Stub { token: Option<String> },
 }
 
@@ -124,10 +128,11 @@ fn restart(server: &Server, vss: &PathBuf, port: u16) -> (Child, Duration) {
 /// [`start`], or what the server said when it did not report its address (it exited, or 20 s passed).
 fn try_start(server: &Server, vss: &PathBuf, port: u16) -> Result<(Child, u16), String> {
     let mut cmd = match server {
-        Server::Broker(bin) => {
+        Server::Broker { bin, .. } => {
             let mut c = Command::new(bin);
             // Its "Listening on ADDR" line is at info level, whatever RUST_LOG the test runs under.
-            c.env("RUST_LOG", "info").args(["--insecure", "--disable-authorization", "--address", "127.0.0.1", "--port", &port.to_string(), "--vss"]).arg(vss);
+            c.env("RUST_LOG", "info").args(["--insecure", "--address", "127.0.0.1", "--port", &port.to_string(), "--vss"]).arg(vss);
+            c.arg("--jwt-public-key").arg(jwt("../certificates/jwt/jwt.key.pub"));
             c
         }
         Server::Stub { token } => {
@@ -168,10 +173,21 @@ fn try_start(server: &Server, vss: &PathBuf, port: u16) -> Result<(Child, u16), 
     Err(said.join("\n"))
 }
 
-/// The broker's view of every signal: (value as f64 or string, VSS datatype name, unit).
-fn read_back(port: u16) -> serde_json::Value {
+/// A file of the vendored broker's `jwt/` folder (its development tokens and key pair).
+fn jwt(name: &str) -> PathBuf {
+    shared_data::root().join("vendor/kuksa-databroker/jwt").join(name)
+}
+
+/// The broker's view of every signal: (value as f64 or string, VSS datatype name, unit); the real broker
+/// is read with its read-all token.
+fn read_back(server: &Server, port: u16) -> serde_json::Value {
     let paths: Vec<&str> = Signal::ALL.iter().map(|s| s.path()).collect();
-    let out = Command::new("python3").arg(here().join("scripts/vss_read.py")).arg(port.to_string()).args(&paths).output().unwrap();
+    let mut cmd = Command::new("python3");
+    cmd.arg(here().join("scripts/vss_read.py"));
+    if let Server::Broker { .. } = server {
+        cmd.arg("--token-file").arg(jwt("read-all.token"));
+    }
+    let out = cmd.arg(port.to_string()).args(&paths).output().unwrap();
     assert!(out.status.success(), "vss_read.py: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
 }
@@ -236,9 +252,13 @@ fn write_config(dir: &std::path::Path, server: &Server, port: u16, navd_port: u1
     );
     assert!(cfg.contains("cannelloni") && !cfg.contains("../../../dbc"), "the demo configuration changed shape");
     let mut cfg = format!("{cfg}\n[output]\nbus = \"sensor\"\nrate_hz = 10.0\n\n[vss]\nbroker = \"http://127.0.0.1:{port}\"\nrelease = \"6.0\"\nrate_hz = 10.0\n");
-    if let Server::Stub { token: Some(t) } = server {
-        std::fs::write(dir.join("token"), format!("{t}\n")).unwrap();
-        cfg.push_str(&format!("token_file = {:?}\n", dir.join("token")));
+    match server {
+        Server::Stub { token: Some(t) } => {
+            std::fs::write(dir.join("token"), format!("{t}\n")).unwrap();
+            cfg.push_str(&format!("token_file = {:?}\n", dir.join("token")));
+        }
+        Server::Broker { token, .. } => cfg.push_str(&format!("token_file = {:?}\n", jwt(token))),
+        Server::Stub { token: None } => {}
     }
     std::fs::write(dir.join("navd.toml"), &cfg).unwrap();
 }
@@ -266,7 +286,7 @@ fn receive_frames(rig: &UdpSocket) -> Received {
 #[test]
 fn navd_publishes_to_the_real_broker_and_resumes_after_a_broker_restart() {
     let Some(bin) = broker_bin() else { return };
-    scenario(&Server::Broker(bin));
+    scenario(&Server::Broker { bin, token: "provide-all.token" });
 }
 
 /// The same run against the kuksa-client stub server, with a bearer token navd reads from its file: runs
@@ -284,9 +304,9 @@ fn scenario(server: &Server) {
     let (child, port) = start(server, &vss, 0);
     let mut reaper = Reaper(vec![child]);
 
-    assert_metadata(&read_back(port));
+    assert_metadata(&read_back(server, port));
 
-    let tag = if matches!(server, Server::Broker(_)) { "broker" } else { "stub" };
+    let tag = if matches!(server, Server::Broker { .. }) { "broker" } else { "stub" };
     let dir = std::env::temp_dir().join(format!("navd-vss-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let rig = UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -331,7 +351,7 @@ fn scenario(server: &Server) {
     let a = upto(6.5);
     assert_eq!(sent(0, a), a);
     pause();
-    let v1 = read_back(port);
+    let v1 = read_back(server, port);
     let can1 = last_can(&got.lock().unwrap());
     assert!(can1.contains_key("MODE"), "navd sent no CAN output");
     assert_equal(&v1, &can1, "after 6.5 s");
@@ -354,16 +374,16 @@ fn scenario(server: &Server) {
     let t1 = v1["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap();
     let speed_t = |v: &serde_json::Value| v["values"][Signal::Speed.path()]["t_ns"].as_i64().unwrap_or(0);
     let resumed = Instant::now();
-    let mut v2 = read_back(port);
+    let mut v2 = read_back(server, port);
     while speed_t(&v2) <= t1 + 3_000_000_000 && resumed.elapsed() < Duration::from_secs(25) {
         pause();
-        v2 = read_back(port);
+        v2 = read_back(server, port);
     }
     eprintln!("values resumed {:.1} s after the drive's last frame", resumed.elapsed().as_secs_f64());
     // The link is up again, but navd may still be working through the last frames of the drive and the
     // broker holds the publication of up to 100 ms before: compare once both have settled (as in part 1).
     pause();
-    let v2 = read_back(port);
+    let v2 = read_back(server, port);
     let can2 = last_can(&got.lock().unwrap());
     assert_equal(&v2, &can2, "after the broker restart");
     assert!(num(&v2, Signal::TraveledDistance) > num(&v1, Signal::TraveledDistance), "the odometer moved on");
@@ -388,5 +408,62 @@ fn scenario(server: &Server) {
     assert!(seq.starts_with(&["up", "down"]) && seq.last() == Some(&"up"), "systemd STATUS lines of the link: {status:?}");
     assert!(status[0].starts_with("STATUS=running, estimator "), "{status:?}");
     eprintln!("vss_broker ({tag}): the server's values equal navd's CAN output before and after a restart on port {port}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The real broker with navd holding the read-only token: every publication is refused
+/// (PERMISSION_DENIED), navd says so once per signal with the broker's reason, counts the refusals in its
+/// stop line, never takes the link for lost, and keeps sending its CAN output.
+#[test]
+fn navd_with_a_read_only_token_is_refused_by_the_real_broker_and_says_so() {
+    let Some(bin) = broker_bin() else { return };
+    if !python_client() {
+        return;
+    }
+    let Some(vss) = shared_data::path("VSS 6.0 of the Kuksa databroker", "vendor/kuksa-databroker/data/vss-core/vss_release_6.0.json") else { return };
+    let server = Server::Broker { bin, token: "read-all.token" };
+    let (child, port) = start(&server, &vss, 0);
+    let mut reaper = Reaper(vec![child]);
+    let dir = std::env::temp_dir().join(format!("navd-vss-readonly-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rig = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    write_config(&dir, &server, port, navd_port, rig.local_addr().unwrap());
+    let log = dir.join("navd.log");
+    let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .args(["run", "--config"])
+        .arg(dir.join("navd.toml"))
+        .env("RUST_LOG", "info")
+        .stderr(std::fs::File::create(&log).unwrap())
+        .spawn()
+        .unwrap();
+    reaper.0.push(navd);
+    let (got, stop, rx) = receive_frames(&rig);
+    std::thread::sleep(Duration::from_millis(500));
+    let frames = demo_frames();
+    let t0 = frames[0].0;
+    let n = frames.iter().position(|(t, _)| (t - t0) as f64 * 1e-9 >= 6.5).unwrap_or(frames.len());
+    assert_eq!(send_paced(&rig, navd_port, &frames[..n], 1, Instant::now(), Duration::ZERO, Duration::from_secs(30)), n);
+    std::thread::sleep(Duration::from_millis(1500));
+    let v = read_back(&server, port);
+    stop.store(true, Ordering::Relaxed);
+    rx.join().unwrap();
+    assert!(last_can(&got.lock().unwrap()).contains_key("MODE"), "navd sent no CAN output while its publications were refused");
+    for s in Signal::ALL {
+        assert!(v["values"][s.path()].is_null(), "{} has a value at the broker although navd's token may only read: {}", s.path(), v["values"][s.path()]);
+    }
+    let mut navd = reaper.0.pop().unwrap();
+    let _ = Command::new("kill").args(["-TERM", &navd.id().to_string()]).status();
+    let status = navd.wait().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "navd exit {status}: {text}");
+    let refusals: Vec<&str> = text.lines().filter(|l| l.contains("the databroker refused a VSS signal")).collect();
+    // Once per signal that had a value to publish (the timestamp string included), never once per epoch.
+    assert!(!refusals.is_empty() && refusals.len() <= Signal::ALL.len(), "{} refusal lines for {} signals:\n{text}", refusals.len(), Signal::ALL.len());
+    assert!(refusals.iter().all(|l| l.contains("PermissionDenied")), "{text}");
+    assert!(text.contains("VSS databroker link up") && !text.contains("VSS databroker link lost"), "{text}");
+    let stopped = text.lines().find(|l| l.contains("VSS provider stopped")).unwrap_or_else(|| panic!("{text}"));
+    let refused: u64 = stopped.split("refused=").nth(1).and_then(|r| r.split_whitespace().next()).and_then(|r| r.parse().ok()).unwrap_or_else(|| panic!("no refused= count in {stopped:?}"));
+    assert!(refused > 10 * refusals.len() as u64, "refused={refused}: every refused publication is counted, not only the logged ones");
     let _ = std::fs::remove_dir_all(&dir);
 }
