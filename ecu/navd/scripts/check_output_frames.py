@@ -1,0 +1,49 @@
+#!/usr/bin/env python3
+"""Checks navd's output frames with tools nobody here wrote: cantools decodes every frame with the output
+DBC, and crccheck's Crc8SaeJ1850 recomputes byte 0 over the message id (two little-endian bytes) and bytes
+1 to 7, as docs/output-frames.md specifies.
+
+usage: check_output_frames.py OUTPUT_DBC FRAMES_LOG   (FRAMES_LOG: candump -L, as `navd replay --frames-out`)
+
+Prints one JSON object: {"frames", "crc_bad", "counter_jumps", "epoch_counter_mismatch", "messages":
+{name: {"frames", "first": {signal: value}, "last": {signal: value}}}}. A counter jump is a message whose
+COUNTER did not advance by exactly one (mod 16) from its previous frame; an epoch counter mismatch is a
+timestamp whose frames do not all carry the same COUNTER. Exit 0 when every frame decoded, else 1.
+"""
+import json
+import sys
+
+import cantools
+from crccheck.crc import Crc8SaeJ1850
+
+
+def main() -> int:
+    db = cantools.database.load_file(sys.argv[1], strict=True)
+    out = {"frames": 0, "crc_bad": 0, "counter_jumps": 0, "epoch_counter_mismatch": 0, "messages": {}}
+    last_counter, epoch = {}, {}
+    with open(sys.argv[2], encoding="ascii") as f:
+        for line in f:
+            stamp, _iface, frame = line.split()
+            can_id, data = frame.split("#")
+            can_id, data = int(can_id, 16), bytes.fromhex(data)
+            msg = db.get_message_by_frame_id(can_id)
+            sig = msg.decode(data, decode_choices=False)
+            out["frames"] += 1
+            if Crc8SaeJ1850.calc(bytes([can_id & 0xFF, can_id >> 8]) + data[1:8]) != data[0]:
+                out["crc_bad"] += 1
+            c = sig["COUNTER"]
+            if msg.name in last_counter and c != (last_counter[msg.name] + 1) % 16:
+                out["counter_jumps"] += 1
+            last_counter[msg.name] = c
+            epoch.setdefault(stamp, set()).add(c)
+            m = out["messages"].setdefault(msg.name, {"frames": 0, "first": sig})
+            m["frames"] += 1
+            m["last"] = sig
+    out["epoch_counter_mismatch"] = sum(1 for cs in epoch.values() if len(cs) > 1)
+    json.dump(out, sys.stdout)
+    print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
