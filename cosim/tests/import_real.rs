@@ -142,7 +142,7 @@ fn comma2k19_import() {
     assert_eq!(d.imu[0].accel_mps2, [1.074371338, -0.129211426, -9.544967651]);
     assert_eq!(d.wheels[0].wheels_mps, Some([8.016666667, 8.016666667, 7.905555556, 7.958333333]));
     assert_eq!(d.wheels[0].speed_mps, Some(7.974305556));
-    // truth row 1 against pymap3d 3.2 (ecef2geodetic, ecef2nedv)
+    // truth row 1 against pymap3d 3.2 (ecef2geodetic, ecef2nedv): the values `cosim/scripts/expected_import_comma.py` prints
     let t = &d.truth[0];
     assert!((t.lat_deg - 37.72100000894997).abs() < 1e-10 && (t.lon_deg + 122.4722990890495).abs() < 1e-10);
     assert!((t.alt_m - 31.639247386071524).abs() < 1e-4);
