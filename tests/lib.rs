@@ -37,9 +37,9 @@ fn factor(q: Quantity, unit: &str) -> f64 {
 /// period) is encoded with navd's output encoder, its NAV_STATUS health from navd's health monitor with
 /// the timeouts navd documents (5 x GenMsgCycleTime). Returns every output frame with its epoch time.
 pub fn core_offline_replay(r: &Recorded, estimator: &str, output_hz: f64) -> Vec<(i64, Frame)> {
-    let kind: ecu::EstimatorKind = toml::Value::String(estimator.into()).try_into().unwrap_or(ecu::EstimatorKind::Ekf);
-    let Ok(mut est) = ecu::build(kind, &ecu::EstimatorConfig::default()) else { return Vec::new() };
-    let Ok(mut enc) = OutputEncoder::new() else { return Vec::new() };
+    let kind: ecu::EstimatorKind = estimator.parse().unwrap_or_else(|e| panic!("core_offline_replay: {e}"));
+    let mut est = ecu::build(kind, &ecu::EstimatorConfig::default()).unwrap_or_else(|e| panic!("core_offline_replay: building {kind}: {e}"));
+    let mut enc = OutputEncoder::new().unwrap_or_else(|e| panic!("core_offline_replay: the output encoder: {e}"));
     let m = r.meta.imu.to_vehicle;
     let sdb = &r.dbs[0];
     let present = |name: &str| {

@@ -58,8 +58,8 @@ pub struct ReplayArgs {
     /// (encoded with the sensor DBC in memory first).
     #[arg(long)]
     pub drive: String,
-    /// navd estimator (lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold).
-    #[arg(long, default_value = "ekf")]
+    /// navd estimator (the core's registry: every name is listed below).
+    #[arg(long, default_value = "ekf", value_parser = clap::builder::PossibleValuesParser::new(ecu::EstimatorKind::ALL.map(|k| k.as_str())))]
     pub estimator: String,
     /// Output epochs per second.
     #[arg(long, default_value_t = 10.0)]

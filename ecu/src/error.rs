@@ -13,7 +13,7 @@ pub enum Error {
         message: String,
     },
     /// An estimator name that [`crate::estimators::EstimatorKind`] does not know.
-    #[error("unknown estimator `{0}` (known: lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold)")]
+    #[error("unknown estimator `{0}` (known: {known})", known = crate::estimators::EstimatorKind::names())]
     UnknownEstimator(String),
 }
 

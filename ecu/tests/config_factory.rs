@@ -16,7 +16,13 @@ fn every_kind_builds_and_names_round_trip() {
         let json = serde_json::to_string(&k).unwrap();
         assert_eq!(json, format!("\"{}\"", k.as_str()));
     }
-    assert!(matches!("kalman".parse::<EstimatorKind>(), Err(Error::UnknownEstimator(_))));
+    let err = "kalman".parse::<EstimatorKind>().unwrap_err();
+    assert!(matches!(err, Error::UnknownEstimator(_)));
+    // The message lists every registered name (it once omitted fusion-ekf).
+    let msg = err.to_string();
+    for k in EstimatorKind::ALL {
+        assert!(msg.contains(k.as_str()), "{msg:?} does not name {k}");
+    }
 }
 
 #[test]

@@ -63,6 +63,10 @@ impl EstimatorKind {
         EstimatorKind::DrHold,
         EstimatorKind::FusionEkf,
     ];
+    /// Every name, comma-separated, in [`EstimatorKind::ALL`]'s order (for messages and `--help`).
+    pub fn names() -> String {
+        EstimatorKind::ALL.map(|k| k.as_str()).join(", ")
+    }
     /// The name (as in config files and on the command line).
     pub fn as_str(&self) -> &'static str {
         match self {
