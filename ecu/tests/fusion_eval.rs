@@ -58,6 +58,12 @@ fn stat(v: &[f64]) -> Value {
     json!({"median": m, "max": x})
 }
 
+/// Median and minimum (the integrity shares: the worst window is the lowest).
+fn share_stat(v: &[f64]) -> Value {
+    let min = v.iter().copied().filter(|x| x.is_finite()).min_by(f64::total_cmp);
+    json!({"median": median_max(v).0, "min": min})
+}
+
 fn run_variant(d: &Drive, v: &Variant) -> Value {
     let ws = windows(d);
     let mut full = make(v);
@@ -133,14 +139,18 @@ fn run_variant(d: &Drive, v: &Variant) -> Value {
                 "end_error_m": stat(&col(|x| x.end_error_m)),
                 "end_error_pct": stat(&col(|x| x.end_error_pct)),
                 "heading_rmse_deg": stat(&col(|x| x.heading_rmse_deg)),
+                "pos_in_95": share_stat(&col(|x| x.pos_in_95)),
+                "vel_in_95": share_stat(&col(|x| x.vel_in_95)),
+                "pos_sigma_m": stat(&col(|x| x.pos_sigma_m)),
+                "vel_sigma_mps": stat(&col(|x| x.vel_sigma_mps)),
             }),
         );
     }
     json!({
         "drive": d.name, "estimator": v.name,
         "no_outage": {"pos_rmse_m": no.pos_rmse_m, "distance_m": no.distance_m, "distance_true_m": no.distance_true_m,
-                      "distance_error_pct": no.distance_error_pct, "nees_pos_2dof_in_95_share": no.nees_pos_share_95,
-                      "nees_vel_2dof_in_95_share": no.nees_vel_share_95,
+                      "distance_error_pct": no.distance_error_pct, "pos_in_95": no.nees_pos_share_95,
+                      "vel_in_95": no.nees_vel_share_95, "pos_sigma_m": no.pos_sigma_m, "vel_sigma_mps": no.vel_sigma_mps,
                       "mean_speed_error_pct": no.mean_speed_error_pct},
         "outages": outages, "fusion_stats": nis,
     })
@@ -229,10 +239,48 @@ fn markdown(all: &[Value]) -> String {
             f2(&n["distance_m"]),
             f2(&n["distance_true_m"]),
             n["distance_error_pct"].as_f64().unwrap_or(f64::NAN),
-            f2(&n["nees_pos_2dof_in_95_share"]),
-            f2(&n["nees_vel_2dof_in_95_share"])
+            f2(&n["pos_in_95"]),
+            f2(&n["vel_in_95"])
         );
     }
+    s + &integrity_markdown(all) + &nis_markdown(all)
+}
+
+/// Integrity of the sigmas: per drive, estimator and length, the share of a window's epochs inside the
+/// 95 % bound (median / min over windows) beside the window's median horizontal 1-sigma (median / max).
+fn integrity_markdown(all: &[Value]) -> String {
+    let mut s = String::from(
+        "\n### Integrity of the reported sigmas\n\nShare of a window's epochs whose horizontal error is inside the estimator's own 95 % bound \
+         (NEES <= 5.991, 2 dof, per-axis sigmas), median / min over windows, beside the window's median horizontal 1-sigma \
+         (median / max over windows); L = none is the whole drive without outage. \"-\": no sigma reported.\n\n\
+         | drive | estimator | L s | pos in 95 % | vel in 95 % | pos sigma m | vel sigma m/s |\n|---|---|---|---|---|---|---|\n",
+    );
+    for r in all {
+        let (d, e) = (r["drive"].as_str().unwrap(), r["estimator"].as_str().unwrap());
+        let n = &r["no_outage"];
+        s += &format!(
+            "| {d} | {e} | none | {} | {} | {} | {} |\n",
+            f2(&n["pos_in_95"]),
+            f2(&n["vel_in_95"]),
+            f2(&n["pos_sigma_m"]),
+            f2(&n["vel_sigma_mps"])
+        );
+        for (l, o) in r["outages"].as_object().unwrap() {
+            let mm = |k: &str, b: &str| format!("{} / {}", f2(&o[k]["median"]), f2(&o[k][b]));
+            s += &format!(
+                "| {d} | {e} | {l} | {} | {} | {} | {} |\n",
+                mm("pos_in_95", "min"),
+                mm("vel_in_95", "min"),
+                mm("pos_sigma_m", "max"),
+                mm("vel_sigma_mps", "max")
+            );
+        }
+    }
+    s
+}
+
+fn nis_markdown(all: &[Value]) -> String {
+    let mut s = String::new();
     s += "\n### Fusion filter: measurement NIS (no-outage run)\n\n| drive | estimator | kind | tested | gated | NIS in two-sided 95 % | mean NIS |\n|---|---|---|---|---|---|---|\n";
     for r in all {
         if let Some(o) = r["fusion_stats"].as_object() {
@@ -252,6 +300,30 @@ fn markdown(all: &[Value]) -> String {
         }
     }
     s
+}
+
+/// The integrity metric on hand-made errors: the 2-dof ellipse (not a per-axis 1.96-sigma test), the
+/// exact constant 5.991 (a 5.9, 6.0 or 3-dof 7.815 bound mis-sorts one of these), every epoch counted.
+#[test]
+fn integrity_share_on_hand_made_errors() {
+    let mut e = ecu::Estimate::default();
+    e.std.pos_ned_m = Some([2.0, 0.5, 1.0]);
+    e.std.vel_ned_mps = Some([0.3, 0.4, 0.1]);
+    let mut g = fusion_drive::Integrity::default();
+    let v = |n: f64, ea: f64| nalgebra::Vector3::new(n, ea, 0.0);
+    // position NEES: 5.95 in, 6.05 out, 4.84 (2.2 sigma east only) in, 7.0 out; velocity all 0: in
+    for dp in [v(2.0 * 5.95f64.sqrt(), 0.0), v(2.0 * 6.05f64.sqrt(), 0.0), v(0.0, 0.5 * 2.2), v(2.0 * 3.5f64.sqrt(), 0.5 * 3.5f64.sqrt())] {
+        g.add(&e, dp, v(0.0, 0.0));
+    }
+    assert_eq!(g.pos_in_95(), 0.5);
+    assert_eq!(g.vel_in_95(), 1.0);
+    assert!((g.pos_sigma_m() - 4.25f64.sqrt()).abs() < 1e-12);
+    assert!((g.vel_sigma_mps() - 0.5).abs() < 1e-12);
+    assert!((fusion_drive::CHI2_2DOF_95 + 2.0 * 0.05f64.ln()).abs() < 1e-12);
+    // no sigma reported: no share (NaN, JSON null), not 0
+    let mut g = fusion_drive::Integrity::default();
+    g.add(&ecu::Estimate::default(), v(1.0, 1.0), v(0.0, 0.0));
+    assert!(g.pos_in_95().is_nan() && g.pos_sigma_m().is_nan());
 }
 
 #[test]

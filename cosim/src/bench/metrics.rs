@@ -10,6 +10,9 @@
 //!   `heading_deg` or else the course of its velocity; the estimate's is its heading or else its course;
 //!   differences wrapped to [-180, 180).
 //!
+//! - integrity (issue #19 item 6, [`super::consistency`]): share of the window's epochs whose horizontal
+//!   position / velocity error is inside the estimate's own 95 % bound, and the median horizontal 1-sigma.
+//!
 //! Epochs where the estimator gives no estimate are skipped; a metric with no epoch is `None` (JSON null).
 //!
 //! Whole drive without outage: horizontal position RMSE; distance travelled by the estimate and by the
@@ -20,6 +23,7 @@
 
 use nalgebra::Vector3;
 
+use super::consistency::Consistency;
 use super::{NavEstimate, Outage};
 use crate::drive::TruthSample;
 use crate::geo::{self, Lla, LocalLevel};
@@ -89,6 +93,53 @@ pub struct WindowMetrics {
     pub heading_rmse_deg: Option<f64>,
     /// Horizontal distance the truth travelled in the window (m).
     pub distance_true_m: f64,
+    pub integrity: Integrity,
+}
+
+/// Integrity of the reported sigmas over a set of epochs ([`super::consistency`]; None where the
+/// estimator reports no sigma).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Integrity {
+    /// Share of the epochs whose horizontal position error is inside the 95 % bound.
+    pub pos_in_95: Option<f64>,
+    /// The same for the horizontal velocity error.
+    pub vel_in_95: Option<f64>,
+    /// Median horizontal position 1-sigma, m.
+    pub pos_sigma_m: Option<f64>,
+    /// Median horizontal velocity 1-sigma, m/s.
+    pub vel_sigma_mps: Option<f64>,
+}
+
+/// Position and velocity [`Consistency`] accumulated over epochs.
+#[derive(Debug, Clone, Default)]
+struct IntegrityAcc {
+    pos: Consistency,
+    vel: Consistency,
+}
+
+impl IntegrityAcc {
+    /// Adds one epoch: the estimate's horizontal position and velocity against the truth's.
+    fn add(&mut self, e: &NavEstimate, p_err: [f64; 2], v_err: [f64; 2]) {
+        if let Some(s) = e.pos_sigma_ned_m {
+            self.pos.add(p_err, [s.x, s.y]);
+        }
+        if let Some(s) = e.vel_sigma_ned_mps {
+            self.vel.add(v_err, [s.x, s.y]);
+        }
+    }
+
+    fn result(&self) -> Integrity {
+        Integrity {
+            pos_in_95: self.pos.share_in_95(),
+            vel_in_95: self.vel.share_in_95(),
+            pos_sigma_m: self.pos.median_sigma(),
+            vel_sigma_mps: self.vel.median_sigma(),
+        }
+    }
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
 }
 
 /// Whole-drive metrics without outage.
@@ -98,6 +149,7 @@ pub struct DriveMetrics {
     pub distance_m: Option<f64>,
     pub distance_true_m: Option<f64>,
     pub distance_error_pct: Option<f64>,
+    pub integrity: Integrity,
 }
 
 fn norm2(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -128,6 +180,7 @@ pub fn window_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>], o: &Outage)
     let mut dist = 0.0;
     let mut prev: Option<usize> = None;
     let mut end: Option<(usize, Option<f64>)> = None;
+    let mut integ = IntegrityAcc::default();
     for (i, &t) in ctx.t_ns.iter().enumerate() {
         if t < o.start_ns || t > o.end_ns {
             continue;
@@ -147,6 +200,7 @@ pub fn window_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>], o: &Outage)
         n_v += 1;
         max_dv = Some(max_dv.map_or(dv, |m| m.max(dv)));
         end = Some((i, Some(norm2(p_e, ctx.pos_h[i]))));
+        integ.add(&e, sub(p_e, ctx.pos_h[i]), sub(v_e, v_t));
         if hyp(v_t) > 2.0
             && let (Some(ht), Some(he)) = (ctx.heading_deg[i], est_heading_deg(&e))
         {
@@ -163,6 +217,7 @@ pub fn window_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>], o: &Outage)
         end_error_pct: end_error_m.and_then(|e| (dist > 0.0).then(|| 100.0 * e / dist)),
         heading_rmse_deg: rms(s_head, n_head),
         distance_true_m: dist,
+        integrity: integ.result(),
     }
 }
 
@@ -172,10 +227,12 @@ pub fn drive_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>]) -> DriveMetr
     let (mut d_est, mut d_true) = (0.0, 0.0);
     let mut prev: Option<([f64; 2], usize)> = None;
     let mut own: Option<(f64, f64)> = None;
+    let mut integ = IntegrityAcc::default();
     for (i, e) in track.iter().enumerate() {
         let Some(e) = e else { continue };
-        let (p, _) = ctx.est_h(e);
+        let (p, v) = ctx.est_h(e);
         s2 += norm2(p, ctx.pos_h[i]).powi(2);
+        integ.add(e, sub(p, ctx.pos_h[i]), sub(v, ctx.vel_h[i]));
         n += 1;
         if let Some((pp, pi)) = prev {
             d_est += norm2(p, pp);
@@ -194,5 +251,83 @@ pub fn drive_metrics(ctx: &TruthCtx, track: &[Option<NavEstimate>]) -> DriveMetr
         distance_m: (n > 0).then_some(d_est),
         distance_true_m: (n > 0).then_some(d_true),
         distance_error_pct: (d_true > 0.0).then(|| 100.0 * (d_est - d_true) / d_true),
+        integrity: integ.result(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 1 Hz truth due north at 10 m/s from (45 N, 10 E), t = 0..=100 s.
+    fn truth() -> Vec<TruthSample> {
+        let o = Lla::from_deg(45.0, 10.0, 100.0);
+        (0..=100i64)
+            .map(|k| {
+                let p = geo::displace(&o, &Vector3::new(10.0 * k as f64, 0.0, 0.0));
+                TruthSample {
+                    t_ns: k * 1_000_000_000,
+                    lat_deg: p.lat_rad.to_degrees(),
+                    lon_deg: p.lon_rad.to_degrees(),
+                    alt_m: p.alt_m,
+                    vel_ned_mps: Some([10.0, 0.0, 0.0]),
+                    roll_deg: None,
+                    pitch_deg: None,
+                    heading_deg: Some(0.0),
+                }
+            })
+            .collect()
+    }
+
+    /// Estimates at the truth epochs with a position error of 2.0 m north (NEES 4: inside) at even
+    /// seconds and 2.5 m (NEES 6.25: outside) at odd ones, sigma 1 m per axis; velocity error 0.3 m/s
+    /// east with sigma 0.1 m/s (NEES 9: outside) before 15 s, none after, sigma (0.3, 0.4) m/s.
+    fn track(truth: &[TruthSample], sigmas: bool) -> Vec<Option<NavEstimate>> {
+        truth
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                let dn = if k % 2 == 0 { 2.0 } else { 2.5 };
+                let pos = geo::displace(&Lla::from_deg(t.lat_deg, t.lon_deg, t.alt_m), &Vector3::new(dn, 0.0, 0.0));
+                let (ve, sv) = if k < 15 { (0.3, Vector3::new(0.1, 0.1, 0.1)) } else { (0.0, Vector3::new(0.3, 0.4, 0.1)) };
+                Some(NavEstimate {
+                    t_ns: t.t_ns,
+                    pos,
+                    vel_ned_mps: Vector3::new(10.0, ve, 0.0),
+                    heading_deg: Some(0.0),
+                    pos_sigma_ned_m: sigmas.then(|| Vector3::new(1.0, 1.0, 1.0)),
+                    vel_sigma_ned_mps: sigmas.then_some(sv),
+                    heading_sigma_deg: None,
+                    distance_m: None,
+                })
+            })
+            .collect()
+    }
+
+    fn close(a: Option<f64>, b: f64) {
+        let a = a.unwrap_or(f64::NAN);
+        assert!((a - b).abs() < 1e-6, "{a} vs {b}");
+    }
+
+    #[test]
+    fn integrity_counts_every_epoch_of_the_window_both_ends_included() {
+        let tr = truth();
+        let ctx = TruthCtx::new(&tr);
+        let s = 1_000_000_000;
+        // [10, 20] s: 11 epochs, 6 of them even (inside); an exclusive end or start would give 5/10
+        let m = window_metrics(&ctx, &track(&tr, true), &Outage { length_s: 10, start_ns: 10 * s, end_ns: 20 * s });
+        close(m.integrity.pos_in_95, 6.0 / 11.0);
+        close(m.integrity.pos_sigma_m, 2f64.sqrt());
+        // velocity: 10..=14 outside (5 epochs), 15..=20 inside (6)
+        close(m.integrity.vel_in_95, 6.0 / 11.0);
+        // horizontal sigmas: 5 x 0.1414, 6 x 0.5: the median is the 6th smallest value, 0.5
+        close(m.integrity.vel_sigma_mps, 0.5);
+        // whole drive: 51 of 101 epochs even; velocity inside from 15 s on (86 of 101)
+        let d = drive_metrics(&ctx, &track(&tr, true));
+        close(d.integrity.pos_in_95, 51.0 / 101.0);
+        close(d.integrity.vel_in_95, 86.0 / 101.0);
+        // an estimator without sigmas has no share at all
+        let m = window_metrics(&ctx, &track(&tr, false), &Outage { length_s: 10, start_ns: 10 * s, end_ns: 20 * s });
+        assert_eq!(m.integrity, Integrity::default());
     }
 }

@@ -21,6 +21,7 @@
 //! by drive.toml's `to_vehicle` and IMU times shifted by `time_offset_s` (the best-known mounting is part
 //! of the drive, not of the estimator).
 
+pub mod consistency;
 pub mod ecu_adapter;
 pub mod estimators;
 pub mod metrics;

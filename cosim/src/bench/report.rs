@@ -29,6 +29,22 @@ impl Stat {
     }
 }
 
+/// Median and minimum over the windows of a share (the integrity keys: the worst window is the lowest).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct ShareStat {
+    pub median: Option<f64>,
+    pub min: Option<f64>,
+}
+
+impl ShareStat {
+    /// Median (as [`Stat::of`]) and minimum.
+    pub fn of(values: impl IntoIterator<Item = Option<f64>>) -> Self {
+        let v: Vec<Option<f64>> = values.into_iter().collect();
+        let min = v.iter().flatten().copied().filter(|x| x.is_finite()).min_by(f64::total_cmp);
+        Self { median: Stat::of(v).median, min }
+    }
+}
+
 /// The per-length block of the JSON.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct LengthStats {
@@ -39,6 +55,12 @@ pub struct LengthStats {
     pub end_error_m: Stat,
     pub end_error_pct: Stat,
     pub heading_rmse_deg: Stat,
+    /// Integrity (docs/cosim.md): share of a window's epochs inside the 95 % bound, median / min.
+    pub pos_in_95: ShareStat,
+    pub vel_in_95: ShareStat,
+    /// A window's median horizontal 1-sigma, median / max over the windows (m; velocity m/s).
+    pub pos_sigma_m: Stat,
+    pub vel_sigma_mps: Stat,
 }
 
 /// `no_outage` of the JSON.
@@ -48,6 +70,11 @@ pub struct NoOutage {
     pub distance_m: Option<f64>,
     pub distance_true_m: Option<f64>,
     pub distance_error_pct: Option<f64>,
+    /// Over the whole drive: shares inside the 95 % bound and median horizontal 1-sigmas.
+    pub pos_in_95: Option<f64>,
+    pub vel_in_95: Option<f64>,
+    pub pos_sigma_m: Option<f64>,
+    pub vel_sigma_mps: Option<f64>,
 }
 
 /// One drive and estimator: exactly the JSON object of the benchmark note.
@@ -78,6 +105,10 @@ pub fn summarise(drive: &str, estimator: &str, no: &DriveMetrics, w: &[(Outage, 
                 end_error_m: Stat::of(ws.iter().map(|m| m.end_error_m)),
                 end_error_pct: Stat::of(ws.iter().map(|m| m.end_error_pct)),
                 heading_rmse_deg: Stat::of(ws.iter().map(|m| m.heading_rmse_deg)),
+                pos_in_95: ShareStat::of(ws.iter().map(|m| m.integrity.pos_in_95)),
+                vel_in_95: ShareStat::of(ws.iter().map(|m| m.integrity.vel_in_95)),
+                pos_sigma_m: Stat::of(ws.iter().map(|m| m.integrity.pos_sigma_m)),
+                vel_sigma_mps: Stat::of(ws.iter().map(|m| m.integrity.vel_sigma_mps)),
             },
         );
     }
@@ -89,6 +120,10 @@ pub fn summarise(drive: &str, estimator: &str, no: &DriveMetrics, w: &[(Outage, 
             distance_m: no.distance_m,
             distance_true_m: no.distance_true_m,
             distance_error_pct: no.distance_error_pct,
+            pos_in_95: no.integrity.pos_in_95,
+            vel_in_95: no.integrity.vel_in_95,
+            pos_sigma_m: no.integrity.pos_sigma_m,
+            vel_sigma_mps: no.integrity.vel_sigma_mps,
         },
         outages,
     }
@@ -116,6 +151,43 @@ pub fn fmt3(x: Option<f64>) -> String {
 
 fn mm(s: &Stat) -> String {
     format!("{} / {}", fmt3(s.median), fmt3(s.max))
+}
+
+fn mmin(s: &ShareStat) -> String {
+    format!("{} / {}", fmt3(s.median), fmt3(s.min))
+}
+
+/// The integrity table of one drive: per estimator and length, the shares inside the 95 % bound
+/// (median / min) beside the sigmas behind them (median / max), then the no-outage figures.
+fn integrity_markdown(rs: &[&BenchReport]) -> String {
+    let mut s = String::from(
+        "Integrity of the reported sigmas: share of a window's epochs whose horizontal error is inside the \
+         estimator's own 95 % bound (NEES <= 5.991, 2 dof), median / min over windows, beside the window's \
+         median horizontal 1-sigma, median / max over windows (\"-\": no sigma reported).\n\n\
+         | estimator | L s | pos in 95 % | vel in 95 % | pos sigma m | vel sigma m/s |\n|---|---|---|---|---|---|\n",
+    );
+    for r in rs {
+        let n = &r.no_outage;
+        s += &format!(
+            "| {} | none | {} | {} | {} | {} |\n",
+            r.estimator,
+            fmt3(n.pos_in_95),
+            fmt3(n.vel_in_95),
+            fmt3(n.pos_sigma_m),
+            fmt3(n.vel_sigma_mps)
+        );
+        for (l, st) in &r.outages {
+            s += &format!(
+                "| {} | {l} | {} | {} | {} | {} |\n",
+                r.estimator,
+                mmin(&st.pos_in_95),
+                mmin(&st.vel_in_95),
+                mm(&st.pos_sigma_m),
+                mm(&st.vel_sigma_mps)
+            );
+        }
+    }
+    s + "\n"
 }
 
 /// Markdown: for each drive, the note's layout (median / max per metric, one row per estimator and
@@ -179,6 +251,7 @@ pub fn markdown(reports: &[BenchReport]) -> String {
             );
         }
         s += "\n";
+        s += &integrity_markdown(&rs);
     }
     s
 }
@@ -197,6 +270,13 @@ mod tests {
     }
 
     #[test]
+    fn share_stat_is_median_and_min() {
+        let s = ShareStat::of([Some(0.9), None, Some(0.5), Some(1.0), Some(0.7)]);
+        assert_eq!((s.median, s.min), (Some(0.8), Some(0.5)));
+        assert_eq!(ShareStat::of([None, None]), ShareStat::default());
+    }
+
+    #[test]
     fn json_has_exactly_the_keys_of_the_note() {
         let r = summarise("d", "e", &DriveMetrics::default(), &[]);
         let j = serde_json::to_value(&r).unwrap_or_default();
@@ -211,10 +291,24 @@ mod tests {
                 "end_error_pct",
                 "heading_rmse_deg",
                 "max_dv_kmh",
+                "pos_in_95",
+                "pos_sigma_m",
+                "vel_in_95",
                 "vel_rmse_speed_kmh",
                 "vel_rmse_vector_kmh",
+                "vel_sigma_mps",
                 "windows"
             ]
+        );
+        // the integrity shares are median / min, the sigmas median / max (the note's layout)
+        let st = serde_json::to_value(LengthStats::default()).unwrap_or_default();
+        assert!(st["pos_in_95"].get("min").is_some() && st["pos_in_95"].get("max").is_none());
+        assert!(st["pos_sigma_m"].get("max").is_some());
+        let no = serde_json::to_value(NoOutage::default()).unwrap_or_default();
+        let keys: Vec<&str> = no.as_object().map(|o| o.keys().map(String::as_str).collect()).unwrap_or_default();
+        assert_eq!(
+            keys,
+            vec!["distance_error_pct", "distance_m", "distance_true_m", "pos_in_95", "pos_rmse_m", "pos_sigma_m", "vel_in_95", "vel_sigma_mps"]
         );
     }
 }

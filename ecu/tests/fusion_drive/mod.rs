@@ -255,6 +255,53 @@ pub fn est_pos_vel(e: &Estimate, t_ns: i64, frame: &LocalNed) -> (Vector3<f64>, 
     (p, v)
 }
 
+/// The 95 % quantile of chi-square with 2 dof, `-2 ln 0.05` (scipy `chi2.ppf(0.95, 2)` = 5.991464547107979).
+pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
+
+/// Integrity of the reported sigmas over epochs (cosim's `bench::consistency`, the same definition): a
+/// horizontal error is inside its 95 % bound when `(e_N / s_N)^2 + (e_E / s_E)^2 <= 5.991` (per-axis
+/// sigmas of the estimate, north-east correlation assumed zero); the sigma beside it is the median of
+/// `sqrt(s_N^2 + s_E^2)`.
+#[derive(Debug, Clone, Default)]
+pub struct Integrity {
+    pos_in: usize,
+    vel_in: usize,
+    pos_sigma: Vec<f64>,
+    vel_sigma: Vec<f64>,
+}
+
+fn inside_95(e: Vector3<f64>, s: [f64; 3]) -> bool {
+    (e.x / s[0]).powi(2) + (e.y / s[1]).powi(2) <= CHI2_2DOF_95
+}
+
+impl Integrity {
+    /// Adds one epoch (position and velocity errors, estimate minus truth).
+    pub fn add(&mut self, e: &Estimate, dp: Vector3<f64>, dv: Vector3<f64>) {
+        if let Some(sp) = e.std.pos_ned_m {
+            self.pos_in += usize::from(inside_95(dp, sp));
+            self.pos_sigma.push(sp[0].hypot(sp[1]));
+        }
+        if let Some(sv) = e.std.vel_ned_mps {
+            self.vel_in += usize::from(inside_95(dv, sv));
+            self.vel_sigma.push(sv[0].hypot(sv[1]));
+        }
+    }
+    /// Share of the epochs with a position sigma whose position error is inside the bound (NaN: none).
+    pub fn pos_in_95(&self) -> f64 {
+        self.pos_in as f64 / self.pos_sigma.len() as f64
+    }
+    pub fn vel_in_95(&self) -> f64 {
+        self.vel_in as f64 / self.vel_sigma.len() as f64
+    }
+    /// Median horizontal position 1-sigma, m (NaN: none).
+    pub fn pos_sigma_m(&self) -> f64 {
+        median_max(&self.pos_sigma).0
+    }
+    pub fn vel_sigma_mps(&self) -> f64 {
+        median_max(&self.vel_sigma).0
+    }
+}
+
 /// The metrics of one window.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct WindowMetrics {
@@ -264,6 +311,10 @@ pub struct WindowMetrics {
     pub end_error_m: f64,
     pub end_error_pct: f64,
     pub heading_rmse_deg: f64,
+    pub pos_in_95: f64,
+    pub vel_in_95: f64,
+    pub pos_sigma_m: f64,
+    pub vel_sigma_mps: f64,
 }
 
 fn truth_vel(d: &Drive, i: usize, frame: &LocalNed) -> Vector3<f64> {
@@ -283,6 +334,7 @@ pub fn window_metrics(d: &Drive, track: &[Option<Estimate>], w: &Window) -> Wind
     let mut dist = 0.0;
     let mut last_p: Option<Vector3<f64>> = None;
     let mut end = None;
+    let mut integ = Integrity::default();
     for (i, e) in track.iter().enumerate() {
         let t = d.truth[i].t_ns;
         if t < w.start_ns || t > w.end_ns {
@@ -309,6 +361,7 @@ pub fn window_metrics(d: &Drive, track: &[Option<Estimate>], w: &Window) -> Wind
             hn += 1;
         }
         end = Some((pe - pt).xy().norm());
+        integ.add(e, pe - pt, ve - vt);
     }
     let k = 3.6;
     let end_m = end.unwrap_or(f64::NAN);
@@ -319,12 +372,16 @@ pub fn window_metrics(d: &Drive, track: &[Option<Estimate>], w: &Window) -> Wind
         end_error_m: end_m,
         end_error_pct: 100.0 * end_m / dist,
         heading_rmse_deg: if hn > 0 { (hs / hn as f64).sqrt().to_degrees() } else { f64::NAN },
+        pos_in_95: integ.pos_in_95(),
+        vel_in_95: integ.vel_in_95(),
+        pos_sigma_m: integ.pos_sigma_m(),
+        vel_sigma_mps: integ.vel_sigma_mps(),
     }
 }
 
-/// No-outage metrics: horizontal position RMSE, distance vs truth, and the shares of epochs whose
-/// horizontal position and velocity NEES (2 dof, diagonal std of the estimate) are within the 95 %
-/// chi-square bound 5.991.
+/// No-outage metrics: horizontal position RMSE, distance vs truth, and the [`Integrity`] of the whole
+/// drive (shares of epochs whose horizontal position and velocity NEES, 2 dof, diagonal std of the
+/// estimate, are within the 95 % chi-square bound 5.991, and the median sigmas).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoOutage {
     pub pos_rmse_m: f64,
@@ -333,13 +390,16 @@ pub struct NoOutage {
     pub distance_error_pct: f64,
     pub nees_pos_share_95: f64,
     pub nees_vel_share_95: f64,
+    pub pos_sigma_m: f64,
+    pub vel_sigma_mps: f64,
     /// 100 (sum |v_est,h| / sum |v_true,h| - 1) over the truth epochs, %.
     pub mean_speed_error_pct: f64,
 }
 
 pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
     let frame = LocalNed::new(d.truth[0].geo);
-    let (mut s2, mut n, mut dist_t, mut inp, mut inv, mut nn) = (0.0, 0usize, 0.0, 0usize, 0usize, 0usize);
+    let (mut s2, mut n, mut dist_t) = (0.0, 0usize, 0.0);
+    let mut integ = Integrity::default();
     let mut last: Option<Vector3<f64>> = None;
     let mut d_first = None;
     let mut d_last = 0.0;
@@ -360,15 +420,7 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
         sum_st += truth_vel(d, i, &frame).xy().norm();
         s2 += dp.xy().norm_squared();
         n += 1;
-        if let (Some(sp), Some(sv)) = (e.std.pos_ned_m, e.std.vel_ned_mps) {
-            let vt = truth_vel(d, i, &frame);
-            let dv = ve - vt;
-            let np = (dp.x / sp[0]).powi(2) + (dp.y / sp[1]).powi(2);
-            let nv = (dv.x / sv[0]).powi(2) + (dv.y / sv[1]).powi(2);
-            nn += 1;
-            inp += usize::from(np <= 5.991);
-            inv += usize::from(nv <= 5.991);
-        }
+        integ.add(e, dp, ve - truth_vel(d, i, &frame));
     }
     let dist = d_last - d_first.unwrap_or(0.0);
     NoOutage {
@@ -376,8 +428,10 @@ pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
         distance_m: dist,
         distance_true_m: dist_t,
         distance_error_pct: 100.0 * (dist - dist_t) / dist_t,
-        nees_pos_share_95: inp as f64 / nn.max(1) as f64,
-        nees_vel_share_95: inv as f64 / nn.max(1) as f64,
+        nees_pos_share_95: integ.pos_in_95(),
+        nees_vel_share_95: integ.vel_in_95(),
+        pos_sigma_m: integ.pos_sigma_m(),
+        vel_sigma_mps: integ.vel_sigma_mps(),
         mean_speed_error_pct: 100.0 * (sum_se / sum_st - 1.0),
     }
 }
