@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
+use super::consistency::median;
 use super::metrics::{DriveMetrics, WindowMetrics};
 use super::{LENGTHS_S, Outage};
 
@@ -18,14 +19,8 @@ pub struct Stat {
 impl Stat {
     /// Median (mean of the two middle values for an even count) and maximum.
     pub fn of(values: impl IntoIterator<Item = Option<f64>>) -> Self {
-        let mut v: Vec<f64> = values.into_iter().flatten().filter(|x| x.is_finite()).collect();
-        if v.is_empty() {
-            return Self::default();
-        }
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        let median = if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) };
-        Self { median: Some(median), max: Some(v[n - 1]) }
+        let v: Vec<f64> = values.into_iter().flatten().filter(|x| x.is_finite()).collect();
+        Self { median: median(&v), max: v.iter().copied().max_by(f64::total_cmp) }
     }
 }
 
@@ -39,9 +34,8 @@ pub struct ShareStat {
 impl ShareStat {
     /// Median (as [`Stat::of`]) and minimum.
     pub fn of(values: impl IntoIterator<Item = Option<f64>>) -> Self {
-        let v: Vec<Option<f64>> = values.into_iter().collect();
-        let min = v.iter().flatten().copied().filter(|x| x.is_finite()).min_by(f64::total_cmp);
-        Self { median: Stat::of(v).median, min }
+        let v: Vec<f64> = values.into_iter().flatten().filter(|x| x.is_finite()).collect();
+        Self { median: median(&v), min: v.iter().copied().min_by(f64::total_cmp) }
     }
 }
 
