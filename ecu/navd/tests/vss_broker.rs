@@ -263,6 +263,17 @@ fn write_config(dir: &std::path::Path, server: &Server, port: u16, navd_port: u1
     std::fs::write(dir.join("navd.toml"), &cfg).unwrap();
 }
 
+/// `navd run` on `dir/navd.toml`, its log to `log`; with `notify`, its sd_notify messages to
+/// `dir/notify.sock`.
+fn spawn_navd(dir: &std::path::Path, log: &std::path::Path, notify: bool) -> Child {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_navd"));
+    cmd.args(["run", "--config"]).arg(dir.join("navd.toml")).env("RUST_LOG", "info").stderr(std::fs::File::create(log).unwrap());
+    if notify {
+        cmd.env("NOTIFY_SOCKET", dir.join("notify.sock"));
+    }
+    cmd.spawn().unwrap()
+}
+
 type Received = (Arc<Mutex<Vec<Frame>>>, Arc<AtomicBool>, std::thread::JoinHandle<()>);
 
 /// The rig's receiver: navd's CAN output frames, until the flag is set.
@@ -329,15 +340,7 @@ fn scenario(server: &Server) {
             }
         })
     };
-    let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
-        .args(["run", "--config"])
-        .arg(dir.join("navd.toml"))
-        .env("RUST_LOG", "info")
-        .env("NOTIFY_SOCKET", dir.join("notify.sock"))
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    reaper.0.push(navd);
+    reaper.0.push(spawn_navd(&dir, &log, true));
 
     let (got, stop, rx) = receive_frames(&rig);
     std::thread::sleep(Duration::from_millis(500));
@@ -430,14 +433,7 @@ fn navd_with_a_read_only_token_is_refused_by_the_real_broker_and_says_so() {
     let navd_port = UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     write_config(&dir, &server, port, navd_port, rig.local_addr().unwrap());
     let log = dir.join("navd.log");
-    let navd = Command::new(env!("CARGO_BIN_EXE_navd"))
-        .args(["run", "--config"])
-        .arg(dir.join("navd.toml"))
-        .env("RUST_LOG", "info")
-        .stderr(std::fs::File::create(&log).unwrap())
-        .spawn()
-        .unwrap();
-    reaper.0.push(navd);
+    reaper.0.push(spawn_navd(&dir, &log, false));
     let (got, stop, rx) = receive_frames(&rig);
     std::thread::sleep(Duration::from_millis(500));
     let frames = demo_frames();
