@@ -135,11 +135,12 @@ pub fn core_offline_replay(r: &Recorded, estimator: &str, output_hz: f64) -> Vec
                     "WHEEL_SPEEDS" if veh.is_none() => samples.push(Sample::WheelSpeed(WheelSpeedSample {
                         t_ns: t,
                         wheels_mps: [val("WHEEL_FL"), val("WHEEL_FR"), val("WHEEL_RL"), val("WHEEL_RR")],
+                        direction: ecu::Direction::Unknown,
                     })),
                     "VEHICLE_MOTION" if veh.is_none() => {
                         samples.push(Sample::YawRate(YawRateSample { t_ns: t, yaw_rate_radps: val("YAW_RATE") }));
                         if !present("WHEEL_SPEEDS") {
-                            samples.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: val("SPEED") }));
+                            samples.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: val("SPEED"), direction: ecu::Direction::Unknown }));
                         }
                     }
                     "MAGNETOMETER" => {
@@ -151,11 +152,11 @@ pub fn core_offline_replay(r: &Recorded, estimator: &str, output_hz: f64) -> Vec
             } else if let Some(v) = veh {
                 if let Some(w) = v.wheels.as_ref().filter(|w| w.message == msg.name) {
                     let k = factor(Quantity::Speed, &w.unit) * w.scale;
-                    samples.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t, wheels_mps: w.signals.clone().map(|s| val(&s) * k) }));
+                    samples.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t, wheels_mps: w.signals.clone().map(|s| val(&s) * k), direction: ecu::Direction::Unknown }));
                 }
                 if let Some(s) = v.speed.as_ref().filter(|s| s.message == msg.name) {
                     let k = factor(Quantity::Speed, &s.unit) * s.scale;
-                    samples.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: val(&s.signal) * k }));
+                    samples.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: val(&s.signal) * k, direction: ecu::Direction::Unknown }));
                 }
                 if let Some(s) = v.yaw_rate.as_ref().filter(|s| s.message == msg.name) {
                     let k = factor(Quantity::AngularRate, &s.unit) * s.scale;

@@ -6,7 +6,8 @@
 //! 1. [`Rejection::NonFinite`]: any NaN/Inf field (including present optional GNSS fields). Dropped.
 //! 2. [`Rejection::OutOfRange`]: IMU specific force above 16 g or rate above 35 rad/s on any axis, GNSS
 //!    latitude outside [-pi/2, pi/2] or longitude outside [-2 pi, 2 pi], height outside [-1e4, 1e5] m,
-//!    speeds below -1 m/s or above 150 m/s. Dropped.
+//!    speeds below -30 m/s (a signed source reversing; no car reverses at 108 km/h) or above 150 m/s.
+//!    Dropped.
 //! 3. [`Rejection::Duplicate`]: a timestamp equal to the last accepted one *of the same stream*. Dropped.
 //! 4. [`Rejection::OutOfOrder`]: older than the last accepted one of the same stream. Dropped.
 //!    (Different streams may interleave freely; a GNSS sample is applied at the filter's current time.)
@@ -259,7 +260,7 @@ impl InputGuard {
 }
 
 fn in_range(s: &Sample) -> bool {
-    let speed_ok = |v: f64| (-1.0..=150.0).contains(&v);
+    let speed_ok = |v: f64| (-30.0..=150.0).contains(&v);
     match s {
         Sample::Imu(i) => {
             i.accel_frd_mps2.iter().all(|a| a.abs() <= 16.0 * G) && i.gyro_frd_radps.iter().all(|w| w.abs() <= 35.0)

@@ -25,4 +25,4 @@ pub use error::{Error, Result};
 pub use estimate::{Estimate, EstimateStd, Mode};
 pub use estimator::{Estimator, InputGuard, Rejection, RejectionCounts, StillForceAnomaly};
 pub use estimators::{EstimatorConfig, EstimatorKind, FilterFile, build};
-pub use sample::{GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
+pub use sample::{Direction, GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};

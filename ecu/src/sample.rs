@@ -19,7 +19,43 @@ pub struct ImuSample {
     pub gyro_frd_radps: [f64; 3],
 }
 
-/// Wheel speeds (unsigned ground speed of each wheel), m/s.
+/// Direction of travel along the vehicle x axis (FRD forward), from the car's gear or direction signal.
+///
+/// Many cars put wheel speeds on CAN as magnitudes and the direction in a separate gear or direction
+/// signal; the direction turns a magnitude into the signed along-track speed the odometer compares with
+/// the state (`v_x < 0` when reversing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Direction {
+    /// Driving forward: the speeds are magnitudes, the signed speed is `+|v|`.
+    Forward,
+    /// Reversing: the speeds are magnitudes, the signed speed is `-|v|`.
+    Reverse,
+    /// No direction signal: a negative speed is a signed source reversing; a speed >= 0 is forward or a
+    /// magnitude, and the filter infers the direction (docs/fusion.md, "Reversing").
+    #[default]
+    Unknown,
+}
+
+impl Direction {
+    /// `+1` forward, `-1` reverse, `None` unknown.
+    pub fn sign(self) -> Option<f64> {
+        match self {
+            Direction::Forward => Some(1.0),
+            Direction::Reverse => Some(-1.0),
+            Direction::Unknown => None,
+        }
+    }
+
+    /// The signed along-track value of a speed reading `v`: `+|v|` forward, `-|v|` reverse, `v` as given
+    /// when the direction is unknown.
+    pub fn signed(self, v: f64) -> f64 {
+        self.sign().map_or(v, |s| s * v.abs())
+    }
+}
+
+/// Wheel speeds, m/s: magnitudes with `direction` Forward or Reverse; with `direction` Unknown either
+/// signed (negative = reversing) or magnitudes of unknown sign.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelSpeedSample {
@@ -27,6 +63,9 @@ pub struct WheelSpeedSample {
     pub t_ns: i64,
     /// Front-left, front-right, rear-left, rear-right wheel speed, m/s.
     pub wheels_mps: [f64; 4],
+    /// Direction of travel from the gear or direction signal (Unknown when the car has none).
+    #[serde(default)]
+    pub direction: Direction,
 }
 
 /// Vehicle speed as reported by the vehicle (e.g. CAN), m/s.
@@ -35,8 +74,11 @@ pub struct WheelSpeedSample {
 pub struct VehicleSpeedSample {
     /// Timestamp, ns.
     pub t_ns: i64,
-    /// Speed, m/s (>= 0).
+    /// Speed, m/s: a magnitude with `direction` Forward or Reverse, else signed or a magnitude.
     pub speed_mps: f64,
+    /// Direction of travel from the gear or direction signal (Unknown when the car has none).
+    #[serde(default)]
+    pub direction: Direction,
 }
 
 /// GNSS fix type.

@@ -26,8 +26,8 @@ pub fn to_ecu(s: &Sample) -> Option<ecu::Sample> {
             gyro_frd_radps: *gyro_frd_radps,
         }),
         Sample::Wheels(w) => match (w.wheels_mps, w.speed_mps) {
-            (Some(ws), _) => ecu::Sample::WheelSpeed(ecu::WheelSpeedSample { t_ns: w.t_ns, wheels_mps: ws }),
-            (None, Some(v)) => ecu::Sample::VehicleSpeed(ecu::VehicleSpeedSample { t_ns: w.t_ns, speed_mps: v }),
+            (Some(ws), _) => ecu::Sample::WheelSpeed(ecu::WheelSpeedSample { t_ns: w.t_ns, wheels_mps: ws, direction: ecu::Direction::Unknown }),
+            (None, Some(v)) => ecu::Sample::VehicleSpeed(ecu::VehicleSpeedSample { t_ns: w.t_ns, speed_mps: v, direction: ecu::Direction::Unknown }),
             (None, None) => return None,
         },
         Sample::YawRate(y) => {

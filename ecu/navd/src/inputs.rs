@@ -348,7 +348,7 @@ impl Mapper {
             if w.bus == bus && w.msg == msg {
                 let v = w.sigs.map(|s| buf.value(s).map(|x| x * w.factor));
                 if let [Some(fl), Some(fr), Some(rl), Some(rr)] = v {
-                    out(Sample::WheelSpeed(WheelSpeedSample { t_ns, wheels_mps: [fl, fr, rl, rr] }));
+                    out(Sample::WheelSpeed(WheelSpeedSample { t_ns, wheels_mps: [fl, fr, rl, rr], direction: ecu::Direction::Unknown }));
                 } else {
                     self.counters.signals_absent += 1;
                 }
@@ -357,7 +357,7 @@ impl Mapper {
         if let Some(s) = &self.speed {
             if s.bus == bus && s.sig.msg == msg {
                 match buf.value(s.sig.sig) {
-                    Some(v) => out(Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: v * s.sig.factor })),
+                    Some(v) => out(Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: v * s.sig.factor, direction: ecu::Direction::Unknown })),
                     None => self.counters.signals_absent += 1,
                 }
             }

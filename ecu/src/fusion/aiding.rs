@@ -293,6 +293,8 @@ impl FusionEkf {
         if !self.aligned || self.still {
             return;
         }
+        // a magnitude while reversing is -|v| (`reverse`): the state's v_x is negative then
+        let z = self.signed_odometer_speed(z);
         let (v_v, a, a_phi, s_v) = self.vehicle_velocity();
         let sf = 1.0 + self.nom.odo_scale;
         let y = SVector::<f64, 1>::new(z - sf * v_v.x);
@@ -307,7 +309,9 @@ impl FusionEkf {
             h[(0, MNT + 1)] = sf * s_v[(0, 2)];
         }
         let s = self.cfg.wheels.speed_std_mps;
-        self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s));
+        if self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s)) && z < 0.0 {
+            self.stats.reverse_odometer_updates += 1;
+        }
     }
 
     /// The IMU-rate scheduled aiding: ZUPT/ZARU when still, else NHC; CAN yaw rate.

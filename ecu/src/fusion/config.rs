@@ -178,6 +178,32 @@ impl Default for WheelConfig {
     }
 }
 
+/// Direction of travel (reversing, docs/fusion.md "Reversing"): a direction given with the speeds (gear
+/// or direction signal, or a signed speed) is used as it is; without one, it is inferred from the IMU.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReverseConfig {
+    /// Infer the direction from the IMU when the speeds carry none. `false`: a speed magnitude without a
+    /// direction is taken as forward (the behaviour before reversing was known).
+    pub infer: bool,
+    /// Length of one inference step (velocity changes compared over it), s.
+    pub step_s: f64,
+    /// 1-sigma of the IMU acceleration against the wheel kinematics (vibration, residual bias and tilt,
+    /// wheel-speed quantisation), m/s^2.
+    pub accel_std_mps2: f64,
+    /// Log-likelihood ratio (forward against reverse, natural log) at which the direction is decided;
+    /// 9.2 = odds of 10^4.
+    pub decide_llr: f64,
+    /// A direction from a signal older than this is no longer known, s.
+    pub signal_timeout_s: f64,
+}
+
+impl Default for ReverseConfig {
+    fn default() -> Self {
+        Self { infer: true, step_s: 0.2, accel_std_mps2: 0.3, decide_llr: 9.2, signal_timeout_s: 1.0 }
+    }
+}
+
 /// Non-holonomic constraints: no lateral and no vertical velocity of the vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -394,6 +420,8 @@ pub struct FusionConfig {
     pub gnss: GnssConfig,
     /// Wheels.
     pub wheels: WheelConfig,
+    /// Direction of travel (reversing).
+    pub reverse: ReverseConfig,
     /// NHC.
     pub nhc: NhcConfig,
     /// ZUPT/ZARU.
@@ -433,6 +461,8 @@ impl FusionConfig {
         ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
         let w = &self.wheels;
         ensure(pos(w.speed_std_mps) && pos(w.scale_initial_std) && pos(w.update_period_s) && pos(w.still_speed_mps), "fusion.wheels.*", "must be > 0")?;
+        let rv = &self.reverse;
+        ensure(pos(rv.step_s) && pos(rv.accel_std_mps2) && pos(rv.decide_llr) && pos(rv.signal_timeout_s), "fusion.reverse.*", "must be > 0")?;
         let n = &self.nhc;
         ensure(pos(n.lateral_std_mps) && pos(n.vertical_std_mps) && pos(n.update_period_s), "fusion.nhc.*", "must be > 0")?;
         ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;

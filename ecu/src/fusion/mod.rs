@@ -12,6 +12,8 @@
 //! Mode: `Aligning` until the heading is known; `GnssAided` while GNSS updates are accepted;
 //! `DeadReckoning { since_ns }` after `gnss.outage_s` without one; `Degraded` for
 //! `integrity.degraded_hold_s` after a glitch reset or an IMU time gap.
+//! - `reverse`: the direction of travel (gear/direction signal or inferred) for the odometer and the
+//!   course alignment.
 //! - `turn_on`: the turn-on bias prior and its initialisation at a standstill before alignment.
 //! - [`ukf`]: the UKF variant (`fusion.variant = "ukf"`): unscented time update on the same error state.
 
@@ -19,6 +21,7 @@ pub mod aiding;
 mod calibration;
 pub mod config;
 pub mod earth;
+mod reverse;
 pub mod state;
 mod turn_on;
 pub mod ukf;
@@ -55,6 +58,10 @@ pub struct FusionStats {
     pub ukf_fallbacks: u64,
     /// Alignments whose biases were initialised from a standstill (`imu.still_bias_min_s` or longer).
     pub still_bias_inits: u64,
+    /// GNSS epochs whose course was not used to align the heading because the vehicle was reversing.
+    pub course_refused_reversing: u64,
+    /// Odometer updates made with a reversing (negative) speed.
+    pub reverse_odometer_updates: u64,
 }
 
 /// Running sums for the mean over an update period.
@@ -120,6 +127,8 @@ pub struct FusionEkf {
     acc_ned: Vector3<f64>,
     last_gyro: Vector3<f64>,
     wheel_speed_mps: Option<(i64, f64, bool)>,
+    /// Direction of travel: the last signal and the inference ([`reverse`]).
+    dir: reverse::DirectionState,
     /// Ground speed of the last GNSS epoch (its time, m/s): the odometer's source before alignment when
     /// there are no wheel speeds.
     gnss_speed_mps: Option<(i64, f64)>,
@@ -191,6 +200,7 @@ impl FusionEkf {
             acc_ned: Vector3::zeros(),
             last_gyro: Vector3::zeros(),
             wheel_speed_mps: None,
+            dir: reverse::DirectionState::default(),
             gnss_speed_mps: None,
             still: false,
             was_still: false,
@@ -296,6 +306,9 @@ impl FusionEkf {
             return;
         }
         if !self.aligned {
+            self.update_still_reference();
+            let (a_v, w_z) = self.direction_imu_terms(&f, &w, None);
+            self.infer_direction_step(&a_v, w_z, dt);
             self.count_unaligned_distance(dt);
             return;
         }
@@ -306,6 +319,8 @@ impl FusionEkf {
         // low-passed over ~0.1 s: the instantaneous specific force carries the vibration
         let a_now = f_n + Vector3::new(0.0, 0.0, earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m));
         self.acc_ned += (a_now - self.acc_ned) * (dt / ACC_NED_TAU_S).min(1.0);
+        let (a_v, w_z) = self.direction_imu_terms(&f, &w, Some(a_now));
+        self.infer_direction_step(&a_v, w_z, dt);
         let vh = self.nom.vel_ned.xy().norm();
         if !self.still {
             self.distance_m += vh * dt;
@@ -428,7 +443,9 @@ impl FusionEkf {
         };
         let speed = vel.map_or(0.0, |v| v.xy().norm());
         self.gnss_speed_mps = vel.map(|_| (g.t_ns, speed));
-        self.kin_accel_frd = Vector3::new(a_fwd, speed * self.levelling_yaw_rate(vel, prev, g.t_ns), 0.0);
+        // reversing: v_x = -speed, so the along-track and centripetal accelerations change sign
+        let sign = if self.reversing() { -1.0 } else { 1.0 };
+        self.kin_accel_frd = Vector3::new(sign * a_fwd, sign * speed * self.levelling_yaw_rate(vel, prev, g.t_ns), 0.0);
         if !self.aligned {
             self.try_align(g, vel);
             return Ok(());
@@ -456,9 +473,20 @@ impl FusionEkf {
         course_rate.unwrap_or(self.gyr_mean.z - self.nom.gyro_bias.z)
     }
 
+    /// True (and counted) when the GNSS course at speed `v` must not give the heading: the vehicle is
+    /// reversing (its course is 180 deg from its heading).
+    fn course_refused(&mut self, v: &Vector3<f64>) -> bool {
+        if v.xy().norm() >= self.cfg.align.course_min_speed_mps && self.reversing() {
+            self.stats.course_refused_reversing += 1;
+            return true;
+        }
+        false
+    }
+
     fn try_align(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         if let Some(v) = vel
-            && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+            && v.xy().norm() >= self.cfg.align.course_min_speed_mps
+            && !self.course_refused(&v) {
                 let course = v.y.atan2(v.x);
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
@@ -479,7 +507,7 @@ impl FusionEkf {
 
     fn maybe_realign(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         let Some(v) = vel else { return };
-        if self.heading_lost() && v.xy().norm() >= self.cfg.align.course_min_speed_mps {
+        if self.heading_lost() && v.xy().norm() >= self.cfg.align.course_min_speed_mps && !self.course_refused(&v) {
             let course = v.y.atan2(v.x);
             self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
         }
@@ -571,11 +599,14 @@ impl Estimator for FusionEkf {
                     config::WheelMean::All => 0.25 * w.wheels_mps.iter().sum::<f64>(),
                 };
                 let still = w.wheels_mps.iter().all(|x| x.abs() < self.cfg.wheels.still_speed_mps);
-                self.on_speed(w.t_ns, v, still);
+                let z = self.note_speed_direction(w.t_ns, v, w.direction, still);
+                self.on_speed(w.t_ns, z, still);
                 Ok(())
             }
             Sample::VehicleSpeed(v) => {
-                self.on_speed(v.t_ns, v.speed_mps, v.speed_mps.abs() < self.cfg.wheels.still_speed_mps);
+                let still = v.speed_mps.abs() < self.cfg.wheels.still_speed_mps;
+                let z = self.note_speed_direction(v.t_ns, v.speed_mps, v.direction, still);
+                self.on_speed(v.t_ns, z, still);
                 Ok(())
             }
             Sample::Mag(m) => {

@@ -162,9 +162,9 @@ pub fn assemble(name: String, m: &Matrix3<f64>, off_ns: i64, lever_arm_m: [f64; 
         for (t, r) in rows {
             let w = ["fl_mps", "fr_mps", "rl_mps", "rr_mps"].map(|k| get(&r, k));
             if w.iter().all(Option::is_some) {
-                stream.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t, wheels_mps: w.map(|x| x.unwrap()) }));
+                stream.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t, wheels_mps: w.map(|x| x.unwrap()), direction: ecu::Direction::Unknown }));
             } else if let Some(v) = get(&r, "speed_mps") {
-                stream.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: v }));
+                stream.push(Sample::VehicleSpeed(VehicleSpeedSample { t_ns: t, speed_mps: v, direction: ecu::Direction::Unknown }));
             }
         }
     }

@@ -100,7 +100,7 @@ pub fn generate(o: &SynthOptions) -> (Vec<Sample>, Vec<SynthTruth>) {
             wheel_next += 0.02;
             let ws = (speed * (1.0 + o.wheel_scale_error) + 0.02 * rng.normal()).max(0.0);
             let ws = if speed < 0.05 { 0.0 } else { ws };
-            out.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t_ns + 1_000_000, wheels_mps: [ws; 4] }));
+            out.push(Sample::WheelSpeed(WheelSpeedSample { t_ns: t_ns + 1_000_000, wheels_mps: [ws; 4], direction: ecu::Direction::Unknown }));
             out.push(Sample::YawRate(YawRateSample { t_ns: t_ns + 2_000_000, yaw_rate_radps: r + yaw_rate_offset + 0.002 * rng.normal() }));
         }
         let (rm, rn) = earth::radii(lat);

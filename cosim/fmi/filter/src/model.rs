@@ -103,8 +103,9 @@ impl FilterSlave {
             Stream::Wheel => Sample::WheelSpeed(WheelSpeedSample {
                 t_ns,
                 wheels_mps: [self.v(WHEEL), self.v(WHEEL + 1), self.v(WHEEL + 2), self.v(WHEEL + 3)],
+                direction: ecu::Direction::Unknown,
             }),
-            Stream::VehicleSpeed => Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: self.v(VSPEED) }),
+            Stream::VehicleSpeed => Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: self.v(VSPEED), direction: ecu::Direction::Unknown }),
             Stream::Gnss => Sample::Gnss(GnssSample {
                 t_ns,
                 lat_rad: self.v(GNSS_LAT),

@@ -83,8 +83,8 @@ impl Sensors {
         if k.is_multiple_of(self.wheel_every) {
             let w = self.wheels.measure(&s, &mut self.rng_wheel);
             out[n] = match (w.wheels_mps, w.speed_mps) {
-                (Some(ws), _) => Sample::WheelSpeed(WheelSpeedSample { t_ns: s.t_ns, wheels_mps: ws }),
-                (None, v) => Sample::VehicleSpeed(VehicleSpeedSample { t_ns: s.t_ns, speed_mps: v.unwrap_or(0.0) }),
+                (Some(ws), _) => Sample::WheelSpeed(WheelSpeedSample { t_ns: s.t_ns, wheels_mps: ws, direction: ecu::Direction::Unknown }),
+                (None, v) => Sample::VehicleSpeed(VehicleSpeedSample { t_ns: s.t_ns, speed_mps: v.unwrap_or(0.0), direction: ecu::Direction::Unknown }),
             };
             n += 1;
         }

@@ -1,0 +1,293 @@
+//! Direction of travel: reversing and parking (issue #19, item 2; docs/fusion.md "Reversing").
+//!
+//! Many cars report wheel speeds as magnitudes, with the direction in a gear or direction signal. The
+//! odometer compares a *signed* along-track speed with the state's `v_x` (`y = z - (1 + k) v_x`), so a
+//! reversing car must give `z = -|v|`. The direction comes, in this order, from
+//! 1. a direction given with the speed sample ([`Direction::Forward`] / [`Direction::Reverse`]), or the
+//!    sign of a signed source (a negative speed; once one was seen, a positive speed of that source is
+//!    forward), for `reverse.signal_timeout_s`;
+//! 2. else (with `reverse.infer`) the inference below, reset at every standstill (a car changes gear only
+//!    while still);
+//! 3. else unknown, and a magnitude is taken as forward (the behaviour before reversing was known).
+//!
+//! Inference. With `m = |v|` the wheel magnitude and `d = +-1` the direction, the along-track velocity is
+//! `v_x = d m`; over one step of `reverse.step_s` the IMU's kinematic acceleration `a` (vehicle frame)
+//! gives `dv_x = int a_x dt = d dm` (along track) and `dv_y = int a_y dt = d int m w_z dt` (centripetal:
+//! `a_y = v_x w_z`, FRD, `w_z` > 0 turning right). With Gaussian errors of 1-sigma
+//! `s = reverse.accel_std_mps2 * step_s` on both, the log-likelihood ratio of forward against reverse of
+//! one step is `ln p(.|d=+1) - ln p(.|d=-1) = 2 (dv_x dm + dv_y int m w_z dt) / s^2`; the sum since the
+//! last standstill decides Forward above `reverse.decide_llr` and Reverse below its negative (clamped to
+//! twice that, so that a wrong decision can still be overturned).
+//!
+//! The acceleration is `C_vb (C_nb^T g_n + f - b_a)` once aligned. Before alignment the attitude and
+//! the biases are unknown: after a standstill of at least 0.5 s it is the specific force minus that
+//! standstill's mean (gravity and bias, on the same grade), and the rate minus its mean (Earth rate and
+//! bias); with no standstill yet, the specific force minus its low-passed mean (`align.level_tau_s`, a
+//! high-pass that keeps only the first second or so of a manoeuvre's acceleration) and the raw rate.
+
+use super::FusionEkf;
+use crate::sample::Direction;
+use nalgebra::Vector3;
+
+/// A standstill before alignment at least this long is the reference of the inference's acceleration, s.
+const STILL_REFERENCE_MIN_S: f64 = 0.5;
+
+/// The direction of travel as the filter knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(super) struct DirectionState {
+    /// The last direction a speed sample gave (its signal, or the sign of a signed source), and its time.
+    signal: Option<(i64, Direction)>,
+    /// A negative speed has been seen without a direction: the source is signed.
+    signed_source: bool,
+    /// The last wheel magnitude (mean of the wheels), its time, and whether every wheel was still.
+    magnitude: Option<(i64, f64, bool)>,
+    /// Inferred since the last standstill.
+    inferred: Direction,
+    /// Log-likelihood ratio forward against reverse since the last standstill.
+    llr: f64,
+    /// The current step: its start time and the magnitude then.
+    step_start: Option<(i64, f64)>,
+    /// Over the step: integrated along-track and lateral acceleration (m/s) and `int m w_z dt` (m/s).
+    dv: [f64; 2],
+    m_wz: f64,
+    /// Mean specific force and rate (IMU frame) of the last standstill of at least
+    /// `STILL_REFERENCE_MIN_S` before alignment.
+    still_ref: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl DirectionState {
+    /// The inferred direction and its log-likelihood ratio (forward against reverse).
+    pub(super) fn inference(&self) -> (Direction, f64) {
+        (self.inferred, self.llr)
+    }
+}
+
+impl FusionEkf {
+    /// A speed sample: `raw` as received (the mean of the wheels), its direction, and whether every
+    /// wheel was still. Returns the value to average for the odometer: signed where the direction is
+    /// given, as received otherwise.
+    pub(super) fn note_speed_direction(&mut self, t_ns: i64, raw: f64, dir: Direction, still: bool) -> f64 {
+        let d = &mut self.dir;
+        match dir {
+            Direction::Forward | Direction::Reverse => d.signal = Some((t_ns, dir)),
+            Direction::Unknown if raw < 0.0 => {
+                d.signed_source = true;
+                d.signal = Some((t_ns, Direction::Reverse));
+            }
+            Direction::Unknown if d.signed_source && raw > 0.0 => d.signal = Some((t_ns, Direction::Forward)),
+            Direction::Unknown => {}
+        }
+        d.magnitude = Some((t_ns, raw.abs(), still));
+        if still {
+            // direction changes only through a standstill: the inference starts again
+            d.inferred = Direction::Unknown;
+            d.llr = 0.0;
+            d.step_start = None;
+        }
+        dir.signed(raw)
+    }
+
+    /// The direction of travel now: the signal while fresh, else the inference (`reverse.infer`).
+    pub(super) fn direction(&self) -> Direction {
+        let c = &self.cfg.reverse;
+        match self.dir.signal {
+            Some((t, d)) if (self.t_ns - t) as f64 * 1e-9 <= c.signal_timeout_s => d,
+            _ if c.infer => self.dir.inferred,
+            _ => Direction::Unknown,
+        }
+    }
+
+    /// The direction of travel the filter uses now (signal, else inference, else unknown).
+    pub fn direction_of_travel(&self) -> Direction {
+        self.direction()
+    }
+
+    /// The inference since the last standstill: its direction and log-likelihood ratio (forward against
+    /// reverse, natural log), whatever a signal says.
+    pub fn direction_inference(&self) -> (Direction, f64) {
+        self.dir.inference()
+    }
+
+    /// True when the vehicle is known or inferred to be reversing.
+    pub(super) fn reversing(&self) -> bool {
+        self.direction() == Direction::Reverse
+    }
+
+    /// The odometer's signed speed from a period mean `z` of the received values: a magnitude (z >= 0)
+    /// is negated while reversing unless its samples already carried the sign.
+    pub(super) fn signed_odometer_speed(&self, z: f64) -> f64 {
+        let given = matches!(self.dir.signal, Some((t, _)) if (self.t_ns - t) as f64 * 1e-9 <= self.cfg.reverse.signal_timeout_s);
+        if z > 0.0 && !given && self.reversing() { -z } else { z }
+    }
+
+    /// One IMU step of the inference: `a_v` the kinematic acceleration and `w_z` the yaw rate, vehicle
+    /// frame (see the module doc).
+    pub(super) fn infer_direction_step(&mut self, a_v: &Vector3<f64>, w_z: f64, dt: f64) {
+        let c = self.cfg.reverse;
+        let t = self.t_ns;
+        let d = &mut self.dir;
+        let Some((tm, m, still)) = d.magnitude else { return };
+        if !c.infer || still || (t - tm) > 500_000_000 {
+            return;
+        }
+        let Some((t0, m0)) = d.step_start else {
+            d.step_start = Some((t, m));
+            d.dv = [0.0; 2];
+            d.m_wz = 0.0;
+            return;
+        };
+        d.dv[0] += a_v.x * dt;
+        d.dv[1] += a_v.y * dt;
+        d.m_wz += m * w_z * dt;
+        let span = (t - t0) as f64 * 1e-9;
+        if span + 1e-9 < c.step_s {
+            return;
+        }
+        let s = c.accel_std_mps2 * span;
+        let step_llr = 2.0 * (d.dv[0] * (m - m0) + d.dv[1] * d.m_wz) / (s * s);
+        let lim = 2.0 * c.decide_llr;
+        d.llr = (d.llr + step_llr).clamp(-lim, lim);
+        if d.llr >= c.decide_llr {
+            d.inferred = Direction::Forward;
+        } else if d.llr <= -c.decide_llr {
+            d.inferred = Direction::Reverse;
+        }
+        d.step_start = Some((t, m));
+        d.dv = [0.0; 2];
+        d.m_wz = 0.0;
+    }
+
+    /// Before alignment, while still for `STILL_REFERENCE_MIN_S` or longer: that standstill's means become
+    /// the reference of the acceleration. Kept apart from the turn-on sums, which a standstill of one
+    /// IMU step at the start of a manoeuvre restarts.
+    pub(super) fn update_still_reference(&mut self) {
+        let t = self.still_sum_s;
+        if self.still && t >= STILL_REFERENCE_MIN_S {
+            self.dir.still_ref = Some((self.still_sum_acc / t, self.still_sum_gyr / t));
+        }
+    }
+
+    /// The kinematic acceleration (vehicle frame) and yaw rate the inference compares with the wheels,
+    /// for one IMU step with specific force `f` and rate `w` (IMU frame); `a_ned` the navigation-frame
+    /// acceleration of the step once aligned.
+    pub(super) fn direction_imu_terms(&self, f: &Vector3<f64>, w: &Vector3<f64>, a_ned: Option<Vector3<f64>>) -> (Vector3<f64>, f64) {
+        let c_vb = self.nom.c_bv().transpose();
+        let (a_b, w_b) = match (a_ned, self.dir.still_ref) {
+            (Some(a), _) => (self.nom.q_nb.to_rotation_matrix().into_inner().transpose() * a, w - self.nom.gyro_bias),
+            // before alignment, after a standstill: its mean specific force is gravity plus bias and its
+            // mean rate Earth rate plus bias (on the same road grade)
+            (None, Some((f0, w0))) => (f - f0, w - w0),
+            // no standstill yet: the high-passed specific force, the raw rate
+            (None, None) => (f - self.acc_mean, *w),
+        };
+        (c_vb * a_b, (c_vb * w_b).z)
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::estimators::CommonConfig;
+    use crate::fusion::FusionConfig;
+
+    fn filter() -> FusionEkf {
+        FusionEkf::new(FusionConfig::default(), CommonConfig::default())
+    }
+
+    /// Drive `steps` IMU steps of 10 ms with the along-track speed `v(t)` (signed) and yaw rate `w_z`,
+    /// feeding magnitudes only; returns the filter.
+    fn run(f: &mut FusionEkf, secs: f64, v: impl Fn(f64) -> f64, w_z: f64) {
+        let dt = 0.01;
+        let n = (secs / dt) as usize;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            f.t_ns = (t * 1e9) as i64;
+            let vx = v(t);
+            let ax = (v(t + 1e-3) - v(t - 1e-3)) / 2e-3;
+            f.note_speed_direction(f.t_ns, vx.abs(), Direction::Unknown, vx.abs() < 0.05);
+            let a = Vector3::new(ax, vx * w_z, 0.0);
+            f.infer_direction_step(&a, w_z, dt);
+        }
+    }
+
+    #[test]
+    fn starting_off_backwards_is_inferred_reverse() {
+        let mut f = filter();
+        // from still to 1.5 m/s backwards in 3 s (0.5 m/s^2), no turn
+        run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert_eq!(f.direction(), Direction::Reverse, "{:?}", f.dir.inference());
+        assert!(f.reversing());
+        assert_eq!(f.signed_odometer_speed(1.5), -1.5);
+    }
+
+    #[test]
+    fn forward_start_and_turn_are_inferred_forward() {
+        let mut f = filter();
+        run(&mut f, 4.0, |t| 1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert_eq!(f.direction(), Direction::Forward);
+        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+        // constant speed in a turn: only the centripetal term speaks, and it says forward too
+        let mut g = filter();
+        run(&mut g, 4.0, |_| 2.0, 0.3);
+        assert_eq!(g.direction(), Direction::Forward, "{:?}", g.dir.inference());
+        // the same turn reversing (v_x = -2 m/s, a_y = v_x w_z < 0)
+        let mut r = filter();
+        run(&mut r, 4.0, |_| -2.0, 0.3);
+        assert_eq!(r.direction(), Direction::Reverse, "{:?}", r.dir.inference());
+    }
+
+    #[test]
+    fn constant_speed_straight_stays_unknown_and_a_standstill_resets() {
+        let mut f = filter();
+        run(&mut f, 3.0, |_| -2.0, 0.0);
+        assert_eq!(f.direction(), Direction::Unknown, "no acceleration, no turn: no evidence");
+        assert_eq!(f.signed_odometer_speed(2.0), 2.0, "unknown: a magnitude is taken as forward");
+        let mut r = filter();
+        run(&mut r, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert!(r.reversing());
+        r.note_speed_direction(r.t_ns, 0.0, Direction::Unknown, true);
+        assert_eq!(r.direction(), Direction::Unknown);
+    }
+
+    #[test]
+    fn a_signal_wins_and_expires() {
+        let mut f = filter();
+        run(&mut f, 4.0, |t| 1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        let t = f.t_ns;
+        assert_eq!(f.note_speed_direction(t, 1.5, Direction::Reverse, false), -1.5);
+        assert_eq!(f.direction(), Direction::Reverse);
+        assert_eq!(f.signed_odometer_speed(-1.5), -1.5, "already signed");
+        f.t_ns = t + 1_500_000_000;
+        assert_eq!(f.direction(), Direction::Forward, "signal expired: the inference again");
+        // a signed source: a negative speed is reverse, later positive ones of it forward
+        let mut s = filter();
+        assert_eq!(s.note_speed_direction(0, -0.5, Direction::Unknown, false), -0.5);
+        assert!(s.reversing());
+        s.note_speed_direction(10_000_000, 0.5, Direction::Unknown, false);
+        assert_eq!(s.direction(), Direction::Forward);
+    }
+
+    /// A signed source reversing faster than 1 m/s was dropped as out of range before (the input guard
+    /// allowed -1 m/s): it must reach the filter, up to -30 m/s.
+    #[test]
+    fn a_signed_reversing_speed_is_admitted() {
+        use crate::estimator::{Estimator, Rejection};
+        use crate::sample::{Sample, WheelSpeedSample};
+        let mut f = filter();
+        let w = |t_ns, v| Sample::WheelSpeed(WheelSpeedSample { t_ns, wheels_mps: [v; 4], direction: Direction::Unknown });
+        assert_eq!(f.process(&w(1, -5.0)), Ok(()));
+        assert!(f.reversing());
+        assert_eq!(f.process(&w(2, -31.0)), Err(Rejection::OutOfRange));
+    }
+
+    #[test]
+    fn without_inference_a_magnitude_is_forward() {
+        let mut cfg = FusionConfig::default();
+        cfg.reverse.infer = false;
+        let mut f = FusionEkf::new(cfg, CommonConfig::default());
+        run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert_eq!(f.direction(), Direction::Unknown);
+        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+    }
+}
