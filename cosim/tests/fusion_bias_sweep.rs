@@ -20,6 +20,10 @@
 //! default grade) with seeds 1..; the held-out split is a noisier consumer grade (3x white noise, 3x bias
 //! instability) with seeds 1001.. and its own bias draws. Both are reported separately.
 //!
+//! Reversing (issue #19, item 2): the `*_reversing_*` runs put a 10 s reverse at 3 m/s (from and to a
+//! standstill) after the drive's stop, with the wheel speeds as magnitudes and no direction signal, so
+//! the filter must infer the direction; the same bounds hold.
+//!
 //! The short form (one bias draw per case: 3 start speeds x wheels or not = 6 cases per split, each with
 //! its zero-bias twin) always runs; the long form (8 draws per case, 48 runs per split) is `#[ignore]`:
 //! `cargo test -p cosim --test fusion_bias_sweep -- --ignored --nocapture` (it also runs the known
@@ -53,6 +57,8 @@ struct Case {
     accel_bias_mps2: [f64; 3],
     seed: u64,
     held_out: bool,
+    /// A reverse manoeuvre after the stop, wheel speeds as magnitudes (no direction signal).
+    reverse: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -68,7 +74,7 @@ struct Outcome {
 /// A drive of about 4 minutes: turns both ways, speed changes, a hill and a stop; starting still
 /// (20 s) or at `v0` (the acceleration to it is simulated and then cut off, so the filter's first
 /// sample is at speed). Speeds stay within 0..30 m/s.
-fn profile(v0: f64) -> (Profile, f64) {
+fn profile(v0: f64, reverse: bool) -> (Profile, f64) {
     let mut p = Profile::thesis();
     p.name = format!("sweep-v{v0:.0}");
     let mut s = Vec::new();
@@ -92,6 +98,13 @@ fn profile(v0: f64) -> (Profile, f64) {
     s.push(Segment::turn(10.0, -45.0));
     s.push(Segment::brake(15.0, v));
     s.push(Segment::still(15.0));
+    if reverse {
+        // back 42 m, turning: 3 m/s for 10 s, reached and left through a standstill
+        s.push(Segment::accelerate(4.0, -3.0));
+        s.push(Segment::turn(10.0, -30.0));
+        s.push(Segment::accelerate(4.0, 3.0));
+        s.push(Segment::still(5.0));
+    }
     s.push(Segment::accelerate(10.0, 10.0));
     s.push(Segment::turn(10.0, 90.0));
     s.push(Segment::cruise(20.0));
@@ -120,6 +133,9 @@ fn sim_config(c: &Case) -> SimConfig {
         cfg.wheels = None;
         cfg.yaw_rate = None;
     }
+    if let Some(w) = cfg.wheels.as_mut() {
+        w.direction_signal = !c.reverse;
+    }
     // a calibrated magnetometer (no hard or soft iron) when present
     cfg.mag = c.mag.then(|| MagConfig { hard_iron_ut: [0.0; 3], soft_iron: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], ..MagConfig::default() });
     cfg
@@ -127,7 +143,7 @@ fn sim_config(c: &Case) -> SimConfig {
 
 /// The drive of a case: simulated, turn-on biases added in the sensor frame, cut at the start speed.
 fn drive(c: &Case) -> Drive {
-    let (p, cut_s) = profile(c.start_speed_mps);
+    let (p, cut_s) = profile(c.start_speed_mps, c.reverse);
     let mut d = simulate(&p, &sim_config(c), c.seed);
     for s in &mut d.imu {
         for k in 0..3 {
@@ -186,7 +202,7 @@ fn run(c: &Case) -> Outcome {
 
 /// The cases of a split: every start speed x wheels x magnetometer, `draws` bias draws each. The first
 /// draw of the first split puts every bias at a corner of the range (the largest offsets).
-fn cases(held_out: bool, draws: usize, mag: bool, speeds: &[f64]) -> Vec<Case> {
+fn cases(held_out: bool, draws: usize, mag: bool, speeds: &[f64], reverse: bool) -> Vec<Case> {
     let mut r = Xoshiro256pp::seed(if held_out { 0x5eed_0001 } else { 0x5eed_0000 });
     let mut out = Vec::new();
     let mut seed = if held_out { 1001 } else { 1 };
@@ -209,7 +225,7 @@ fn cases(held_out: bool, draws: usize, mag: bool, speeds: &[f64]) -> Vec<Case> {
                         )
                     };
                     if !skip {
-                        out.push(Case { start_speed_mps: v0, wheels, mag, gyro_bias_radps: g, accel_bias_mps2: a, seed, held_out });
+                        out.push(Case { start_speed_mps: v0, wheels, mag, gyro_bias_radps: g, accel_bias_mps2: a, seed, held_out, reverse });
                     }
                     seed += 1;
                 }
@@ -220,16 +236,22 @@ fn cases(held_out: bool, draws: usize, mag: bool, speeds: &[f64]) -> Vec<Case> {
 }
 
 fn sweep(held_out: bool, draws: usize, mag: bool, speeds: &[f64]) {
-    let split = match (held_out, mag) {
-        (false, false) => "training",
-        (true, false) => "held-out",
-        (false, true) => "training+mag",
-        (true, true) => "held-out+mag",
+    sweep_with(held_out, draws, mag, speeds, false);
+}
+
+fn sweep_with(held_out: bool, draws: usize, mag: bool, speeds: &[f64], reverse: bool) {
+    let split = match (held_out, mag, reverse) {
+        (false, false, false) => "training",
+        (true, false, false) => "held-out",
+        (false, true, false) => "training+mag",
+        (true, true, false) => "held-out+mag",
+        (false, _, true) => "training+reversing",
+        (true, _, true) => "held-out+reversing",
     };
     let pos_lim = POS_SIGMAS * GNSS_POS_SIGMA_M;
     let mut worst = (0.0_f64, 0.0_f64, 0.0_f64);
     let mut failures = Vec::new();
-    let cs = cases(held_out, draws, mag, speeds);
+    let cs = cases(held_out, draws, mag, speeds, reverse);
     for c in &cs {
         let o = run(c);
         let base = run(&Case { gyro_bias_radps: [0.0; 3], accel_bias_mps2: [0.0; 3], ..*c });
@@ -317,4 +339,21 @@ fn no_divergence_training_split_magnetometer_short() {
 #[test]
 fn no_divergence_held_out_split_magnetometer_short() {
     sweep(true, 1, true, &ALL_SPEEDS);
+}
+
+#[test]
+fn no_divergence_training_split_reversing_short() {
+    sweep_with(false, 1, false, &[0.0, 15.0], true);
+}
+
+#[test]
+fn no_divergence_held_out_split_reversing_short() {
+    sweep_with(true, 1, false, &[0.0], true);
+}
+
+#[test]
+#[ignore = "long form: 8 bias draws per case with the reverse manoeuvre, both splits"]
+fn no_divergence_reversing_long() {
+    sweep_with(false, 8, false, &ALL_SPEEDS, true);
+    sweep_with(true, 8, false, &ALL_SPEEDS, true);
 }

@@ -157,6 +157,57 @@ impl Profile {
     }
 }
 
+impl Profile {
+    /// Parking and a three-point turn, 200 s, with reversing (negative along-track speed, reached and left
+    /// only through a standstill, as a car changes gear): drive in (30 km/h, a corner), stop, reverse
+    /// 45 s (a 90-degree reverse into a bay at 2 m/s, then straight back: 82 m), stop, a three-point
+    /// turn (forward left, back right, forward), and drive out. The forward part at the start aligns the
+    /// heading; `reverse_window_s` is the long reverse (for an outage over it).
+    pub fn parking() -> Self {
+        use Segment as S;
+        let v = vec![
+            S::still(20.0),
+            S::accelerate(8.0, 8.0),
+            S::cruise(25.0),
+            S { duration_s: 8.0, dv_mps: 0.0, dpsi_deg: 90.0, dgrade_deg: 0.0 },
+            S::cruise(10.0),
+            S::brake(6.0, 8.0),
+            S::still(4.0), // t = 81 s: into reverse
+            S::accelerate(4.0, -2.0),
+            S { duration_s: 12.0, dv_mps: 0.0, dpsi_deg: -90.0, dgrade_deg: 0.0 },
+            S::cruise(25.0),
+            S::accelerate(4.0, 2.0), // back to a standstill at t = 126 s
+            S::still(5.0),
+            // three-point turn: forward and left, back and right, forward and left
+            S::accelerate(3.0, 2.0),
+            S { duration_s: 6.0, dv_mps: 0.0, dpsi_deg: -70.0, dgrade_deg: 0.0 },
+            S::brake(3.0, 2.0),
+            S::still(2.0),
+            S::accelerate(3.0, -1.5),
+            S { duration_s: 6.0, dv_mps: 0.0, dpsi_deg: -60.0, dgrade_deg: 0.0 },
+            S::accelerate(3.0, 1.5),
+            S::still(2.0),
+            S { duration_s: 6.0, dv_mps: 6.0, dpsi_deg: -50.0, dgrade_deg: 0.0 },
+            S::cruise(15.0),
+            S::brake(6.0, 6.0),
+            S::still(14.0),
+        ];
+        Self {
+            name: "parking".into(),
+            start_lat_deg: RIGA.0,
+            start_lon_deg: RIGA.1,
+            start_alt_m: RIGA.2,
+            start_heading_deg: 10.0,
+            segments: v,
+        }
+    }
+
+    /// The long reverse of [`Profile::parking`]: from the start of reversing to the standstill, s.
+    pub fn reverse_window_s() -> (f64, f64) {
+        (81.0, 126.0)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -167,15 +218,22 @@ mod tests {
         assert!((t.duration_s() - 198.0).abs() < 1e-9);
         let d = Profile::default_drive();
         assert!((d.duration_s() - 600.0).abs() < 1e-9, "{}", d.duration_s());
-        for p in [&t, &d] {
+        let k = Profile::parking();
+        assert!((k.duration_s() - 200.0).abs() < 1e-9, "{}", k.duration_s());
+        for p in [&t, &d, &k] {
             let v: f64 = p.segments.iter().map(|s| s.dv_mps).sum();
             let g: f64 = p.segments.iter().map(|s| s.dgrade_deg).sum();
             assert!(v.abs() < 0.02, "{} ends at speed {v}", p.name);
             assert!(g.abs() < 1e-9, "{} ends on a grade {g}", p.name);
-            let mut speed = 0.0;
+            let mut speed: f64 = 0.0;
             for s in &p.segments {
-                speed += s.dv_mps;
-                assert!(speed > -0.02, "{}: negative speed", p.name);
+                // forward or reversing, never through zero within a segment (gear changes at a standstill)
+                let next = speed + s.dv_mps;
+                assert!(speed.abs() < 1e-9 || next.abs() < 1e-9 || speed.signum() == next.signum(), "{}: through zero", p.name);
+                if p.name != "parking" {
+                    assert!(next > -0.02, "{}: negative speed", p.name);
+                }
+                speed = next;
             }
         }
     }

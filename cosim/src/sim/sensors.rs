@@ -21,6 +21,11 @@ fn gauss(rng: &mut ChaCha20Rng) -> f64 {
 /// `(1 + s_common + s_wheel) (v_wheel) (1 + k_slip a / g) + noise`, quantised to `lsb_mps`; `a` is the
 /// along-track acceleration: driven wheels spin faster when accelerating and all lock a little when
 /// braking (longitudinal slip proportional to the traction force).
+///
+/// Reversing (`v < 0`), every wheel reads the magnitude `|v - r y|`, as the wheel-speed sensors of most
+/// cars do; with `direction_signal` the car also has a gear or direction signal and the sample carries
+/// the signed speeds (the generic drive's convention: magnitude and direction folded into the sign),
+/// without it the speeds stay magnitudes and the direction is unknown to the filter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelConfig {
@@ -37,6 +42,13 @@ pub struct WheelConfig {
     pub lsb_mps: f64,
     /// Half track width (m).
     pub half_track_m: f64,
+    /// The car has a gear or direction signal (reversing speeds are signed), else magnitudes only.
+    #[serde(default = "yes")]
+    pub direction_signal: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for WheelConfig {
@@ -49,6 +61,7 @@ impl Default for WheelConfig {
             noise_mps: 0.02,
             lsb_mps: 0.01 / 3.6,
             half_track_m: 0.8,
+            direction_signal: true,
         }
     }
 }
@@ -72,21 +85,23 @@ impl WheelModel {
     /// One sample at truth state `s`; `speed_mps` is the quantised mean of the four wheels.
     pub fn measure(&self, s: &TruthState, rng: &mut ChaCha20Rng) -> WheelSample {
         let g = 9.80665;
-        let slip = 1.0 + self.cfg.slip_per_g * s.accel_long_mps2 / g;
+        // direction of travel: the magnitudes below are of d times the signed speeds
+        let d = if s.speed_mps < 0.0 { -1.0 } else { 1.0 };
+        let slip = 1.0 + self.cfg.slip_per_g * d * s.accel_long_mps2 / g;
         let r = s.yaw_rate_radps;
         let y = [-self.cfg.half_track_m, self.cfg.half_track_m, -self.cfg.half_track_m, self.cfg.half_track_m];
         let mut w = [0.0; 4];
         for i in 0..4 {
-            let v_w = (s.speed_mps - r * y[i]).max(0.0);
+            let v_w = (d * (s.speed_mps - r * y[i])).max(0.0);
             let mut m = self.scales[i] * v_w * slip;
-            if s.speed_mps > 0.0 {
+            if s.speed_mps != 0.0 {
                 m += gauss(rng) * self.cfg.noise_mps;
             }
             m = m.max(0.0);
             if self.cfg.lsb_mps > 0.0 {
                 m = (m / self.cfg.lsb_mps).round() * self.cfg.lsb_mps;
             }
-            w[i] = m;
+            w[i] = if d < 0.0 && self.cfg.direction_signal { -m } else { m };
         }
         let mean = w.iter().sum::<f64>() / 4.0;
         WheelSample { t_ns: s.t_ns, wheels_mps: Some(w), speed_mps: Some(mean) }

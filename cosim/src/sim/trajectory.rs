@@ -48,9 +48,9 @@ pub struct TruthState {
     pub pitch_rad: f64,
     /// Heading (rad), clockwise from north, unwrapped (continuous).
     pub yaw_rad: f64,
-    /// Along-track speed (m/s).
+    /// Along-track speed (m/s), signed: negative while reversing (velocity along -x).
     pub speed_mps: f64,
-    /// Along-track acceleration dv/dt (m/s^2).
+    /// Along-track acceleration dv/dt (m/s^2), of the signed speed.
     pub accel_long_mps2: f64,
     /// Heading rate psi' (rad/s).
     pub yaw_rate_radps: f64,
@@ -104,8 +104,11 @@ impl Evaluator {
         let w = TAU / dur;
         let frac = (tau - (w * tau).sin() / w) / dur;
         let rate = (1.0 - (w * tau).cos()) / dur;
+        // a segment runs forward (v >= 0) or reversing (v <= 0): the clamp removes the rounding at v = 0
+        let v = v0 + dv * frac;
+        let v = if v0 >= -1e-9 && v0 + dv >= -1e-9 { v.max(0.0) } else { v.min(0.0) };
         Kin {
-            v: (v0 + dv * frac).max(0.0),
+            v,
             dv: dv * rate,
             psi: psi0 + dpsi * frac,
             dpsi: dpsi * rate,
