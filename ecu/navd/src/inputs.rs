@@ -7,10 +7,10 @@
 
 use dbc::codec::DecodeBuf;
 use dbc::model::Database;
-use ecu::sample::{GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
+use ecu::sample::{Direction, GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
 
 use crate::Error;
-use crate::config::inputs::{GnssInput, Inputs, SignalRef, VectorRef};
+use crate::config::inputs::{DirectionInput, GnssInput, Inputs, SignalRef, VectorRef};
 use crate::units::{Quantity, si_factor};
 
 /// A bus as the mapper sees it: its configured name and its (merged) DBC.
@@ -149,6 +149,60 @@ struct MagMap {
     to_vehicle: [[f64; 3]; 3],
 }
 
+/// A gear or direction signal: raw values to a direction, and the last one received.
+#[derive(Debug)]
+struct DirectionMap {
+    bus: usize,
+    msg: usize,
+    sig: usize,
+    forward: Vec<i64>,
+    reverse: Vec<i64>,
+    timeout_ns: i64,
+    last: Option<(i64, Direction)>,
+}
+
+impl DirectionMap {
+    /// The direction at `t_ns`: the last value received, while it is younger than the timeout.
+    fn at(&self, t_ns: i64) -> Direction {
+        match self.last {
+            Some((t, d)) if t_ns.saturating_sub(t) <= self.timeout_ns => d,
+            _ => Direction::Unknown,
+        }
+    }
+}
+
+/// A `forward` / `reverse` entry: a name of the signal's value table, else a raw integer.
+fn direction_value(db: &Database, msg: usize, sig: usize, key: &str, v: &str) -> Result<i64, Error> {
+    let s = &db.messages[msg].signals[sig];
+    if let Some(raw) = s.choice_raw(v) {
+        return Ok(raw);
+    }
+    v.trim().parse::<i64>().map_err(|_| {
+        let names: Vec<&str> = s.choices.iter().map(|(_, l)| l.as_str()).collect();
+        let table = if names.is_empty() { "it has no value table".to_owned() } else { format!("its value table has {}", names.join(", ")) };
+        cfg_err(key, format!("{v:?} is neither a value name of signal {} nor an integer ({table})", s.name))
+    })
+}
+
+fn direction_map(buses: &[BusDb<'_>], c: &DirectionInput) -> Result<DirectionMap, Error> {
+    let bus = find_bus(buses, "inputs.direction.bus", &c.bus)?;
+    let db = buses[bus].db;
+    let msg = resolve_msg(db, "inputs.direction.message", &c.message)?;
+    let sig = db.messages[msg]
+        .signal_index(&c.signal)
+        .ok_or_else(|| cfg_err("inputs.direction.signal", format!("message {} has no signal {:?}", c.message, c.signal)))?;
+    let values = |name: &str, list: &[String]| -> Result<Vec<i64>, Error> {
+        list.iter().enumerate().map(|(k, v)| direction_value(db, msg, sig, &format!("inputs.direction.{name}[{k}]"), v)).collect()
+    };
+    let (forward, reverse) = (values("forward", &c.forward)?, values("reverse", &c.reverse)?);
+    if let Some(k) = reverse.iter().position(|r| forward.contains(r)) {
+        return Err(cfg_err(&format!("inputs.direction.reverse[{k}]"), format!("value {} is also in `forward`", reverse[k])));
+    }
+    let cycle_ms = db.messages[msg].cycle_time_ms.map(|c| c as f64 * 5.0);
+    let timeout_ms = c.timeout_ms.or(cycle_ms).unwrap_or(1000.0);
+    Ok(DirectionMap { bus, msg, sig, forward, reverse, timeout_ns: (timeout_ms * 1e6) as i64, last: None })
+}
+
 /// Latest value and its time for each part of a GNSS epoch.
 #[derive(Debug, Clone, Copy, Default)]
 struct Part {
@@ -194,6 +248,7 @@ pub struct Mapper {
     yaw: Option<ScalarMap>,
     mag: Option<MagMap>,
     gnss: Option<GnssMap>,
+    direction: Option<DirectionMap>,
     /// What was dropped, by reason.
     pub counters: MapCounters,
 }
@@ -303,6 +358,7 @@ impl Mapper {
             yaw: scalar("inputs.yaw_rate", &inputs.yaw_rate, Quantity::AngularRate)?,
             mag,
             gnss: inputs.gnss.as_ref().map(|g| gnss_map(buses, g)).transpose()?,
+            direction: inputs.direction.as_ref().map(|d| direction_map(buses, d)).transpose()?,
             counters: MapCounters::default(),
         })
     }
@@ -344,11 +400,22 @@ impl Mapper {
                 }
             }
         }
+        if let Some(d) = &mut self.direction {
+            if d.bus == bus && d.msg == msg {
+                match buf.raw(d.sig).and_then(|r| r.as_i64()) {
+                    Some(r) if d.reverse.contains(&r) => d.last = Some((t_ns, Direction::Reverse)),
+                    Some(r) if d.forward.contains(&r) => d.last = Some((t_ns, Direction::Forward)),
+                    Some(_) => d.last = Some((t_ns, Direction::Unknown)),
+                    None => self.counters.signals_absent += 1,
+                }
+            }
+        }
+        let direction = self.direction.as_ref().map_or(Direction::Unknown, |d| d.at(t_ns));
         if let Some(w) = &self.wheels {
             if w.bus == bus && w.msg == msg {
                 let v = w.sigs.map(|s| buf.value(s).map(|x| x * w.factor));
                 if let [Some(fl), Some(fr), Some(rl), Some(rr)] = v {
-                    out(Sample::WheelSpeed(WheelSpeedSample { t_ns, wheels_mps: [fl, fr, rl, rr], direction: ecu::Direction::Unknown }));
+                    out(Sample::WheelSpeed(WheelSpeedSample { t_ns, wheels_mps: [fl, fr, rl, rr], direction }));
                 } else {
                     self.counters.signals_absent += 1;
                 }
@@ -357,7 +424,7 @@ impl Mapper {
         if let Some(s) = &self.speed {
             if s.bus == bus && s.sig.msg == msg {
                 match buf.value(s.sig.sig) {
-                    Some(v) => out(Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: v * s.sig.factor, direction: ecu::Direction::Unknown })),
+                    Some(v) => out(Sample::VehicleSpeed(VehicleSpeedSample { t_ns, speed_mps: v * s.sig.factor, direction })),
                     None => self.counters.signals_absent += 1,
                 }
             }

@@ -196,7 +196,8 @@ impl Pipeline {
         }
         let mapper = {
             let buses: Vec<BusDb<'_>> = cfg.bus.iter().zip(&dbs).map(|(b, db)| BusDb { name: &b.name, db }).collect();
-            Mapper::new(&cfg.inputs, &buses)?
+            // a name or value the DBC does not have is placed at its file:line:column (`check-config`)
+            Mapper::new(&cfg.inputs, &buses).map_err(|e| cfg.locate(e))?
         };
         let estimator = ecu::estimators::build(cfg.estimator, &cfg.filter)
             .map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })?;

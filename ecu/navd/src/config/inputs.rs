@@ -11,6 +11,13 @@
 //! [inputs.yaw_rate]   # Toyota KINEMATICS.YAW_RATE is positive to the left: scale = -1 makes it FRD z
 //! bus = "vehicle"
 //! signal = { message = "KINEMATICS", signal = "YAW_RATE", unit = "deg/s", scale = -1.0 }
+//!
+//! [inputs.direction]  # Toyota GEAR_PACKET.GEAR: VAL_ 0 "D" 1 "S" 8 "N" 16 "R" 32 "P"
+//! bus = "vehicle"
+//! message = "GEAR_PACKET"
+//! signal = "GEAR"
+//! forward = ["D", "S"]   # value-table names or raw integers ("16")
+//! reverse = ["R"]        # any other value (P, N) is an unknown direction
 //! ```
 
 use serde::Deserialize;
@@ -114,6 +121,30 @@ pub struct ScalarInput {
     pub bus: String,
     /// The signal.
     pub signal: SignalRef,
+}
+
+/// A gear or direction signal: which of its values mean forward and which reverse. A value is a name
+/// of the signal's DBC value table (`"R"`) or a raw integer (`"16"`); a value in neither list (park,
+/// neutral, a code the table does not name) is an unknown direction. The direction is stamped on the
+/// wheel and vehicle speed samples, whose speeds are then magnitudes.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DirectionInput {
+    /// Bus name.
+    pub bus: String,
+    /// DBC message name.
+    pub message: String,
+    /// DBC signal name.
+    pub signal: String,
+    /// Values that mean driving forward.
+    #[serde(default)]
+    pub forward: Vec<String>,
+    /// Values that mean reversing (at least one).
+    pub reverse: Vec<String>,
+    /// After this long without the signal the direction is unknown, ms; default from `GenMsgCycleTime`
+    /// (x 5), else 1000 ms.
+    #[serde(default)]
+    pub timeout_ms: Option<f64>,
 }
 
 /// The magnetometer: three signals in the sensor frame.
@@ -293,6 +324,9 @@ pub struct Inputs {
     /// Magnetometer.
     #[serde(default)]
     pub mag: Option<MagInput>,
+    /// Gear or direction signal (the direction of travel of the speeds).
+    #[serde(default)]
+    pub direction: Option<DirectionInput>,
 }
 
 /// A number for an error message: plain when it reads well, in exponent form when huge or tiny.
@@ -378,6 +412,15 @@ impl Inputs {
         if let Some(m) = &self.mag {
             m.field.check("inputs.mag.field")?;
         }
+        if let Some(d) = &self.direction {
+            check_timeout("inputs.direction", d.timeout_ms)?;
+            if d.reverse.is_empty() {
+                return Err(cfg_err("inputs.direction.reverse".into(), "is empty; expected the values that mean reversing".into()));
+            }
+            if let Some((k, v)) = d.reverse.iter().enumerate().find(|(_, v)| d.forward.contains(v)) {
+                return Err(cfg_err(format!("inputs.direction.reverse[{k}]"), format!("{v:?} is also in `forward`; a value means one direction")));
+            }
+        }
         if let Some(g) = &self.gnss {
             check_window("inputs.gnss.epoch_window_ms".into(), g.epoch_window_ms)?;
             for (name, s) in g.signals() {
@@ -407,6 +450,9 @@ impl Inputs {
         }
         if let Some(m) = &self.mag {
             uses.push(MessageUse { key: "inputs.mag.field.message".into(), bus: &m.bus, message: &m.field.message });
+        }
+        if let Some(d) = &self.direction {
+            uses.push(MessageUse { key: "inputs.direction.message".into(), bus: &d.bus, message: &d.message });
         }
         if let Some(g) = &self.gnss {
             uses.push(MessageUse { key: "inputs.gnss.trigger".into(), bus: &g.bus, message: &g.trigger });
