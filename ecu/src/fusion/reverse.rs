@@ -158,8 +158,8 @@ impl FusionEkf {
     }
 
     /// Before alignment, while still for `STILL_REFERENCE_MIN_S` or longer: that standstill's means become
-    /// the reference of the acceleration. Kept apart from the turn-on sums, which a standstill of one
-    /// IMU step at the start of a manoeuvre restarts.
+    /// the reference of the acceleration. Kept apart from the turn-on sums, which a still flicker of a
+    /// few IMU steps at the start of a manoeuvre restarts.
     pub(super) fn update_still_reference(&mut self) {
         let t = self.still_sum_s;
         if self.still && t >= STILL_REFERENCE_MIN_S {
