@@ -2,6 +2,7 @@
 //! build.rs from `include/fmi2.h`), an FMU loader (`fmu`), a modelDescription reader, and the master loop
 //! (`master`) that steps a plant FMU, adds cosim's sensor noise models and runs the ECU estimators.
 
+pub mod accuracy;
 pub mod cosim_loop;
 pub mod error;
 pub mod filter_io;

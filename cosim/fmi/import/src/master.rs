@@ -4,7 +4,8 @@
 //! drive as CAN frames with the sensor DBC and decodes it back (`cosim::drive::recorded`, the same path as
 //! a recorded drive), and runs cosim's outage benchmark over the ECU estimators.
 //!
-//! Lockstep, not feedback: the estimators do not act on the plant (there is no controller in the loop).
+//! Lockstep, not feedback: the estimators do not act on the plant (there is no controller in the loop),
+//! so the plant is run to the end first and its sensor stream replayed into the estimators afterwards.
 //! Wheel speeds are produced by cosim's wheel model from the FMU's speed and yaw rate (the FMU's own
 //! ideal wheel outputs are read and checked against FMPy, but the noise model recomputes the four wheels
 //! with its scale, slip and quantisation).
@@ -59,12 +60,37 @@ pub struct MasterConfig {
     pub map: SignalMap,
 }
 
+/// The project's sensor DBC (`dbc/data/navecu_sensors.dbc`), embedded at compile time: the default of
+/// `fmi-cosim --dbc`, so that the binary runs from any folder.
+pub const PROJECT_DBC: &str = include_str!("../../../../dbc/data/navecu_sensors.dbc");
+
+/// The master configuration of the project's plant FMU (`config/plant_200s.toml`: the 200 s urban
+/// scenario at a 0.01 s step), embedded at compile time: the default of `--config`.
+pub const DEFAULT_CONFIG: &str = include_str!("../config/plant_200s.toml");
+
+/// How the default configuration is named in messages.
+pub const DEFAULT_CONFIG_NAME: &str = "<built-in cosim/fmi/import/config/plant_200s.toml>";
+
 impl MasterConfig {
     /// Reads and checks a TOML file.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let cfg_err = |reason: String| FmiError::Config { path: path.to_path_buf(), reason };
-        let text = std::fs::read_to_string(path).map_err(|e| cfg_err(e.to_string()))?;
-        let c: Self = toml::from_str(&text).map_err(|e| cfg_err(e.to_string()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| FmiError::Config { path: path.to_path_buf(), reason: e.to_string() })?;
+        Self::parse(&text, path)
+    }
+
+    /// `from_file` of `path`, or the embedded [`DEFAULT_CONFIG`] when `None`.
+    pub fn from_file_or_default(path: Option<&Path>) -> Result<Self> {
+        match path {
+            Some(p) => Self::from_file(p),
+            None => Self::parse(DEFAULT_CONFIG, Path::new(DEFAULT_CONFIG_NAME)),
+        }
+    }
+
+    /// Parses and checks the TOML text of `origin` (named in the errors, which carry the line and column).
+    pub fn parse(text: &str, origin: &Path) -> Result<Self> {
+        let cfg_err = |reason: String| FmiError::Config { path: origin.to_path_buf(), reason };
+        let c: Self = toml::from_str(text).map_err(|e| cfg_err(e.to_string()))?;
         if !(c.step_s > 0.0 && c.duration_s > c.step_s && c.wheel_every >= 1) {
             return Err(cfg_err("step_s > 0, duration_s > step_s and wheel_every >= 1 are required".into()));
         }
@@ -226,6 +252,13 @@ pub fn through_dbc(d: &Drive, dbc: &Path, dir: &Path) -> Result<Drive> {
     cosim::drive::recorded::read_recorded(dir).map_err(io)
 }
 
+/// [`through_dbc`] with the embedded [`PROJECT_DBC`] (written into `dir` next to the recorded drive).
+pub fn through_project_dbc(d: &Drive, dir: &Path) -> Result<Drive> {
+    let dbc = dir.join("navecu_sensors.dbc");
+    std::fs::write(&dbc, PROJECT_DBC).map_err(|e| FmiError::Io { path: dbc.clone(), reason: e.to_string() })?;
+    through_dbc(d, &dbc, dir)
+}
+
 /// Runs cosim's outage benchmark for the estimators `list` ("default", "all" or names).
 pub fn benchmark(d: &Drive, list: &str) -> Result<Vec<cosim::bench::BenchReport>> {
     let io = |e: cosim::error::CosimError| FmiError::Io { path: "benchmark".into(), reason: e.to_string() };
@@ -233,9 +266,8 @@ pub fn benchmark(d: &Drive, list: &str) -> Result<Vec<cosim::bench::BenchReport>
     factories.iter().map(|f| cosim::bench::run(d, f.as_ref()).map_err(io)).collect()
 }
 
-/// Writes the plant table as CSV (`time` + the variable names, shortest round-trip floats).
-pub fn write_csv(t: &PlantTable, path: &Path) -> Result<()> {
-    let io = |e: std::io::Error| FmiError::Io { path: path.to_path_buf(), reason: e.to_string() };
+/// The plant table as CSV text (`time` + the variable names, shortest round-trip floats).
+pub fn csv_text(t: &PlantTable) -> String {
     let mut s = String::from("time");
     for n in &t.names {
         s.push(',');
@@ -249,5 +281,10 @@ pub fn write_csv(t: &PlantTable, path: &Path) -> Result<()> {
         }
         s.push('\n');
     }
-    std::fs::write(path, s).map_err(io)
+    s
+}
+
+/// Writes the plant table as CSV ([`csv_text`]).
+pub fn write_csv(t: &PlantTable, path: &Path) -> Result<()> {
+    std::fs::write(path, csv_text(t)).map_err(|e| FmiError::Io { path: path.to_path_buf(), reason: e.to_string() })
 }

@@ -8,12 +8,20 @@ use clap::Parser;
 use fmi_import::filter_io::{filter_stream, write_input_csv};
 use std::path::PathBuf;
 
+/// Writes the filter FMU's input CSV for a drive: the core's input stream (vehicle frame FRD, SI units,
+/// GNSS at 1 Hz, times in s rebased to the first sample), one row per distinct sample time with the
+/// latest value of every input (column names = the filter FMU's input variables), for
+/// `fmpy simulate navecu_filter.fmu --input-file FILE`.
 #[derive(Debug, Parser)]
+#[command(version, after_help = "Exit status: 0 = written; 1 = an error (message on stderr).")]
 struct Args {
-    /// sim:default:SEED, comma:DIR or a drive folder.
-    #[arg(long, default_value = "sim:default:1")]
+    /// The drive: `sim:default:SEED` (the simulator's default 600 s drive with noise seed SEED, e.g.
+    /// sim:default:1), `comma:DIR` (a comma2k19 segment folder, e.g.
+    /// ../shared/drives/comma2k19-rav4-seg40), or a drive folder in the project's CSV format.
+    #[arg(long, default_value = "sim:default:1", value_name = "DRIVE")]
     drive: String,
-    #[arg(long)]
+    /// Output CSV file; `-` = stdout (the summary line then goes to stderr).
+    #[arg(long, value_name = "FILE")]
     out: PathBuf,
 }
 
@@ -24,8 +32,16 @@ fn main() -> anyhow::Result<()> {
     if stream.is_empty() {
         bail!("{}: no samples", a.drive);
     }
-    write_input_csv(&stream, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
     let last = stream.last().map_or(0, |s| s.t_ns());
-    println!("{}: {} samples over {:.3} s", a.out.display(), stream.len(), last as f64 * 1e-9);
+    let summary = format!("{}: {} samples over {:.3} s", a.out.display(), stream.len(), last as f64 * 1e-9);
+    if a.out.as_os_str() == "-" {
+        let tmp = tempfile::NamedTempFile::new()?;
+        write_input_csv(&stream, tmp.path()).context("writing the input CSV")?;
+        std::io::Write::write_all(&mut std::io::stdout(), &std::fs::read(tmp.path())?)?;
+        eprintln!("{summary}");
+    } else {
+        write_input_csv(&stream, &a.out).with_context(|| format!("writing {}", a.out.display()))?;
+        println!("{summary}");
+    }
     Ok(())
 }

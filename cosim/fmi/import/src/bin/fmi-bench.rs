@@ -20,25 +20,35 @@ use fmi_import::master::MasterConfig;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// Co-simulation steps per second of the plant FMU with the navigation filter in the loop, as the filter
+/// FMU and as the same core estimator called in-process, against the plant alone, all measured in the
+/// same run (ratios, not absolute times, are what compares across machines). Prints a Markdown table.
 #[derive(Debug, Parser)]
+#[command(version, after_help = "Exit status: 0 = table printed; 1 = an error (message on stderr).")]
 struct Args {
-    #[arg(long)]
+    /// The plant FMU (navecu_plant.fmu from `build-fmu --out DIR`, FMI 2.0 or 3.0).
+    #[arg(long, value_name = "FILE")]
     plant: PathBuf,
-    #[arg(long)]
+    /// The filter FMU (navecu_filter.fmu from `build-filter-fmu --out DIR`, FMI 2.0 or 3.0).
+    #[arg(long, value_name = "FILE")]
     filter: PathBuf,
-    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/config/plant_200s.toml"))]
-    config: PathBuf,
-    /// Runs per case (the best is reported).
-    #[arg(long, default_value_t = 15)]
+    /// Master configuration (TOML, as for fmi-cosim: `step_s` s, `duration_s` s, `seed`, `wheel_every`
+    /// steps, `[parameters]`, `[map]`). Default: the built-in copy of
+    /// cosim/fmi/import/config/plant_200s.toml (200 s at 0.01 s = 20,001 communication points).
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Runs per case, round-robin; the best (smallest) wall time of each case is reported.
+    #[arg(long, default_value_t = 15, value_name = "N")]
     runs: usize,
-    /// Estimators (names), each benchmarked in-process and as the FMU.
-    #[arg(long, default_value = "fusion-ekf,ekf")]
+    /// Estimators, comma-separated, each benchmarked in-process and as the filter FMU: lkf, kgca, ikf,
+    /// ekf, aekf, ukf, pf, dr-hold, fusion-ekf.
+    #[arg(long, default_value = "fusion-ekf,ekf", value_name = "NAMES")]
     estimators: String,
 }
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
-    let cfg = MasterConfig::from_file(&a.config)?;
+    let cfg = MasterConfig::from_file_or_default(a.config.as_deref())?;
     let plant = Fmu::load(&a.plant)?;
     let filter = Fmu::load(&a.filter)?;
     let profile = if cfg!(debug_assertions) { "dev" } else { "release" };
