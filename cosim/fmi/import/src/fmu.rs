@@ -96,6 +96,8 @@ pub struct Fmu {
     pub path: PathBuf,
     pub md: ModelDescription,
     api: Api,
+    /// The archive's `resources/` folder, extracted (empty when the archive has none).
+    pub resources: PathBuf,
     _lib: libloading::Library,
     _dir: tempfile::TempDir,
 }
@@ -141,6 +143,7 @@ impl Fmu {
             .read_to_end(&mut so)
             .map_err(|e| corrupt(format!("{entry} unreadable ({e})")))?;
         let dir = tempfile::tempdir().map_err(|e| FmiError::Io { path: p.clone(), reason: e.to_string() })?;
+        let resources = extract_resources(&mut zip, dir.path()).map_err(|e| corrupt(format!("resources/: {e}")))?;
         let so_path = dir.path().join(format!("{id}.so"));
         std::fs::write(&so_path, &so).map_err(|e| FmiError::Io { path: so_path.clone(), reason: e.to_string() })?;
         // SAFETY: loading a shared library runs its initialisers; an FMU is trusted code by definition.
@@ -176,7 +179,7 @@ impl Fmu {
                 get_version: sym(&lib, path, "fmi2GetVersion")?,
             })
         };
-        Ok(Self { path: p, md, api, _lib: lib, _dir: dir })
+        Ok(Self { path: p, md, api, resources, _lib: lib, _dir: dir })
     }
 
     /// True for an FMI 3.0 FMU.
@@ -221,7 +224,8 @@ impl Fmu {
         let env = &*log as *const LogSink as *mut c_void;
         let name = CString::new(instance_name).unwrap_or_default();
         let guid = CString::new(self.md.guid.clone()).unwrap_or_default();
-        let loc = CString::new(format!("file://{}", self.path.display())).unwrap_or_default();
+        // FMI 2.0: the URI of the extracted resources folder; FMI 3.0: its path with a trailing slash
+        let loc = CString::new(format!("file://{}", self.resources.display())).unwrap_or_default();
         let missing = |s: &str| FmiError::MissingSymbol { path: self.path.clone(), symbol: s.into() };
         let (c, callbacks) = match &self.api {
             Api::V2(fns) => {
@@ -250,7 +254,7 @@ impl Fmu {
             }
             Api::V3(fns) => {
                 let f = fns.instantiate.ok_or_else(|| missing("fmi3InstantiateCoSimulation"))?;
-                let res = CString::new(format!("{}/resources/", self.path.display())).unwrap_or_default();
+                let res = CString::new(format!("{}/", self.resources.display())).unwrap_or_default();
                 // SAFETY: valid NUL-terminated strings; env (the log sink) outlives the instance.
                 let c = unsafe {
                     f(name.as_ptr(), guid.as_ptr(), res.as_ptr(), false, false, false, false, std::ptr::null(), 0, env, Some(logger3), None)
@@ -263,6 +267,27 @@ impl Fmu {
         }
         Ok(Instance { fmu: self, c, log, _callbacks: callbacks, t_s: 0.0, start_s: 0.0, stop_s: None })
     }
+}
+
+/// Extracts the archive's `resources/` entries below `dir` (entries that would leave `dir` are skipped)
+/// and returns `dir/resources` (created even when empty).
+fn extract_resources(zip: &mut zip::ZipArchive<std::fs::File>, dir: &Path) -> std::result::Result<PathBuf, String> {
+    let root = dir.join("resources");
+    std::fs::create_dir_all(&root).map_err(|e| e.to_string())?;
+    for i in 0..zip.len() {
+        let mut e = zip.by_index(i).map_err(|e| e.to_string())?;
+        let Some(rel) = e.enclosed_name() else { continue };
+        if !rel.starts_with("resources") || e.is_dir() {
+            continue;
+        }
+        let out = dir.join(&rel);
+        if let Some(parent) = out.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
+        }
+        let mut f = std::fs::File::create(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+        std::io::copy(&mut e, &mut f).map_err(|e| format!("{}: {e}", rel.display()))?;
+    }
+    Ok(root)
 }
 
 /// Messages logged by the FMU (componentEnvironment points here).

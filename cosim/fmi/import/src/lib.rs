@@ -9,6 +9,7 @@ pub mod filter_io;
 pub mod fmu;
 pub mod master;
 pub mod model_description;
+pub mod simulate;
 
 pub use error::{FmiError, Result};
 pub use fmu::{Fmu, Instance};

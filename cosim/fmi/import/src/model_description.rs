@@ -43,6 +43,14 @@ pub struct ScalarVariable {
     pub base: BaseType,
 }
 
+/// `<DefaultExperiment>`: the times (s) the FMU's author suggests (each optional).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DefaultExperiment {
+    pub start_s: Option<f64>,
+    pub stop_s: Option<f64>,
+    pub step_s: Option<f64>,
+}
+
 /// The parts of modelDescription.xml the importer needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
@@ -50,6 +58,13 @@ pub struct ModelDescription {
     pub guid: String,
     pub cs_model_identifier: Option<String>,
     pub variables: Vec<ScalarVariable>,
+    pub default_experiment: DefaultExperiment,
+}
+
+fn default_experiment(t: &[(&str, &str)]) -> DefaultExperiment {
+    let Some((_, tag)) = t.iter().find(|(n, _)| *n == "DefaultExperiment") else { return DefaultExperiment::default() };
+    let num = |a: &str| attr(tag, a).and_then(|v| v.trim().parse::<f64>().ok());
+    DefaultExperiment { start_s: num("startTime"), stop_s: num("stopTime"), step_s: num("stepSize") }
 }
 
 fn unescape(s: &str) -> String {
@@ -105,7 +120,8 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
     let cs_model_identifier = t.iter().find(|(n, _)| *n == "CoSimulation").and_then(|(_, tag)| attr(tag, "modelIdentifier"));
     if fmi_version.starts_with("3.") {
         let guid = attr(root.1, "instantiationToken").ok_or("fmiModelDescription has no instantiationToken")?;
-        return Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables: fmi3_variables(&t)? });
+        let variables = fmi3_variables(&t)?;
+        return Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables, default_experiment: default_experiment(&t) });
     }
     let guid = attr(root.1, "guid").ok_or("fmiModelDescription has no guid")?;
     let mut variables = Vec::new();
@@ -128,7 +144,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, String> {
         };
         variables.push(ScalarVariable { name, vr, causality, base });
     }
-    Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables })
+    Ok(ModelDescription { fmi_version, guid, cs_model_identifier, variables, default_experiment: default_experiment(&t) })
 }
 
 /// FMI 3.0: every variable is one element named after its type, inside `<ModelVariables>`.
@@ -175,13 +191,14 @@ mod tests {
         assert_eq!(m.variables[0].name, "a&b");
         assert_eq!(m.variables[0].vr, 3);
         assert_eq!(m.variables[1].base, BaseType::Integer);
+        assert_eq!(m.default_experiment, DefaultExperiment::default());
         assert!(parse("<foo/>").is_err());
     }
 
     #[test]
     fn parses_fmi3_variables() {
         let x = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="{t}">
-<CoSimulation modelIdentifier="id"/><ModelVariables>
+<CoSimulation modelIdentifier="id"/><DefaultExperiment startTime="0" stopTime="3.5" stepSize="1e-3"/><ModelVariables>
  <Float64 name="time" valueReference="9" causality="independent"/>
  <Float64 name="y" valueReference="3" causality="output"/>
  <Int32 name="k" valueReference="4" causality="parameter" start="1"/>
@@ -191,5 +208,7 @@ mod tests {
         assert_eq!(m.variables.len(), 3);
         assert_eq!((m.variables[1].name.as_str(), m.variables[1].vr, m.variables[1].base), ("y", 3, BaseType::Real));
         assert_eq!(m.variables[2].base, BaseType::Integer);
+        let d = m.default_experiment;
+        assert_eq!((d.start_s, d.stop_s, d.step_s), (Some(0.0), Some(3.5), Some(1e-3)));
     }
 }
