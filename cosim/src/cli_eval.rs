@@ -41,6 +41,10 @@ pub struct EvalArgs {
     /// Estimators shown in the plots, comma separated (default: the first); each must be one that runs.
     #[arg(long, requires = "plots")]
     pub plot_estimator: Option<String>,
+    /// Error plots of which outage windows: `default` (the first 60 s window, else the first), `all`, or
+    /// comma-separated LENGTH:START in s from the start of the drive (as in the file names, e.g. 60:122).
+    #[arg(long, requires = "plots", value_name = "WHICH")]
+    pub plot_windows: Option<plot::WindowChoice>,
     /// Treat the drive check's warnings as errors.
     #[arg(long)]
     pub strict: bool,
@@ -172,7 +176,8 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if let Some(dir) = &a.plots {
         for (d, f, _, tracks) in &results {
             if let Some(t) = tracks {
-                for file in plot::plot_all(&drives[*d], factories[*f].name(), t, dir)? {
+                let which = a.plot_windows.clone().unwrap_or_default();
+                for file in plot::plot_windows(&drives[*d], factories[*f].name(), t, dir, &which)? {
                     eprintln!("wrote {}", file.display());
                 }
             }
