@@ -57,6 +57,10 @@ enum Cmd {
         /// Write the output frames (navecu_output.dbc) as a candump -L log here, on interface can2.
         #[arg(long)]
         frames_out: Option<PathBuf>,
+        /// Look every DBC of the configuration up by its file name in DIR (e.g. dbc/data of the source
+        /// tree) instead of its configured folder, such as /usr/share/navd/dbc of the installed package.
+        #[arg(long, value_name = "DIR")]
+        dbc_dir: Option<PathBuf>,
     },
     /// Run the service: read the configured buses, write the output frames, until SIGTERM or SIGINT (exit
     /// 0) or another stop signal (state saved, exit 128 + its number); SIGHUP is ignored.
@@ -77,6 +81,11 @@ enum Cmd {
         /// The configuration file.
         #[arg(long)]
         config: PathBuf,
+        /// Check before installing: look every DBC up by its file name in DIR (e.g. dbc/data of the source
+        /// tree) instead of its configured folder (/usr/share/navd/dbc once installed), and do not require
+        /// the [persist] state directory, which the package creates (a line says it was not checked).
+        #[arg(long, value_name = "DIR")]
+        dbc_dir: Option<PathBuf>,
     },
 }
 
@@ -88,8 +97,15 @@ fn main() -> Result<std::process::ExitCode> {
             // 0 after SIGTERM or SIGINT, 128 + the signal number after any other stop signal.
             rt.block_on(live::run(&config)).map(std::process::ExitCode::from)
         }
-        Cmd::CheckConfig { config } => {
-            let cfg = Config::load(&config)?;
+        Cmd::CheckConfig { config, dbc_dir } => {
+            let cfg = match &dbc_dir {
+                None => Config::load(&config)?,
+                Some(dir) => {
+                    let mut cfg = Config::load_without_state(&config)?;
+                    cfg.use_dbc_dir(dir)?;
+                    cfg
+                }
+            };
             let dbs = cfg.load_databases()?;
             Pipeline::with_databases(&cfg, dbs, 10.0)?;
             let buses = if cfg.bus.len() == 1 { "1 bus".to_string() } else { format!("{} buses", cfg.bus.len()) };
@@ -101,12 +117,19 @@ fn main() -> Result<std::process::ExitCode> {
                 v.check_token()?;
                 println!("{}", v.describe());
             }
+            if let (Some(dir), Some(p)) = (&dbc_dir, &cfg.persist) {
+                println!("DBC files taken from {}; state file {} not checked (before installing)", dir.display(), p.path.display());
+            }
             Ok(std::process::ExitCode::SUCCESS)
         }
-        Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out } => {
+        Cmd::Replay { drive, config, estimator, output_hz, estimates_csv, frames_out, dbc_dir } => {
             let (mut cfg, dbs) = match &config {
                 Some(p) => {
-                    let cfg = Config::load(p)?;
+                    // replay never reads or writes the state file: its directory need not exist here
+                    let mut cfg = Config::load_without_state(p)?;
+                    if let Some(dir) = &dbc_dir {
+                        cfg.use_dbc_dir(dir)?;
+                    }
                     let dbs = cfg.load_databases()?;
                     (cfg, dbs)
                 }
@@ -165,11 +188,13 @@ fn replay(
         .iter()
         .map(|b| match &b.transport {
             TransportConfig::Replay { log_iface } => Some(log_iface.clone()),
-            TransportConfig::Socketcan { .. } | TransportConfig::Cannelloni { .. } => None,
+            // a recording made on the ECU (hil record, candump -L) names the frames by its interfaces
+            TransportConfig::Socketcan { iface } => Some(iface.clone()),
+            TransportConfig::Cannelloni { .. } => None,
         })
         .collect();
     if ifaces.iter().all(Option::is_none) {
-        bail!("no bus has a replay transport (transport = {{ kind = \"replay\", log_iface = \"can0\" }})");
+        bail!("no bus reads a log interface (transport = {{ kind = \"replay\", log_iface = \"can0\" }}, or a socketcan bus's iface)");
     }
     let mut pipe = Pipeline::with_databases(cfg, dbs, output_hz)?;
     let mut reader = Reader::new(input, name).skip_bad_lines(true);

@@ -155,6 +155,14 @@ impl Config {
     /// [`files::MAX_CONFIG_BYTES`]), and checks that the state file can be kept (see
     /// [`crate::persist::check_path`]). Errors are placed at `file:line:column` and name the key.
     pub fn load(path: &Path) -> Result<Self, Error> {
+        let cfg = Self::load_without_state(path)?;
+        cfg.check_state()?;
+        Ok(cfg)
+    }
+
+    /// [`Config::load`] without the state-file check (for `navd replay`, which never reads or writes the
+    /// state, and `check-config --dbc-dir` before installing, when the package has not made its directory).
+    pub fn load_without_state(path: &Path) -> Result<Self, Error> {
         let bytes = files::read_bounded(path, files::MAX_CONFIG_BYTES).map_err(|e| match e {
             files::ReadError::Io(source) => Error::Io { what: format!("config {}", path.display()), source },
             other => Error::Config { key: format!("{}: (file)", path.display()), reason: other.to_string() },
@@ -172,12 +180,30 @@ impl Config {
             Err(e) => return Err(source.place(e)),
         };
         cfg.source = Some(std::sync::Arc::new(source));
-        if let Some(p) = &cfg.persist {
+        Ok(cfg)
+    }
+
+    /// Checks that the `[persist]` state file can be kept (see [`crate::persist::check_path`]).
+    pub fn check_state(&self) -> Result<(), Error> {
+        if let Some(p) = &self.persist {
             crate::persist::check_path(&p.path).map_err(|e| {
-                cfg.locate(Error::Config { key: "persist.path".into(), reason: format!("{e}; expected a regular, readable state file (or none yet) in an existing directory this user can write") })
+                self.locate(Error::Config { key: "persist.path".into(), reason: format!("{e}; expected a regular, readable state file (or none yet) in an existing directory this user can write") })
             })?;
         }
-        Ok(cfg)
+        Ok(())
+    }
+
+    /// Looks every bus's DBC files up by file name in `dir` instead of their configured folders (a
+    /// configuration written for the installed paths, `/usr/share/navd/dbc/...`, checked or replayed
+    /// where the package is not installed). A path without a file name is an error naming its key.
+    pub fn use_dbc_dir(&mut self, dir: &Path) -> Result<(), Error> {
+        for (i, b) in self.bus.iter_mut().enumerate() {
+            for (j, p) in b.dbc.iter_mut().enumerate() {
+                let name = p.file_name().ok_or_else(|| Error::Config { key: format!("bus[{i}].dbc[{j}]"), reason: format!("{}: no file name to look up in {}", p.display(), dir.display()) })?;
+                *p = dir.join(name);
+            }
+        }
+        Ok(())
     }
 
     /// Places a [`Error::Config`] at `file:line:column` of its key when the text is known; other errors
