@@ -15,6 +15,7 @@
 //! estimated velocity from `est_t_s` to the epoch (at most 50 ms) exactly as cosim's adapter of the
 //! in-process core does, so the FMU's report equals the core's (tests/fmu_accuracy.rs).
 
+use crate::cosim_loop::InputBatch;
 use crate::error::{FmiError, Result};
 use crate::fmu::{Fmu, Instance};
 use crate::model_description::BaseType;
@@ -23,8 +24,6 @@ use cosim::bench::{BenchReport, NavEstimate, Outage, Sample, Track, ecu_adapter:
 use cosim::drive::Drive;
 use cosim::geo::{self, Lla};
 use ecu::EstimatorKind;
-use fmi_export::Kind;
-use fmi_filter::model::sample_inputs;
 use nalgebra::Vector3;
 
 /// Real outputs read at every truth epoch, in this order.
@@ -135,8 +134,7 @@ fn replay(
     inst.enter_initialization()?;
     inst.set_integer(filter.vr("estimator", BaseType::Integer)?, estimator, "estimator")?;
     inst.exit_initialization()?;
-    let (mut rvr, mut rval, mut ivr, mut ival) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut buf = [(0u32, 0.0f64); 13];
+    let mut batch = InputBatch::default();
     let mut track = Track::with_capacity(truth_t_ns.len());
     let mut truth = truth_t_ns.iter().copied().filter(|t| until_ns.is_none_or(|u| *t <= u)).peekable();
     let mut k = 0;
@@ -150,25 +148,12 @@ fn replay(
             track.push(outs.read(&inst, t)?);
         }
         let t_s = t_ns as f64 * 1e-9;
-        rvr.clear();
-        rval.clear();
-        ivr.clear();
-        ival.clear();
+        batch.clear();
         while k < fed.len() && fed[k].t_ns() == t_ns {
-            let m = sample_inputs(&fed[k], t_s, &mut buf);
-            for &(vr, x) in &buf[..m] {
-                if fmi_filter::vars::VARS[vr as usize].kind == Kind::Integer {
-                    ivr.push(vr);
-                    ival.push(x as i32);
-                } else {
-                    rvr.push(vr);
-                    rval.push(x);
-                }
-            }
+            batch.push(&fed[k], t_s);
             k += 1;
         }
-        inst.set_reals(&rvr, &rval, &[])?;
-        inst.set_integers(&ivr, &ival, &[])?;
+        batch.set(&mut inst)?;
         let next_s = fed.get(k).map_or(t_s + 0.01, |s| s.t_ns() as f64 * 1e-9);
         inst.t_s = t_s;
         inst.do_step(next_s - t_s)?;

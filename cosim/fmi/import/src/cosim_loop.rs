@@ -11,7 +11,7 @@
 //! equivalence, the accuracy benchmark is `master::benchmark`).
 
 use crate::error::{FmiError, Result};
-use crate::fmu::Fmu;
+use crate::fmu::{Fmu, Instance};
 use crate::master::{MasterConfig, mapped_names, start_plant, truth_state};
 use crate::model_description::BaseType;
 use cosim::sim::imu::{ImuConfig, ImuModel};
@@ -92,6 +92,45 @@ impl Sensors {
     }
 }
 
+/// The filter FMU's input values that deliver some samples, split by base type (reused buffers).
+#[derive(Debug, Default)]
+pub(crate) struct InputBatch {
+    rvr: Vec<u32>,
+    rval: Vec<f64>,
+    ivr: Vec<u32>,
+    ival: Vec<i32>,
+}
+
+impl InputBatch {
+    pub(crate) fn clear(&mut self) {
+        self.rvr.clear();
+        self.rval.clear();
+        self.ivr.clear();
+        self.ival.clear();
+    }
+
+    /// Adds the inputs delivering `s` with its time given as `t_s` (see `fmi_filter::model::sample_inputs`).
+    pub(crate) fn push(&mut self, s: &Sample, t_s: f64) {
+        let mut buf = [(0u32, 0.0f64); 13];
+        let m = sample_inputs(s, t_s, &mut buf);
+        for &(vr, x) in &buf[..m] {
+            if fmi_filter::vars::VARS[vr as usize].kind == Kind::Integer {
+                self.ivr.push(vr);
+                self.ival.push(x as i32);
+            } else {
+                self.rvr.push(vr);
+                self.rval.push(x);
+            }
+        }
+    }
+
+    /// Sets the inputs on the filter FMU instance.
+    pub(crate) fn set(&self, inst: &mut Instance<'_>) -> Result<()> {
+        inst.set_reals(&self.rvr, &self.rval, &[])?;
+        inst.set_integers(&self.ivr, &self.ival, &[])
+    }
+}
+
 /// Runs the loop over the config's scenario.
 pub fn run_loop(plant: &Fmu, filter: FilterSide<'_>, cfg: &MasterConfig) -> Result<LoopResult> {
     let names = mapped_names(&cfg.map);
@@ -133,8 +172,7 @@ pub fn run_loop(plant: &Fmu, filter: FilterSide<'_>, cfg: &MasterConfig) -> Resu
     };
     let mut out = vec![0.0; out_vrs.len()];
     let n_count = fi.as_ref().map(|_| fmi_filter::vars::N_SAMPLES);
-    let (mut rvr, mut rval, mut ivr, mut ival) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut buf = [(0u32, 0.0f64); 13];
+    let mut batch = InputBatch::default();
     let mut n_core = 0usize;
 
     for k in 0..=n_steps {
@@ -147,24 +185,11 @@ pub fn run_loop(plant: &Fmu, filter: FilterSide<'_>, cfg: &MasterConfig) -> Resu
         p.get_real(&vrs, &mut row, &names)?;
         let n = sensors.samples(k, t_s, &row, &mut samples);
         if let Some(inst) = fi.as_mut() {
-            rvr.clear();
-            rval.clear();
-            ivr.clear();
-            ival.clear();
+            batch.clear();
             for s in &samples[..n] {
-                let m = sample_inputs(s, t_s, &mut buf);
-                for &(vr, x) in &buf[..m] {
-                    if fmi_filter::vars::VARS[vr as usize].kind == Kind::Integer {
-                        ivr.push(vr);
-                        ival.push(x as i32);
-                    } else {
-                        rvr.push(vr);
-                        rval.push(x);
-                    }
-                }
+                batch.push(s, t_s);
             }
-            inst.set_reals(&rvr, &rval, &[])?;
-            inst.set_integers(&ivr, &ival, &[])?;
+            batch.set(inst)?;
             inst.t_s = t_s;
             inst.do_step(cfg.step_s)?;
             inst.get_real(&out_vrs, &mut out, &out_names)?;
