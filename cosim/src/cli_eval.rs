@@ -163,7 +163,10 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if stdout_taken && !matches!(md_out, Some(Out::Stdout)) {
         eprintln!("{md}");
     } else if !stdout_taken {
-        println!("{md}");
+        // a terminal gets the compact table with its legend (the full one is 27 columns wide with the
+        // default estimators); stdout redirected to a file or a pipe gets the full Markdown, as --md
+        use std::io::IsTerminal;
+        if std::io::stdout().is_terminal() { println!("{}", report::terminal(&reports)) } else { println!("{md}") }
     }
     eprintln!("{} drive(s) x {} estimator(s) in {:.1} s", drives.len(), factories.len(), t0.elapsed().as_secs_f64());
     if let Some(o) = json_out {

@@ -183,9 +183,70 @@ pub fn markdown(reports: &[BenchReport]) -> String {
     s
 }
 
+/// The terminal's compact table (the full one is [`markdown`]): per drive one row per estimator with the
+/// medians over the windows of the vector-velocity RMSE (km/h) and the end position error (m) for each
+/// outage length, and the no-outage position RMSE (m), then what the columns mean and what a good number
+/// is. At most about 115 characters wide (three outage lengths).
+pub fn terminal(reports: &[BenchReport]) -> String {
+    let mut drives: Vec<&str> = reports.iter().map(|r| r.drive.as_str()).collect();
+    drives.dedup();
+    let mut s = String::new();
+    for d in drives {
+        let rs: Vec<&BenchReport> = reports.iter().filter(|r| r.drive == d).collect();
+        let mut lengths: Vec<&String> = rs.iter().flat_map(|r| r.outages.keys()).collect();
+        lengths.sort_by_key(|l| l.parse::<u32>().unwrap_or(0));
+        lengths.dedup();
+        let w = rs.iter().map(|r| r.estimator.len()).max().unwrap_or(9).max(9);
+        s += &format!("{d}: medians over the outage windows\n{:<w$}", "estimator");
+        for l in &lengths {
+            s += &format!(" | {:>4} s: vel km/h  end m", l);
+        }
+        s += " | GNSS on: pos m\n";
+        for r in &rs {
+            s += &format!("{:<w$}", r.estimator);
+            for l in &lengths {
+                let st = r.outages.get(*l).copied().unwrap_or_default();
+                s += &format!(" | {:>15} {:>7}", fmt3(st.vel_rmse_vector_kmh.median), fmt3(st.end_error_m.median));
+            }
+            s += &format!(" | {:>13}\n", fmt3(r.no_outage.pos_rmse_m));
+        }
+        s += "\n";
+    }
+    s += concat!(
+        "vel km/h: RMSE of the horizontal velocity vector during the outage (GNSS withheld), against the truth;\n",
+        "end m: horizontal position error at the end of the outage; pos m: position RMSE with GNSS throughout.\n",
+        "Smaller is better. Good on a car: a few km/h, and end errors of a few % of the distance driven in the\n",
+        "window (a 60 s outage at 50 km/h covers about 830 m). `/vehicle` rows use the per-vehicle filter file\n",
+        "docs/fusion/configs/<drive>.toml; a drive without one (the simulated ones) gets the defaults, so\n",
+        "its `/vehicle` rows equal the plain rows. Max values, speed, heading and distance: the full table\n",
+        "(--md FILE, or stdout redirected to a file).\n",
+    );
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn terminal_table_is_narrow_and_explains_its_columns() {
+        let mut outages = BTreeMap::new();
+        let st = Stat { median: Some(1.23), max: Some(2.0) };
+        for l in ["30", "60", "90"] {
+            let ls = LengthStats { windows: 7, vel_rmse_vector_kmh: st, end_error_m: Stat { median: Some(123.4), max: None }, ..LengthStats::default() };
+            outages.insert(l.to_string(), ls);
+        }
+        let r = |e: &str| BenchReport { drive: "sim".into(), estimator: e.into(), no_outage: NoOutage { pos_rmse_m: Some(1.5), ..NoOutage::default() }, outages: outages.clone() };
+        let t = terminal(&[r("dr-hold-velocity"), r("fusion-ekf/vehicle")]);
+        assert!(t.lines().all(|l| l.chars().count() <= 115), "{t}");
+        // the columns line up under the header
+        let bars = |l: &str| l.char_indices().filter(|(_, c)| *c == '|').map(|(i, _)| i).collect::<Vec<_>>();
+        let rows: Vec<&str> = t.lines().filter(|l| l.contains(" | ")).collect();
+        assert_eq!(rows.len(), 3, "{t}");
+        assert!(rows.iter().all(|l| bars(l) == bars(rows[0])), "{t}");
+        assert!(rows[2].starts_with("fusion-ekf/vehicle |") && rows[2].contains(" 1.23     123 |") && rows[2].ends_with(" 1.50"), "{t}");
+        assert!(t.contains("Smaller is better") && t.contains("`/vehicle` rows") && t.contains("end m:"), "{t}");
+    }
 
     #[test]
     fn median_and_max() {
