@@ -199,14 +199,18 @@ impl Fmu {
         if s.is_null() { String::new() } else { unsafe { CStr::from_ptr(s) }.to_string_lossy().into_owned() }
     }
 
-    /// Value reference of a variable of base type `base`, by name.
-    pub fn vr(&self, name: &str, base: BaseType) -> Result<u32> {
-        let v = self
-            .md
+    /// The variable of that name (an error naming it when the modelDescription has none).
+    pub fn variable(&self, name: &str) -> Result<&crate::model_description::ScalarVariable> {
+        self.md
             .variables
             .iter()
             .find(|v| v.name == name)
-            .ok_or_else(|| FmiError::MissingVariable { path: self.path.clone(), name: name.to_string() })?;
+            .ok_or_else(|| FmiError::MissingVariable { path: self.path.clone(), name: name.to_string() })
+    }
+
+    /// Value reference of a variable of base type `base`, by name.
+    pub fn vr(&self, name: &str, base: BaseType) -> Result<u32> {
+        let v = self.variable(name)?;
         if v.base != base {
             return Err(FmiError::WrongType {
                 path: self.path.clone(),

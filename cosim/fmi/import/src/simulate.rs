@@ -67,8 +67,7 @@ fn outputs(fmu: &Fmu, o: &SimulateOptions) -> Result<Vec<(String, u32, BaseType)
         Some(names) => names
             .iter()
             .map(|n| {
-                let v = fmu.md.variables.iter().find(|v| &v.name == n);
-                let v = v.ok_or_else(|| FmiError::MissingVariable { path: fmu.path.clone(), name: n.clone() })?;
+                let v = fmu.variable(n)?;
                 if !readable(v.base) {
                     return Err(bad(fmu, format!("output `{n}` is {:?}: only Real and Integer variables can be recorded", v.base)));
                 }
@@ -80,12 +79,7 @@ fn outputs(fmu: &Fmu, o: &SimulateOptions) -> Result<Vec<(String, u32, BaseType)
 
 /// Applies one `NAME=VALUE` setting.
 fn apply(fmu: &Fmu, inst: &mut crate::fmu::Instance<'_>, name: &str, value: &str) -> Result<()> {
-    let v = fmu
-        .md
-        .variables
-        .iter()
-        .find(|v| v.name == name)
-        .ok_or_else(|| FmiError::MissingVariable { path: fmu.path.clone(), name: name.to_string() })?;
+    let v = fmu.variable(name)?;
     let parse_err = |what: &str| bad(fmu, format!("--set {name}={value}: `{value}` is not {what}"));
     match v.base {
         BaseType::Real => inst.set_real(v.vr, value.trim().parse().map_err(|_| parse_err("a number"))?, name),
