@@ -1,11 +1,15 @@
 //! Service benchmarks, as a bench binary (`cargo bench -p navd --bench service`):
-//! - frame-in to frame-out latency through the in-memory bus over the whole demo drive (p50/p99/max), next to
-//!   the pipeline's own time for the same frame called directly (the baseline, measured in the same run);
-//!   the service loop on a current-thread runtime of its own thread (as `navd run` runs it), and also as a
-//!   task on the bench's 2-worker runtime (the original set-up);
+//! - frame-in to frame-out latency through the in-memory bus over the demo drive looped `NAVD_BENCH_LAPS`
+//!   times (default 20: 2000 epochs; p50/p99/max), next to the pipeline's own time for the same frames
+//!   called directly (the baseline, measured in the same run); the service loop on a current-thread runtime
+//!   of its own thread (as `navd run` runs it), the same with the frames forwarded to the loop by a task (the
+//!   path before #14, still that of every bus but the first), and as a task on the bench's 2-worker runtime;
+//!   each split at the loop's hand-over of the epoch into inward (send -> the loop has the epoch: the
+//!   service thread's wake-up, the hop to the loop, the pipeline) and outward (-> the bench has read the
+//!   sixth frame: the output bus and the bench thread's wake-up);
 //! - the same with the persisted state saved at every epoch, once on the event loop (`persist::save` in
-//!   `on_epoch`, as navd did before) and once through `navd::service::StateSaver` (its own thread, what
-//!   navd does now), to show the event loop no longer waits for the fsync;
+//!   `on_epoch`, as navd did before; one lap) and once through `navd::service::StateSaver` (its own
+//!   thread, what navd does now), to show the event loop no longer waits for the fsync;
 //! - heap allocations per frame in steady state, counted by a global allocator wrapper;
 //! - peak RSS of `navd replay` (GNU time), next to `/bin/true` as the baseline.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -65,25 +69,52 @@ enum Loop {
     Spawned,
     /// A current-thread runtime on a thread of its own: how `navd run` runs it.
     OwnThread,
+    /// As `OwnThread`, with the frames forwarded by a task through a channel to the loop (the path of every
+    /// bus but the first, and before #14 of every bus): an idle bus is given first, so the loop reads it
+    /// itself and the drive's bus goes through a forwarding task. The same run thus measures the old path.
+    Forwarded,
+}
+
+/// Latencies of one run of [`bus_latency`]: send to sixth output frame (`total`), split at the moment the
+/// service loop hands the epoch to `on_epoch` (after the pipeline, before the output transport): `inward` is
+/// send -> on_epoch (the wake-up of the service thread, the hops to the loop, the pipeline), `outward` is
+/// on_epoch -> the sixth frame received (the output transport and the wake-up of the bench's thread).
+struct Lat {
+    total: Vec<Duration>,
+    inward: Vec<Duration>,
+    outward: Vec<Duration>,
 }
 
 /// Send-to-sixth-output-frame latency of every epoch-completing frame (`triggers`) through the service
 /// loop on in-memory buses, with `on_epoch` run for every epoch.
-async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], on_epoch: Box<dyn FnMut(&Epoch) + Send>, where_: Loop) -> Vec<Duration> {
+async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], mut on_epoch: Box<dyn FnMut(&Epoch) + Send>, where_: Loop) -> Lat {
     let (mut feeder, navd_in) = MemoryBus::pair(16);
     let (navd_out, mut out) = MemoryBus::pair(64);
     let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
+    // When the loop handed each epoch over (room reserved up front: no allocation while measuring).
+    let stamps = std::sync::Arc::new(std::sync::Mutex::new(Vec::<Instant>::with_capacity(triggers.len() + 16)));
+    let st = stamps.clone();
+    let stamped = move |e: &Epoch| {
+        st.lock().unwrap().push(Instant::now());
+        on_epoch(e);
+    };
+    // An input bus that never sends (its other end is held until the run ends).
+    let (idle_peer, idle) = MemoryBus::pair(1);
+    let inputs = if where_ == Loop::Forwarded { vec![(1, idle), (0, navd_in)] } else { vec![(0, navd_in)] };
     let service = async move {
-        run(&mut pipe, vec![(0, navd_in)], Some(navd_out), std::future::pending(), on_epoch, Options::default(), |_, _| {}).await
+        run(&mut pipe, inputs, Some(navd_out), std::future::pending(), stamped, Options::default(), |_, _| {}).await
     };
     let (svc, thread) = match where_ {
         Loop::Spawned => (Some(tokio::spawn(service)), None),
-        Loop::OwnThread => {
+        Loop::OwnThread | Loop::Forwarded => {
             let t = std::thread::spawn(move || tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(service));
             (None, Some(t))
         }
     };
-    let mut lat = Vec::with_capacity(triggers.len());
+    // (sent, sixth frame read) per trigger; the loop's stamps are matched by index after the run (one epoch
+    // per trigger, no tick), so the bench never waits on the service's stamps while measuring.
+    let mut sends: Vec<(Instant, Instant)> = Vec::with_capacity(triggers.len());
+    let mut lat = Lat { total: Vec::with_capacity(triggers.len()), inward: Vec::with_capacity(triggers.len()), outward: Vec::with_capacity(triggers.len()) };
     let mut next = 0;
     for (i, (t, f)) in frames.iter().enumerate() {
         let t0 = Instant::now();
@@ -92,38 +123,80 @@ async fn bus_latency(cfg: &Config, frames: &[(i64, Frame)], triggers: &[usize], 
             for _ in 0..6 {
                 out.recv().await.unwrap().unwrap();
             }
-            lat.push(t0.elapsed());
+            sends.push((t0, Instant::now()));
             next += 1;
         }
     }
     drop(feeder);
+    drop(idle_peer);
     if let Some(s) = svc {
         let _ = s.await;
     }
     if let Some(t) = thread {
         let _ = t.join();
     }
+    let handed = stamps.lock().unwrap();
+    for (k, &(t0, t2)) in sends.iter().enumerate() {
+        lat.total.push(t2 - t0);
+        lat.inward.push(handed[k].saturating_duration_since(t0));
+        lat.outward.push(t2.saturating_duration_since(handed[k]));
+    }
+    drop(handed);
     lat
+}
+
+/// The demo drive `laps` times over, each lap shifted in time to follow the previous one (so the filter sees
+/// one long drive with a GNSS jump back to the start at each seam), for p99 over thousands of epochs
+/// instead of the 100 of one lap.
+fn looped(frames: &[(i64, Frame)], laps: usize) -> Vec<(i64, Frame)> {
+    let lap = frames.last().unwrap().0 - frames[0].0 + 10_000_000;
+    (0..laps).flat_map(|k| frames.iter().map(move |(t, f)| (t + k as i64 * lap, *f))).collect()
+}
+
+/// Prints one run's figures (total, and split into inward/outward) with the ratios to the direct call;
+/// returns the total's p99.
+fn report_lat(name: &str, mut l: Lat, d50: Duration, d99: Duration) -> Duration {
+    let n = l.total.len();
+    let (t50, t99) = (pct(&mut l.total, 0.5), pct(&mut l.total, 0.99));
+    let tmax = *l.total.last().unwrap();
+    let (i50, i99) = (pct(&mut l.inward, 0.5), pct(&mut l.inward, 0.99));
+    let (o50, o99) = (pct(&mut l.outward, 0.5), pct(&mut l.outward, 0.99));
+    println!(
+        "frame-in to frame-out through the in-memory bus, {name}, {n} epochs: p50 {t50:?}, p99 {t99:?}, max {tmax:?}; RATIO to the direct call p50 {:.1}x, p99 {:.1}x",
+        t50.as_secs_f64() / d50.as_secs_f64(),
+        t99.as_secs_f64() / d99.as_secs_f64()
+    );
+    println!("  inward (send -> loop hands the epoch over) p50 {i50:?}, p99 {i99:?}; outward (-> sixth frame received by the bench) p50 {o50:?}, p99 {o99:?}");
+    t99
 }
 
 fn main() {
     let cfg = Config::load(&here().join("config/demo.toml")).unwrap();
     let frames = demo_frames();
 
+    // The latency runs go over the drive LAPS times (time-shifted laps: LAPS x 100 epochs), so the p99 is one
+    // of thousands of epochs rather than the second largest of 100.
+    let laps: usize = std::env::var("NAVD_BENCH_LAPS").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    let long = looped(&frames, laps);
     // Which input frames complete an output epoch (offline), and the pipeline's own time for each of them.
-    let mut p = Pipeline::new(&cfg, 10.0).unwrap();
-    let mut triggers = Vec::new();
-    let mut direct = Vec::new();
-    for (i, (t, f)) in frames.iter().enumerate() {
-        let mut fired = false;
-        let t0 = Instant::now();
-        p.on_frame(0, *t, f, &mut |_| fired = true);
-        let dt = t0.elapsed();
-        if fired {
-            triggers.push(i);
-            direct.push(dt);
+    let triggers_of = |frames: &[(i64, Frame)], direct: &mut Vec<Duration>| {
+        let mut p = Pipeline::new(&cfg, 10.0).unwrap();
+        let mut triggers = Vec::new();
+        for (i, (t, f)) in frames.iter().enumerate() {
+            let mut fired = false;
+            let t0 = Instant::now();
+            p.on_frame(0, *t, f, &mut |_| fired = true);
+            let dt = t0.elapsed();
+            if fired {
+                triggers.push(i);
+                direct.push(dt);
+            }
         }
-    }
+        triggers
+    };
+    let mut direct = Vec::new();
+    let triggers = triggers_of(&long, &mut direct);
+    let one_lap = triggers_of(&frames, &mut Vec::new());
 
     // Allocations per frame in steady state: a second pass over the drive with a warmed-up pipeline.
     let mut p2 = Pipeline::new(&cfg, 10.0).unwrap();
@@ -145,40 +218,27 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("navd-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let state = |e: &Epoch| PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
-    let mut spawned_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {}), Loop::Spawned));
-    let mut bus_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(|_: &Epoch| {}), Loop::OwnThread));
+    let quiet = || Box::new(|_: &Epoch| {}) as Box<dyn FnMut(&Epoch) + Send>;
+    let spawned = rt.block_on(bus_latency(&cfg, &long, &triggers, quiet(), Loop::Spawned));
+    let own = rt.block_on(bus_latency(&cfg, &long, &triggers, quiet(), Loop::OwnThread));
+    let forwarded = rt.block_on(bus_latency(&cfg, &long, &triggers, quiet(), Loop::Forwarded));
+    // Saving on the event loop waits for an fsync per epoch: one lap only (it is the "before" figure).
     let inline_path = dir.join("inline.json");
-    let mut inline_lat = rt.block_on(bus_latency(
-        &cfg,
-        &frames,
-        &triggers,
-        Box::new(move |e: &Epoch| persist::save(&inline_path, &state(e)).unwrap()),
-        Loop::OwnThread,
-    ));
+    let inline = rt.block_on(bus_latency(&cfg, &frames, &one_lap, Box::new(move |e: &Epoch| persist::save(&inline_path, &state(e)).unwrap()), Loop::OwnThread));
     let saver = std::sync::Arc::new(StateSaver::start(dir.join("thread.json"), LiveStatus::default()).unwrap());
     let s2 = saver.clone();
-    let mut thread_lat = rt.block_on(bus_latency(&cfg, &frames, &triggers, Box::new(move |e: &Epoch| s2.save(state(e))), Loop::OwnThread));
+    let thread = rt.block_on(bus_latency(&cfg, &long, &triggers, Box::new(move |e: &Epoch| s2.save(state(e))), Loop::OwnThread));
     drop(saver);
-    let (s50, s99) = (pct(&mut spawned_lat, 0.5), pct(&mut spawned_lat, 0.99));
-    println!("through the in-memory bus, the service spawned on the bench's multi-thread runtime: p50 {s50:?}, p99 {s99:?}, max {:?}", *spawned_lat.last().unwrap());
-    let n = bus_lat.len();
-    let (b50, b99) = (pct(&mut bus_lat, 0.5), pct(&mut bus_lat, 0.99));
-    let bmax = *bus_lat.last().unwrap();
     let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
     let dmax = *direct.last().unwrap();
-    println!("frame-in to frame-out through the in-memory bus ({n} epochs), the service on its own current-thread runtime as navd runs it: p50 {b50:?}, p99 {b99:?}, max {bmax:?} (goal p99 <= 50us)");
-    println!(
-        "baseline, the pipeline called directly for the same frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}; RATIO bus/direct p50 {:.1}x, p99 {:.1}x",
-        b50.as_secs_f64() / d50.as_secs_f64(),
-        b99.as_secs_f64() / d99.as_secs_f64()
-    );
-    for (name, lat) in [("saved on the event loop (before)", &mut inline_lat), ("saved by StateSaver's thread (now)", &mut thread_lat)] {
-        let (p50, p99) = (pct(lat, 0.5), pct(lat, 0.99));
-        println!(
-            "with the state {name} at every epoch: p50 {p50:?}, p99 {p99:?}, max {:?}; RATIO to no saves p99 {:.1}x",
-            *lat.last().unwrap(),
-            p99.as_secs_f64() / b99.as_secs_f64()
-        );
+    println!("baseline, the pipeline called directly for the same {} epoch-completing frames: p50 {d50:?}, p99 {d99:?}, max {dmax:?}", direct.len());
+    let own_p99 = report_lat("the service on its own current-thread runtime as navd runs it (goal p99 <= 50us)", own, d50, d99);
+    let fwd_p99 = report_lat("the service on its own thread, the frames forwarded to the loop by a task (the path before #14)", forwarded, d50, d99);
+    println!("  RATIO read by the loop itself / forwarded p99 {:.2}x", own_p99.as_secs_f64() / fwd_p99.as_secs_f64());
+    report_lat("the service spawned on the bench's 2-worker runtime", spawned, d50, d99);
+    for (name, lat) in [("with the state saved on the event loop at every epoch (before; one lap)", inline), ("with the state saved by StateSaver's thread at every epoch (now)", thread)] {
+        let p99 = report_lat(name, lat, d50, d99);
+        println!("  RATIO to no saves p99 {:.1}x", p99.as_secs_f64() / own_p99.as_secs_f64());
     }
     let _ = std::fs::remove_dir_all(&dir);
 

@@ -1,7 +1,9 @@
 //! The running service: input transports feed the [`Pipeline`], output epochs go to the output transport.
 //!
-//! One task per input transport forwards its frames, tagged with the bus index, into one channel; the
-//! pipeline consumes them in arrival order, so with a single input bus the order is exactly the bus's. Time
+//! The loop reads the first input transport itself (its `recv` is a branch of the loop's `select!`: no
+//! task and no channel between a frame and the pipeline, one thread wake-up per frame at most); every further
+//! transport has a task of its own that forwards its frames, tagged with the bus index, into one channel.
+//! The pipeline consumes frames in arrival order, so with a single input bus the order is exactly the bus's. Time
 //! is what the transports stamp on frames; shutdown is a future the caller passes in (a signal in the
 //! binary, a test's trigger in tests). Nothing here reads a clock but the tick's, given in [`Options`].
 //!
@@ -128,50 +130,20 @@ where
     O: Transport,
     S: Future<Output = ()>,
 {
-    let (ntx, mut nrx) = mpsc::channel::<Result<Chunk, Error>>(64);
-    let nmea_task = nmea.map(|mut n| {
-        let retry = opts.retry;
-        tokio::spawn(async move {
-            loop {
-                let (msg, is_err) = match n.read().await {
-                    Ok(Some(c)) => (Ok(c), false),
-                    Ok(None) => break,
-                    Err(e) => (Err(e), true),
-                };
-                if ntx.send(msg).await.is_err() {
-                    break;
-                }
-                if is_err {
-                    tokio::time::sleep(retry).await;
-                }
-            }
-        })
-    });
-    let (mut frames_open, mut nmea_open) = (true, nmea_task.is_some());
-    let (tx, mut rx) = mpsc::channel::<Result<(usize, Received), (usize, Error)>>(4096);
-    let mut tasks = Vec::with_capacity(inputs.len());
+    let (mut nrx, nmea_task) = match nmea {
+        Some(n) => {
+            let (rx, task) = spawn_nmea(n, opts.retry);
+            (Some(rx), Some(task))
+        }
+        None => (None, None),
+    };
     let links: Vec<Arc<LinkStats>> = inputs.iter().filter_map(|(_, t)| t.link_stats()).collect();
-    for (bus, mut t) in inputs {
-        let tx = tx.clone();
-        let retry = opts.retry;
-        tasks.push(tokio::spawn(async move {
-            loop {
-                let r = t.recv().await;
-                let (msg, is_err) = match r {
-                    Ok(Some(rcv)) => (Ok((bus, rcv)), false),
-                    Ok(None) => break,
-                    Err(e) => (Err((bus, e)), true),
-                };
-                if tx.send(msg).await.is_err() {
-                    break;
-                }
-                if is_err {
-                    tokio::time::sleep(retry).await;
-                }
-            }
-        }));
-    }
-    drop(tx);
+    // The first bus is read by the loop itself (no task, no channel between it and the pipeline: one hop
+    // fewer per frame); every further bus by a task of its own that forwards into one channel.
+    let mut inputs = inputs.into_iter();
+    let mut direct = Direct { bus: inputs.next(), retry: opts.retry, retry_at: None };
+    let (mut rx, tasks) = spawn_forwarders(inputs, opts.retry);
+    let mut frames_open = true;
     let mut report = RunReport { stopped: Stopped::InputsEnded, frames_sent: 0, send_errors: 0, input_errors: 0 };
     let mut epochs: Vec<Epoch> = Vec::with_capacity(4);
     tokio::pin!(shutdown);
@@ -191,16 +163,25 @@ where
                 None => std::future::pending().await,
             }
         };
-        if !frames_open && !nmea_open {
+        if !frames_open && nrx.is_none() && direct.bus.is_none() {
             break;
         }
+        let retry_at = direct.retry_at;
         let item = tokio::select! {
             biased;
             () = &mut shutdown => { report.stopped = Stopped::Shutdown; break; }
-            item = rx.recv(), if frames_open => item,
-            chunk = nrx.recv(), if nmea_open => {
+            r = direct.recv(), if direct.ready() => match r {
+                Some(item) => item,
+                None => continue,
+            },
+            () = sleep_until(retry_at), if retry_at.is_some() => { direct.retry_at = None; continue; }
+            item = rx.recv(), if frames_open => match item {
+                Some(item) => item,
+                None => { frames_open = false; continue; }
+            },
+            chunk = recv_nmea(&mut nrx), if nrx.is_some() => {
                 match chunk {
-                    None => nmea_open = false,
+                    None => nrx = None,
                     Some(Err(e)) => {
                         report.input_errors += 1;
                         on_error(NMEA_SOURCE, &e);
@@ -230,10 +211,6 @@ where
                 continue;
             }
         };
-        let Some(item) = item else {
-            frames_open = false;
-            continue;
-        };
         let (bus, rcv) = match item {
             Ok(x) => x,
             Err((bus, e)) => {
@@ -254,6 +231,106 @@ where
         log_health(pipeline, &link_counters(&links), live, &report, clock());
     }
     Ok(report)
+}
+
+/// What a bus's reader hands the loop: a frame of bus `usize`, or that bus's error.
+type Item = Result<(usize, Received), (usize, Error)>;
+
+/// The input bus the service loop reads itself. Its `recv` runs inside the loop's `select!`, so it is
+/// dropped whenever another branch wins: [`Transport::recv`] must be cancel-safe (every transport's is).
+struct Direct<I> {
+    bus: Option<(usize, I)>,
+    retry: Duration,
+    /// After an error the bus is read again from this instant (as a forwarding task sleeps `retry`).
+    retry_at: Option<tokio::time::Instant>,
+}
+
+impl<I: Transport> Direct<I> {
+    fn ready(&self) -> bool {
+        self.bus.is_some() && self.retry_at.is_none()
+    }
+
+    /// The next item; `None` when the bus has ended (it is then dropped) or failed (read again after
+    /// `retry`, the error returned as the item).
+    async fn recv(&mut self) -> Option<Item> {
+        let (bus, t) = self.bus.as_mut()?;
+        let bus = *bus;
+        match t.recv().await {
+            Ok(Some(rcv)) => Some(Ok((bus, rcv))),
+            Ok(None) => {
+                self.bus = None;
+                None
+            }
+            Err(e) => {
+                self.retry_at = Some(tokio::time::Instant::now() + self.retry);
+                Some(Err((bus, e)))
+            }
+        }
+    }
+}
+
+async fn sleep_until(at: Option<tokio::time::Instant>) {
+    match at {
+        Some(t) => tokio::time::sleep_until(t).await,
+        None => std::future::pending().await,
+    }
+}
+
+async fn recv_nmea(rx: &mut Option<mpsc::Receiver<Result<Chunk, Error>>>) -> Option<Result<Chunk, Error>> {
+    match rx {
+        Some(rx) => rx.recv().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// The NMEA source's reader task and the channel it forwards chunks (and errors) into.
+fn spawn_nmea(mut n: NmeaStream, retry: Duration) -> (mpsc::Receiver<Result<Chunk, Error>>, tokio::task::JoinHandle<()>) {
+    let (ntx, nrx) = mpsc::channel::<Result<Chunk, Error>>(64);
+    let task = tokio::spawn(async move {
+        loop {
+            let (msg, is_err) = match n.read().await {
+                Ok(Some(c)) => (Ok(c), false),
+                Ok(None) => break,
+                Err(e) => (Err(e), true),
+            };
+            if ntx.send(msg).await.is_err() {
+                break;
+            }
+            if is_err {
+                tokio::time::sleep(retry).await;
+            }
+        }
+    });
+    (nrx, task)
+}
+
+/// One forwarding task per bus of `inputs`, all into one channel (closed at once when there are none).
+fn spawn_forwarders<I>(inputs: impl Iterator<Item = (usize, I)>, retry: Duration) -> (mpsc::Receiver<Item>, Vec<tokio::task::JoinHandle<()>>)
+where
+    I: Transport + Send + 'static,
+{
+    let (tx, rx) = mpsc::channel::<Item>(4096);
+    let tasks = inputs
+        .map(|(bus, mut t)| {
+            let tx = tx.clone();
+            tokio::spawn(async move {
+                loop {
+                    let (msg, is_err) = match t.recv().await {
+                        Ok(Some(rcv)) => (Ok((bus, rcv)), false),
+                        Ok(None) => break,
+                        Err(e) => (Err((bus, e)), true),
+                    };
+                    if tx.send(msg).await.is_err() {
+                        break;
+                    }
+                    if is_err {
+                        tokio::time::sleep(retry).await;
+                    }
+                }
+            })
+        })
+        .collect();
+    (rx, tasks)
 }
 
 /// The link counters of every input transport that keeps them, summed.

@@ -90,6 +90,9 @@ impl LinkStats {
 /// A CAN bus as the service sees it (moved into its own task: `Send`).
 pub trait Transport: Send {
     /// The next frame; `Ok(None)` when the source has ended (a replay at its end, a closed in-memory bus).
+    /// Must be cancel-safe: the service loop polls it inside a `select!` and drops the future whenever
+    /// another branch is ready first, so a frame may only leave the transport in the poll that returns it
+    /// (every transport here waits at one socket or channel read and keeps what it decoded in itself).
     fn recv(&mut self) -> impl Future<Output = Result<Option<Received>, crate::Error>> + Send;
     /// Sends one frame.
     fn send(&mut self, frame: &Frame) -> impl Future<Output = Result<(), crate::Error>> + Send;
