@@ -79,7 +79,10 @@ const STALL: Duration = Duration::from_secs(10);
 
 /// navd's clock for the tick (see the module doc).
 static SIM_NOW: AtomicI64 = AtomicI64::new(0);
+/// Ticks the service took (each reads the clock once).
+static TICKS: AtomicU64 = AtomicU64::new(0);
 fn sim_now() -> i64 {
+    TICKS.fetch_add(1, Ordering::Relaxed);
     SIM_NOW.load(Ordering::Relaxed)
 }
 
@@ -356,7 +359,7 @@ fn slope(pts: &[(f64, f64)]) -> f64 {
 async fn wait_for(what: &str, mut done: impl FnMut() -> bool) {
     let t0 = Instant::now();
     while !done() {
-        assert!(t0.elapsed() < STALL, "navd stalled: {what} not within {STALL:?} of wall time");
+        assert!(t0.elapsed() < STALL, "navd stalled: {what}: not within {STALL:?} of wall time");
         tokio::task::yield_now().await;
     }
 }
@@ -386,6 +389,11 @@ async fn restart(svc: Service, crash: bool, next: Option<(&Config, &Path, u64)>,
     };
     let (cfg, path, seed) = next?;
     let svc = start(cfg, path, svc.checks, seed);
+    // Let the new loop take its first tick (an interval's first tick is at once) at the restart's time:
+    // otherwise a fast feeder could move navd's clock on before it, and a restart in a silence would count
+    // the silence from later than it began (a navd's tick runs in real time, which a soak outruns).
+    let ticks = TICKS.load(Ordering::Relaxed);
+    wait_for("the restarted loop's first tick", || TICKS.load(Ordering::Relaxed) > ticks).await;
     let restored = persist::load(path).unwrap().map(|s| s.total_distance_m);
     assert_eq!(restored, expect.map(|s| s.total_distance_m), "restored lifetime distance is the last saved one");
     let mut c = svc.checks.lock().unwrap();
@@ -457,11 +465,24 @@ async fn soak_async(hours: f64, seed: u64) -> Outcome {
         wait_for("taking the frames sent", || taken.load(Ordering::Acquire) >= sent_run).await;
         // navd has every frame up to `end`: its clock may move there (a silence now looks like one).
         SIM_NOW.store(end - 1, Ordering::Relaxed);
-        // The next epoch within the bound (a run's first second excepted: a restart in a silence waits two
-        // periods of its own before its first epoch).
+        // The next epoch within the bound (a run's first three periods excepted: a restart in a silence
+        // waits two periods of its own before its first epoch).
         let c = svc.checks.clone();
-        if end - run_start >= 1_000_000_000 {
-            wait_for("the next output epoch", || c.lock().unwrap().last_t_ns.is_some_and(|t| t >= end - 1 - WAIT_EPOCH_NS)).await;
+        if end - 1 - run_start > WAIT_EPOCH_NS {
+            let t0 = Instant::now();
+            while !c.lock().unwrap().last_t_ns.is_some_and(|t| t >= end - 1 - WAIT_EPOCH_NS) {
+                let last = c.lock().unwrap().last_t_ns.unwrap_or(0) as f64 * 1e-9;
+                assert!(
+                    t0.elapsed() < STALL,
+                    "navd stalled: no output epoch at or after {:.3} s within {STALL:?} of wall time (navd's clock at {:.3} s, the last epoch at {last:.3} s; {sent_run} frames sent in this run, which started at {:.3} s; service loop ended: {}; ticks so far {})",
+                    (end - 1 - WAIT_EPOCH_NS) as f64 * 1e-9,
+                    (end - 1) as f64 * 1e-9,
+                    run_start as f64 * 1e-9,
+                    svc.task.is_finished(),
+                    TICKS.load(Ordering::Relaxed)
+                );
+                tokio::task::yield_now().await;
+            }
         }
         if k % 600 == 0 {
             rss.push(((s - t_start) as f64 / 3600e9, rss_kib()));
