@@ -470,7 +470,7 @@ async fn soak_async(hours: f64, seed: u64) -> Outcome {
         let c = svc.checks.clone();
         if end - 1 - run_start > WAIT_EPOCH_NS {
             let t0 = Instant::now();
-            while !c.lock().unwrap().last_t_ns.is_some_and(|t| t >= end - 1 - WAIT_EPOCH_NS) {
+            while c.lock().unwrap().last_t_ns.is_none_or(|t| t < end - 1 - WAIT_EPOCH_NS) {
                 let last = c.lock().unwrap().last_t_ns.unwrap_or(0) as f64 * 1e-9;
                 assert!(
                     t0.elapsed() < STALL,
