@@ -84,6 +84,16 @@ pub struct Estimate {
     pub accel_scale_x: Option<f64>,
     /// Standard deviations.
     pub std: EstimateStd,
+    /// Acceleration of the vehicle in its own frame (FRD), m/s^2: gravity removed, accelerometer bias
+    /// corrected, low-passed over ~0.1 s. x > 0 speeding up (< 0 braking), y > 0 pointing right (the
+    /// centripetal acceleration of a right turn), z > 0 down. None when the estimator has no 3-D attitude
+    /// to remove gravity with (the planar filters) or is not aligned yet.
+    pub accel_frd_mps2: Option<[f64; 3]>,
+    /// Roll and pitch of the vehicle frame against the local level (FRD Euler angles), rad: roll > 0
+    /// right side down, pitch > 0 nose up. None without a 3-D attitude.
+    pub roll_pitch_rad: Option<[f64; 2]>,
+    /// The estimator's still detector (IMU quiet and wheels still), None when it has none.
+    pub still: Option<bool>,
 }
 
 /// Wrap an angle to [0, 2 pi).

@@ -15,6 +15,7 @@ pub mod error;
 pub mod estimate;
 pub mod estimator;
 pub mod estimators;
+pub mod events;
 pub mod fusion;
 pub mod geodesy;
 pub mod prestage;

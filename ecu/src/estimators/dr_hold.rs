@@ -122,6 +122,8 @@ impl Estimator for DrHold {
                 heading_rad: if sp > 0.5 { Some(sv / sp) } else { None },
                 pos_ned_m: Some([sp_pos, sp_pos, sp_pos]),
             },
+            // no 3-D attitude to take gravity out with, no still detector: no vehicle-frame acceleration
+            ..Estimate::default()
         }
     }
     fn rejections(&self) -> &RejectionCounts {

@@ -443,6 +443,8 @@ impl Estimator for Lkf {
                 heading_rad: Some(self.track.heading_var.max(0.0).sqrt()),
                 pos_ned_m: Some([ps, ps, ps]),
             },
+            // no 3-D attitude to take gravity out with, no still detector: no vehicle-frame acceleration
+            ..Estimate::default()
         }
     }
 

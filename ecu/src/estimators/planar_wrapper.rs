@@ -234,6 +234,8 @@ impl<C: PlanarCore> Estimator for PlanarEstimator<C> {
                 heading_rad: Some(p[(PSI, PSI)].max(0.0).sqrt()),
                 pos_ned_m: Some([ps, ps, ps]),
             },
+            // no 3-D attitude to take gravity out with, no still detector: no vehicle-frame acceleration
+            ..Estimate::default()
         }
     }
 

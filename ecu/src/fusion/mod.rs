@@ -597,6 +597,8 @@ impl Estimator for FusionEkf {
         });
         let d = |k: usize| self.p[(k, k)].max(0.0).sqrt();
         let v = self.nom.vel_ned;
+        let c_nv = self.nom.q_nb.to_rotation_matrix().into_inner() * self.nom.c_bv();
+        let (roll, pitch, _) = nalgebra::Rotation3::from_matrix_unchecked(c_nv).euler_angles();
         Estimate {
             t_ns: self.t_ns,
             mode: self.mode(),
@@ -617,6 +619,9 @@ impl Estimator for FusionEkf {
                 heading_rad: Some((self.p[(ATT + 2, ATT + 2)] + self.p[(MNT + 1, MNT + 1)]).max(0.0).sqrt()),
                 pos_ned_m: Some([d(POS), d(POS + 1), d(POS + 2)]),
             },
+            accel_frd_mps2: self.aligned.then(|| (c_nv.transpose() * self.acc_ned).into()),
+            roll_pitch_rad: self.aligned.then_some([roll, pitch]),
+            still: Some(self.still),
         }
     }
 
