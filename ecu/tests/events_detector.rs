@@ -2,7 +2,7 @@
 
 use ecu::events::{Event, EventDetector, EventKind, EventsConfig};
 use ecu::rng::Xoshiro256pp;
-use ecu::{Estimate, ImuSample, Sample};
+use ecu::{Estimate, ImuSample, Mode, Sample};
 
 const G: f64 = 9.806_65;
 
@@ -39,6 +39,7 @@ impl Rig {
         }));
         let e = Estimate {
             t_ns: self.t_ns,
+            mode: Mode::GnssAided,
             speed_mps: speed,
             accel_frd_mps2: a,
             still: Some(still),
@@ -367,4 +368,27 @@ fn config_is_toml_with_units_and_validated() {
         assert_eq!(EventKind::from_code(code).unwrap().code(), code);
     }
     assert_eq!(EventKind::from_code(EventKind::COUNT as u8), None);
+}
+
+#[test]
+fn before_alignment_a_brief_still_dropout_is_not_a_departure() {
+    let mut r = Rig::new(50);
+    let aligning = |r: &mut Rig, secs: f64, still: bool| {
+        for _ in 0..(secs * 50.0) as i64 {
+            r.t_ns += r.dt_ns;
+            let e = Estimate { t_ns: r.t_ns, still: Some(still), ..Estimate::default() };
+            r.det.on_estimate(&e);
+            while let Some(ev) = r.det.pop() {
+                r.events.push(ev);
+            }
+        }
+    };
+    aligning(&mut r, 10.0, true);
+    aligning(&mut r, 1.0, false); // the IMU shaken for a second: still off, speed unknown (0 m/s)
+    aligning(&mut r, 10.0, true);
+    let moved = r.t();
+    aligning(&mut r, 5.0, false); // driving off before the filter aligned
+    let st = r.of(EventKind::Standstill);
+    assert_eq!(st.len(), 2, "one standstill, announced and closed: {st:?}");
+    assert!((secs(st[1].end_ns.unwrap()) - moved).abs() < 0.05, "dated back to {moved}: {:?}", st[1]);
 }

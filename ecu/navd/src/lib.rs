@@ -7,6 +7,7 @@
 pub mod cannelloni;
 pub mod config;
 pub mod error;
+pub mod events;
 pub mod health;
 pub mod inputs;
 pub mod nmea;

@@ -186,6 +186,7 @@ fn replay(
     let mut last: Option<Estimate> = None;
     let mut last_health = None;
     let mut modes = replay_summary::ModeTimes::default();
+    let mut events = replay_summary::EventList::default();
     let mut frames_out = match &frames {
         Some(p) => Some(std::io::BufWriter::new(std::fs::File::create(p).with_context(|| format!("creating {}", p.display()))?)),
         None => None,
@@ -204,8 +205,11 @@ fn replay(
             if replay_summary::has_state(e) {
                 modes.push(ep.t_ns, &e.mode);
             }
+            for (ev, _) in ep.events.iter() {
+                events.push(ev);
+            }
             if let Some(w) = &mut frames_out {
-                for f in &ep.frames {
+                for f in ep.frames.iter().chain(ep.events.iter().flat_map(|(_, f)| f)) {
                     if let Err(err) = dbc::candump::write_record(w, ep.t_ns, "can2", f) {
                         io_err.get_or_insert(err);
                     }
@@ -279,6 +283,11 @@ fn replay(
     if modes.total_s() > 0.0 {
         println!();
         print!("{}", modes.table());
+    }
+    let event_table = events.table(pipe.event_stats().as_ref());
+    if !event_table.is_empty() {
+        println!();
+        print!("{event_table}");
     }
     let to_vehicle = cfg.inputs.imu.as_ref().map(|i| i.to_vehicle);
     let warnings = replay_summary::warnings(pipe.estimator().still_force_anomaly(), to_vehicle, &modes);

@@ -10,10 +10,12 @@ use dbc::codec::DecodeBuf;
 use dbc::model::Database;
 use ecu::estimate::Estimate;
 use ecu::estimator::{Estimator, Rejection};
+use ecu::events::{EventDetector, EventStats};
 use ecu::sample::Sample;
 
 use crate::Error;
 use crate::config::Config;
+use crate::events::{EpochEvents, EventEncoder};
 use crate::health::HealthMonitor;
 use crate::inputs::{BusDb, MapCounters, Mapper};
 use crate::nmea::{NmeaCounters, NmeaDecoder};
@@ -39,6 +41,9 @@ pub struct Epoch {
     pub health_changed: [bool; 6],
     /// NAV_POS_LAT, NAV_POS_LON, NAV_VELOCITY, NAV_HEADING, NAV_DISTANCE, NAV_STATUS.
     pub frames: [Frame; 6],
+    /// Vehicle event records that came out since the previous epoch, with their NAV_EVENT and
+    /// NAV_EVENT_DETAIL frames (docs/events.md); empty without `[events]` or when nothing happened.
+    pub events: EpochEvents,
 }
 
 /// Timeouts per input in [`HealthBits`] order: configured override, else 5 x `GenMsgCycleTime`, else a
@@ -95,6 +100,8 @@ pub struct Counters {
     pub rejected: [u64; 7],
     /// Estimates emitted.
     pub estimates: u64,
+    /// Event records that could not be encoded (none expected: every value is finite and clamped).
+    pub event_encode_errors: u64,
 }
 
 /// Index of a sample kind in [`Counters::samples`].
@@ -122,6 +129,7 @@ macro_rules! feeder {
             health: &mut $p.health,
             gyro_z: &mut $p.last_gyro_z,
             yaw_rate: &mut $p.last_yaw_rate,
+            events: $p.events.as_mut(),
         }
     };
 }
@@ -135,6 +143,8 @@ struct Feeder<'a> {
     health: &'a mut HealthMonitor,
     gyro_z: &'a mut Option<f64>,
     yaw_rate: &'a mut Option<f64>,
+    /// The event detector sees the samples the estimator accepted, and the estimate after each IMU one.
+    events: Option<&'a mut EventDetector>,
 }
 
 impl Feeder<'_> {
@@ -151,9 +161,19 @@ impl Feeder<'_> {
             Sample::YawRate(y) => *self.yaw_rate = Some(y.yaw_rate_radps),
             _ => {}
         }
-        if let Err(r) = self.est.process(s) {
-            let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
-            self.counters.rejected[i] += 1;
+        match self.est.process(s) {
+            Err(r) => {
+                let i = Rejection::ALL.iter().position(|x| *x == r).unwrap_or(0);
+                self.counters.rejected[i] += 1;
+            }
+            Ok(()) => {
+                if let Some(d) = self.events.as_deref_mut() {
+                    d.on_sample(s);
+                    if matches!(s, Sample::Imu(_)) {
+                        d.on_estimate(&self.est.estimate());
+                    }
+                }
+            }
         }
     }
 }
@@ -171,6 +191,8 @@ pub struct Pipeline {
     rolling: RollingCheck,
     nmea: Option<NmeaDecoder>,
     encoder: OutputEncoder,
+    events: Option<EventDetector>,
+    event_encoder: EventEncoder,
     last_gyro_z: Option<f64>,
     last_yaw_rate: Option<f64>,
     /// When an input last drove the output (a frame that decoded, NMEA bytes), or when the service's
@@ -204,7 +226,15 @@ impl Pipeline {
         let health = HealthMonitor::new(timeouts_ns(cfg, &dbs));
         let nmea = cfg.inputs.nmea.as_ref().map(|n| n.validate().map(NmeaDecoder::new)).transpose()?;
         let names: Vec<&str> = cfg.bus.iter().map(|b| b.counter_signal.as_str()).collect();
+        let events = cfg
+            .events
+            .enabled
+            .then(|| EventDetector::new(cfg.events))
+            .transpose()
+            .map_err(|e| Error::Config { key: "events".into(), reason: e.to_string() })?;
         Ok(Self {
+            events,
+            event_encoder: EventEncoder::new()?,
             health,
             rolling: RollingCheck::new(&dbs, &names),
             nmea,
@@ -226,6 +256,11 @@ impl Pipeline {
     /// The mapper's drop counters.
     pub fn map_counters(&self) -> MapCounters {
         self.mapper.counters
+    }
+
+    /// The event detector's counters (None without `[events]`).
+    pub fn event_stats(&self) -> Option<EventStats> {
+        self.events.as_ref().map(EventDetector::stats)
     }
 
     /// The estimator.
@@ -353,11 +388,28 @@ impl Pipeline {
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
             let calibration = self.estimator.calibration();
-            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, calibration, health, health_changed, frames });
+            let events = self.take_events();
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, calibration, health, health_changed, frames, events });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;
             self.next_output_ns = Some(next + periods * self.output_period_ns);
         }
+    }
+
+    /// The detector's records for this epoch (at most [`crate::events::MAX_PER_EPOCH`]; more wait).
+    fn take_events(&mut self) -> EpochEvents {
+        let mut out = EpochEvents::default();
+        let Some(d) = self.events.as_mut() else { return out };
+        while !out.is_full() {
+            let Some(ev) = d.pop() else { break };
+            match self.event_encoder.encode(&ev) {
+                Ok(frames) => {
+                    out.push(ev, frames);
+                }
+                Err(_) => self.counters.event_encode_errors += 1,
+            }
+        }
+        out
     }
 }

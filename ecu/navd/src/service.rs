@@ -461,10 +461,18 @@ fn save_loop(path: &Path, slot: &(Mutex<Slot>, Condvar), status: &LiveStatus) ->
 async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_epoch: &mut impl FnMut(&Epoch), report: &mut RunReport) {
     for e in epochs {
         on_epoch(e);
+        for (ev, _) in e.events.iter() {
+            crate::events::log(ev);
+        }
         if let Some(out) = output {
             let (sent, refused) = out.send_all(&e.frames).await;
             report.frames_sent += sent;
             report.send_errors += refused;
+            if !e.events.is_empty() {
+                let (sent, refused) = out.send_all(&e.events.frames()).await;
+                report.frames_sent += sent;
+                report.send_errors += refused;
+            }
         }
     }
 }

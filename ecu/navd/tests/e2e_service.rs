@@ -21,12 +21,16 @@ fn demo() -> (Config, Vec<(i64, Frame)>) {
     (Config::load(&here().join("config/demo.toml")).unwrap(), demo_frames())
 }
 
-/// The offline replay: the pipeline fed directly, every output frame in order.
+/// The offline replay: the pipeline fed directly, every output frame in order (an epoch's six frames, then
+/// its vehicle event frames, as the service sends them).
 fn offline(cfg: &Config, input: &[(i64, Frame)]) -> Vec<Frame> {
     let mut p = Pipeline::new(cfg, 10.0).unwrap();
     let mut out = Vec::new();
     for (t, f) in input {
-        p.on_frame(0, *t, f, &mut |e| out.extend_from_slice(&e.frames));
+        p.on_frame(0, *t, f, &mut |e| {
+            out.extend_from_slice(&e.frames);
+            out.extend(e.events.frames());
+        });
     }
     out
 }
@@ -218,7 +222,10 @@ async fn rav4_can_log_with_imu_and_gnss_through_memory_and_udp_equals_offline_re
     let mut p = Pipeline::new(&cfg, 10.0).unwrap();
     let mut expected = Vec::new();
     for (t, f) in &input {
-        p.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
+        p.on_frame(0, *t, f, &mut |e| {
+            expected.extend_from_slice(&e.frames);
+            expected.extend(e.events.frames());
+        });
     }
     let c = p.counters;
     for (k, name) in navd::pipeline::SAMPLE_NAMES.iter().enumerate() {

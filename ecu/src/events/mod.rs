@@ -193,13 +193,8 @@ impl EventDetector {
         if let Some(a) = e.accel_frd_mps2 {
             self.harsh.on_accel(e.t_ns, &a, e.speed_mps, &mut self.out);
         }
-        self.trip.on_estimate(
-            e.t_ns,
-            e.speed_mps,
-            e.still,
-            self.engine.running(),
-            &mut self.out,
-        );
+        let aligned = e.mode != crate::estimate::Mode::Aligning;
+        self.trip.on_estimate(e.t_ns, e.speed_mps, e.still, aligned, self.engine.running(), &mut self.out);
     }
 
     /// The next event record, oldest first.

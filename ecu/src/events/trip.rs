@@ -1,7 +1,11 @@
 //! Standstill, trip and idle from the estimator's still detector and speed.
 //!
-//! Stopped: the estimator's still detector fires, or the speed is under `trip.still_speed_mps` (also
-//! the rule for estimators without a still detector). A standstill is announced once stopped for
+//! Stopped: the estimator's still detector fires, or, once the estimator knows its speed (not aligning:
+//! before alignment the fusion filter reports 0 m/s whatever the vehicle does), the speed is under
+//! `trip.still_speed_mps` (also the rule for estimators without a still detector). Moving: the known
+//! speed is at or above it. Before alignment with the still detector quiet, the vehicle counts as moving
+//! only after [`RELEASE_S`] (a door slam shakes the IMU, and the still detector, for a moment); the
+//! departure is then dated back to the start of that interval. A standstill is announced once stopped for
 //! `standstill_min_s` (start record) and closed when the vehicle moves again. A trip starts at the
 //! departure (the first moving estimate after a stop) once the speed has stayed at or above
 //! `start_speed_mps` for `start_min_s`, and ends at the start of a standstill that lasts `stop_min_s`.
@@ -23,7 +27,12 @@ pub(super) struct Trip {
     trip_start_ns: Option<i64>,
     idle_since: Option<i64>,
     idle_open: bool,
+    /// Start of the current "not known to be stopped" interval before alignment.
+    unsure_since: Option<i64>,
 }
+
+/// Time the still detector must stay off, before alignment, before a stopped vehicle counts as moving, s.
+pub(super) const RELEASE_S: f64 = 2.0;
 
 fn secs(a: i64, b: i64) -> f64 {
     (b - a) as f64 * 1e-9
@@ -52,6 +61,7 @@ impl Trip {
             trip_start_ns: None,
             idle_since: None,
             idle_open: false,
+            unsure_since: None,
         }
     }
 
@@ -59,19 +69,32 @@ impl Trip {
         self.stopped
     }
 
+    /// One estimate: its time, speed, still flag, whether it knows its speed (aligned), the engine.
     pub(super) fn on_estimate(
         &mut self,
         t_ns: i64,
         speed: f64,
         still: Option<bool>,
+        aligned: bool,
         engine: Option<bool>,
         out: &mut Outbox,
     ) {
-        self.stopped = still == Some(true) || speed.abs() < self.cfg.still_speed_mps;
-        if self.stopped {
+        let slow = aligned && speed.abs() < self.cfg.still_speed_mps;
+        let (stopped, since) = if still == Some(true) || slow {
+            self.unsure_since = None;
+            (true, t_ns)
+        } else if aligned {
+            self.unsure_since = None;
+            (false, t_ns)
+        } else {
+            let u = *self.unsure_since.get_or_insert(t_ns);
+            (self.stopped && secs(u, t_ns) < RELEASE_S, u)
+        };
+        self.stopped = stopped;
+        if stopped {
             self.on_stopped(t_ns, engine, out);
         } else {
-            self.on_moving(t_ns, speed, out);
+            self.on_moving(t_ns, since, speed, out);
         }
     }
 
@@ -101,18 +124,19 @@ impl Trip {
         }
     }
 
-    fn on_moving(&mut self, t_ns: i64, speed: f64, out: &mut Outbox) {
-        self.close_idle(t_ns, out);
+    /// Moving at `t_ns`, since `moved_ns` (the departure when it is the first moving estimate).
+    fn on_moving(&mut self, t_ns: i64, moved_ns: i64, speed: f64, out: &mut Outbox) {
+        self.close_idle(moved_ns, out);
         if let Some(since) = self.stopped_since.take()
             && self.standstill_open
         {
             self.standstill_open = false;
-            out.push(long(EventKind::Standstill, since, Some(t_ns), 0.0));
+            out.push(long(EventKind::Standstill, since, Some(moved_ns), 0.0));
         }
         if self.trip_start_ns.is_some() {
             return;
         }
-        let departure = *self.departure_ns.get_or_insert(t_ns);
+        let departure = *self.departure_ns.get_or_insert(moved_ns);
         if speed < self.cfg.start_speed_mps {
             self.fast_since = None;
             return;

@@ -122,6 +122,9 @@ pub struct Config {
     /// Its settings (every key optional; defaults are the thesis's).
     #[serde(default)]
     pub filter: ecu::estimators::EstimatorConfig,
+    /// `[events]`: the vehicle event detector (docs/events.md); on with the defaults when absent.
+    #[serde(default)]
+    pub events: ecu::events::EventsConfig,
     /// The file and text this was read from ([`Config::load`]), to place errors found later at
     /// `file:line:column`; `None` for [`Config::from_toml`].
     #[serde(skip)]
@@ -238,6 +241,10 @@ impl Config {
         if let Some(v) = &self.vss {
             v.validate(self.output.as_ref().map_or(10.0, |o| o.rate_hz))?;
         }
+        self.events.validate().map_err(|e| match e {
+            ecu::Error::InvalidConfig { key, message } => Error::Config { key: key.into(), reason: message },
+            other => Error::Config { key: "events".into(), reason: other.to_string() },
+        })?;
         self.filter.validate().map_err(|e| Error::Config { key: "filter".into(), reason: e.to_string() })
     }
 
