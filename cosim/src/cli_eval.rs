@@ -44,6 +44,10 @@ pub struct EvalArgs {
     /// Treat the drive check's warnings as errors.
     #[arg(long)]
     pub strict: bool,
+    /// Also list each drive's vehicle events (docs/events.md) as the fusion filter's event detector finds
+    /// them with the default `[events]` thresholds, in words and units (on stderr).
+    #[arg(long)]
+    pub events: bool,
     #[command(flatten)]
     pub faults: crate::cli_replay::FaultArgs,
 }
@@ -169,6 +173,11 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     if let Some(o) = md_out {
         o.write(&md)?;
     }
+    if a.events {
+        for (d, spec) in drives.iter().zip(&specs) {
+            list_events(d, spec)?;
+        }
+    }
     if let Some(dir) = &a.plots {
         for (d, f, _, tracks) in &results {
             if let Some(t) = tracks {
@@ -177,6 +186,18 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// The drive's vehicle events, one line each, in start order.
+fn list_events(d: &Drive, spec: &str) -> Result<()> {
+    let samples = cosim::events_eval::drive_samples(d);
+    let mut ev = cosim::events_eval::run_detector(&samples, ecu::events::EventsConfig::default())?.events;
+    ev.sort_by_key(|e| e.start_ns);
+    eprintln!("{spec}: {} vehicle event records (fusion-ekf, default thresholds)", ev.len());
+    for e in &ev {
+        eprintln!("  {}", navd::events::describe(e));
     }
     Ok(())
 }

@@ -6,6 +6,7 @@ pub mod check;
 pub mod charact;
 pub mod drive;
 pub mod error;
+pub mod events_eval;
 pub mod geo;
 pub mod plot;
 pub mod replay;
