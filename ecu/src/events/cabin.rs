@@ -7,7 +7,8 @@
 //! A transient starts when the residual magnitude reaches `threshold_mps2` and ends after `quiet_s`
 //! under half of it. Its length (start to the last loud sample) tells the two apart: up to
 //! `door_max_duration_s` a door closed, longer occupants moving. Peak: the largest residual. Only
-//! while stopped; on the move the resting value follows the signal and nothing is reported.
+//! while stopped, from `settle_s` after the stop (the end of the last braking and the body's pitch back
+//! on its suspension are not occupants); on the move the resting value follows the signal.
 
 use super::config::CabinConfig;
 use super::outbox::Outbox;
@@ -27,6 +28,8 @@ pub(super) struct Cabin {
     lp: Option<[f64; 3]>,
     rest: [f64; 3],
     tr: Option<Transient>,
+    /// Start of the current stop (the first `settle_s` of it only re-seed the resting value).
+    stopped_since: Option<i64>,
 }
 
 impl Cabin {
@@ -37,6 +40,7 @@ impl Cabin {
             lp: None,
             rest: [0.0; 3],
             tr: None,
+            stopped_since: None,
         }
     }
 
@@ -56,6 +60,12 @@ impl Cabin {
             self.rest[k] += b * (lp[k] - self.rest[k]);
         }
         if !stopped {
+            self.stopped_since = None;
+        }
+        let since = stopped.then(|| *self.stopped_since.get_or_insert(t_ns));
+        // on the move, and while the body settles after a stop (the last braking ends, the body pitches
+        // back on its suspension), the resting value follows the signal and nothing is reported
+        if since.is_none_or(|s| ((t_ns - s) as f64 * 1e-9) < self.cfg.settle_s) {
             self.rest = *lp;
             self.tr = None;
             return;

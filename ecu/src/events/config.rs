@@ -144,6 +144,8 @@ pub struct CabinConfig {
     pub door_max_duration_s: f64,
     /// Quiet time (below half the threshold) that ends a transient, s.
     pub quiet_s: f64,
+    /// Time after a stop before transients count, s (the body settles on its suspension).
+    pub settle_s: f64,
 }
 
 impl Default for CabinConfig {
@@ -154,6 +156,7 @@ impl Default for CabinConfig {
             threshold_mps2: 0.15,
             door_max_duration_s: 0.6,
             quiet_s: 0.3,
+            settle_s: 3.0,
         }
     }
 }
@@ -359,6 +362,7 @@ impl EventsConfig {
             "must be > 0 s",
         )?;
         ensure(pos(c.quiet_s), "events.cabin.quiet_s", "must be > 0 s")?;
+        ensure(non_neg(c.settle_s), "events.cabin.settle_s", "must be >= 0 s")?;
         let r = &self.rate_limit;
         ensure(
             pos(r.window_s),
