@@ -47,10 +47,14 @@ impl Direction {
         }
     }
 
-    /// The signed along-track value of a speed reading `v`: `+|v|` forward, `-|v|` reverse, `v` as given
-    /// when the direction is unknown.
+    /// The signed along-track value of a speed reading `v`: a negative `v` is a signed source's reading
+    /// and kept as it is whatever the gear (a car rolling back in D on a hill start reads `v < 0`); a
+    /// `v >= 0` is `+v` forward, `-v` reverse, `v` when the direction is unknown.
     pub fn signed(self, v: f64) -> f64 {
-        self.sign().map_or(v, |s| s * v.abs())
+        if v < 0.0 {
+            return v;
+        }
+        self.sign().map_or(v, |s| s * v)
     }
 }
 

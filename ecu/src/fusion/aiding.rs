@@ -293,8 +293,8 @@ impl FusionEkf {
         if !self.aligned || self.still {
             return;
         }
-        // a magnitude while reversing is -|v| (`reverse`): the state's v_x is negative then
-        let z = self.signed_odometer_speed(z);
+        // the samples were signed as they arrived (`note_speed_direction`): a magnitude while reversing
+        // is -|v| there, and the state's v_x is negative then
         let (v_v, a, a_phi, s_v) = self.vehicle_velocity();
         let sf = 1.0 + self.nom.odo_scale;
         let y = SVector::<f64, 1>::new(z - sf * v_v.x);

@@ -64,16 +64,21 @@ impl DirectionState {
 
 impl FusionEkf {
     /// A speed sample: `raw` as received (the mean of the wheels), its direction, and whether every
-    /// wheel was still. Returns the value to average for the odometer: signed where the direction is
-    /// given, as received otherwise.
+    /// wheel was still. Returns the signed value to average for the odometer, signed as it arrives: a
+    /// negative `raw` as it is (a signed source), a `raw >= 0` by the sample's direction, else by
+    /// [`Self::direction`] now (a fresh signal, else the inference, else forward).
     pub(super) fn note_speed_direction(&mut self, t_ns: i64, raw: f64, dir: Direction, still: bool) -> f64 {
+        let noise = self.cfg.wheels.still_speed_mps;
         let d = &mut self.dir;
         match dir {
             Direction::Forward | Direction::Reverse => d.signal = Some((t_ns, dir)),
-            Direction::Unknown if raw < 0.0 => {
+            // a signed source: only a reading beyond the still threshold in motion proves it (a
+            // -0.001 m/s of noise at standstill does not)
+            Direction::Unknown if raw < -noise && !still => {
                 d.signed_source = true;
                 d.signal = Some((t_ns, Direction::Reverse));
             }
+            Direction::Unknown if d.signed_source && raw < 0.0 => d.signal = Some((t_ns, Direction::Reverse)),
             Direction::Unknown if d.signed_source && raw > 0.0 => d.signal = Some((t_ns, Direction::Forward)),
             Direction::Unknown => {}
         }
@@ -84,7 +89,10 @@ impl FusionEkf {
             d.llr = 0.0;
             d.step_start = None;
         }
-        dir.signed(raw)
+        match dir {
+            Direction::Unknown => self.direction().signed(raw),
+            given => given.signed(raw),
+        }
     }
 
     /// The direction of travel now: the signal while fresh, else the inference (`reverse.infer`).
@@ -111,13 +119,6 @@ impl FusionEkf {
     /// True when the vehicle is known or inferred to be reversing.
     pub(super) fn reversing(&self) -> bool {
         self.direction() == Direction::Reverse
-    }
-
-    /// The odometer's signed speed from a period mean `z` of the received values: a magnitude (z >= 0)
-    /// is negated while reversing unless its samples already carried the sign.
-    pub(super) fn signed_odometer_speed(&self, z: f64) -> f64 {
-        let given = matches!(self.dir.signal, Some((t, _)) if (self.t_ns - t) as f64 * 1e-9 <= self.cfg.reverse.signal_timeout_s);
-        if z > 0.0 && !given && self.reversing() { -z } else { z }
     }
 
     /// One IMU step of the inference: `a_v` the kinematic acceleration and `w_z` the yaw rate, vehicle
@@ -218,7 +219,7 @@ mod tests {
         run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Reverse, "{:?}", f.dir.inference());
         assert!(f.reversing());
-        assert_eq!(f.signed_odometer_speed(1.5), -1.5);
+        assert_eq!(f.direction().signed(1.5), -1.5);
     }
 
     #[test]
@@ -226,7 +227,7 @@ mod tests {
         let mut f = filter();
         run(&mut f, 4.0, |t| 1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Forward);
-        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+        assert_eq!(f.direction().signed(1.5), 1.5);
         // constant speed in a turn: only the centripetal term speaks, and it says forward too
         let mut g = filter();
         run(&mut g, 4.0, |_| 2.0, 0.3);
@@ -242,7 +243,7 @@ mod tests {
         let mut f = filter();
         run(&mut f, 3.0, |_| -2.0, 0.0);
         assert_eq!(f.direction(), Direction::Unknown, "no acceleration, no turn: no evidence");
-        assert_eq!(f.signed_odometer_speed(2.0), 2.0, "unknown: a magnitude is taken as forward");
+        assert_eq!(f.direction().signed(2.0), 2.0, "unknown: a magnitude is taken as forward");
         let mut r = filter();
         run(&mut r, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert!(r.reversing());
@@ -257,7 +258,7 @@ mod tests {
         let t = f.t_ns;
         assert_eq!(f.note_speed_direction(t, 1.5, Direction::Reverse, false), -1.5);
         assert_eq!(f.direction(), Direction::Reverse);
-        assert_eq!(f.signed_odometer_speed(-1.5), -1.5, "already signed");
+        assert_eq!(f.direction().signed(-1.5), -1.5, "already signed");
         f.t_ns = t + 1_500_000_000;
         assert_eq!(f.direction(), Direction::Forward, "signal expired: the inference again");
         // a signed source: a negative speed is reverse, later positive ones of it forward
@@ -266,6 +267,52 @@ mod tests {
         assert!(s.reversing());
         s.note_speed_direction(10_000_000, 0.5, Direction::Unknown, false);
         assert_eq!(s.direction(), Direction::Forward);
+    }
+
+    /// navd stamps `Unknown` after `Reverse` (the gear frame timed out, or R -> N while rolling back):
+    /// the sample is signed by the still fresh signal, -|v| (it was +|v| before, against v_x = -|v|).
+    #[test]
+    fn an_unknown_sample_after_a_reverse_signal_is_reversing() {
+        let mut f = filter();
+        for k in 0..10 {
+            f.t_ns = k * 100_000_000;
+            assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Reverse, false), -1.5);
+        }
+        let t0 = f.t_ns;
+        for k in 1..=9 {
+            f.t_ns = t0 + k * 100_000_000;
+            assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Unknown, false), -1.5, "{} s after the signal", k as f64 * 0.1);
+        }
+        // the signal expired (signal_timeout_s = 1 s), nothing inferred: a magnitude is forward
+        f.t_ns = t0 + 1_100_000_000;
+        assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Unknown, false), 1.5);
+    }
+
+    /// A signed sensor's negative reading is kept whatever the gear: rolling back in D on a hill start.
+    #[test]
+    fn a_negative_reading_keeps_its_sign_in_any_gear() {
+        assert_eq!(Direction::Forward.signed(-0.8), -0.8);
+        assert_eq!(Direction::Reverse.signed(-0.8), -0.8);
+        assert_eq!(Direction::Forward.signed(0.8), 0.8);
+        assert_eq!(Direction::Reverse.signed(0.8), -0.8);
+        let mut f = filter();
+        assert_eq!(f.note_speed_direction(0, -0.8, Direction::Forward, false), -0.8);
+    }
+
+    /// A -0.001 m/s of noise at standstill, or below the still threshold, does not make the source
+    /// signed: the inference still decides a later reverse start from magnitudes.
+    #[test]
+    fn noise_below_the_still_speed_does_not_latch_a_signed_source() {
+        let mut f = filter();
+        f.note_speed_direction(0, -0.001, Direction::Unknown, true);
+        f.note_speed_direction(10_000_000, -0.04, Direction::Unknown, false);
+        assert!(!f.dir.signed_source);
+        assert_eq!(f.dir.signal, None);
+        run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert_eq!(f.direction(), Direction::Reverse, "{:?}", f.dir.inference());
+        // -0.06 m/s in motion does
+        f.note_speed_direction(f.t_ns, -0.06, Direction::Unknown, false);
+        assert!(f.dir.signed_source);
     }
 
     /// A signed source reversing faster than 1 m/s was dropped as out of range before (the input guard
@@ -288,6 +335,6 @@ mod tests {
         let mut f = FusionEkf::new(cfg, CommonConfig::default());
         run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Unknown);
-        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+        assert_eq!(f.direction().signed(1.5), 1.5);
     }
 }
