@@ -191,6 +191,7 @@ mod tests {
     use super::*;
     use crate::estimators::CommonConfig;
     use crate::fusion::FusionConfig;
+    use crate::fusion::aiding::MeasKind;
 
     fn filter() -> FusionEkf {
         FusionEkf::new(FusionConfig::default(), CommonConfig::default())
@@ -313,6 +314,53 @@ mod tests {
         // -0.06 m/s in motion does
         f.note_speed_direction(f.t_ns, -0.06, Direction::Unknown, false);
         assert!(f.dir.signed_source);
+    }
+
+    /// The whole filter on navd's path for a gear signal: 6 s still (aligned with an unknown heading),
+    /// 3 s reversing from rest at 0.5 m/s^2 to -1.5 m/s, then -1.5 m/s; the wheels are magnitudes stamped
+    /// `Reverse` until 10 s, `Unknown` after (the gear frame timed out); GNSS until 10 s. Over 10..10.9 s
+    /// the odometer must be accepted as a reversing update, not gated.
+    #[test]
+    fn the_odometer_stays_reversing_after_the_gear_times_out() {
+        use crate::estimator::Estimator;
+        use crate::sample::{GnssFix, GnssSample, ImuSample, Sample, WheelSpeedSample};
+        let mut cfg = FusionConfig::default();
+        cfg.align.still_unknown_heading = true;
+        let mut f = FusionEkf::new(cfg, CommonConfig::default());
+        let v = |t: f64| -0.5 * (t - 6.0).clamp(0.0, 3.0);
+        let north = |t: f64| -0.25 * (t - 6.0).clamp(0.0, 3.0).powi(2) - 1.5 * (t - 9.0).max(0.0);
+        let (lat0, lon0) = (0.8, 0.2);
+        let mut at_10 = None;
+        for k in 0..1090 {
+            let t = k as f64 * 0.01;
+            let t_ns = k * 10_000_000;
+            let a_x = if (6.0..9.0).contains(&t) { -0.5 } else { 0.0 };
+            let imu = ImuSample { t_ns, accel_frd_mps2: [a_x, 0.0, -9.80665], gyro_frd_radps: [0.0; 3] };
+            let _ = f.process(&Sample::Imu(imu));
+            if k % 2 == 0 {
+                let direction = if t < 6.0 { Direction::Unknown } else if t < 10.0 { Direction::Reverse } else { Direction::Unknown };
+                let _ = f.process(&Sample::WheelSpeed(WheelSpeedSample { t_ns: t_ns + 1, wheels_mps: [v(t).abs(); 4], direction }));
+            }
+            if k % 100 == 0 && t < 10.0 {
+                let mut g = GnssSample::position(t_ns + 2, lat0 + north(t) / 6_378_137.0, lon0, 100.0);
+                g.vel_ned_mps = Some([v(t), 0.0, 0.0]);
+                g.fix = GnssFix::Fix3d;
+                g.h_acc_m = Some(1.0);
+                let _ = f.process(&Sample::Gnss(g));
+            }
+            if k == 1000 {
+                at_10 = Some(f.stats.clone());
+            }
+        }
+        let (a, b) = (at_10.unwrap(), f.stats.clone());
+        let w = MeasKind::Wheel as usize;
+        let (acc, gated) = (b.meas[w].accepted - a.meas[w].accepted, b.meas[w].gated - a.meas[w].gated);
+        let rev = b.reverse_odometer_updates - a.reverse_odometer_updates;
+        assert!(f.aligned);
+        assert!(a.reverse_odometer_updates > 0, "the odometer was used reversing with the gear: {a:?}");
+        eprintln!("10..10.9 s, gear timed out: wheel updates accepted {acc}, gated {gated}, reversing {rev}");
+        assert_eq!(gated, 0, "10..10.9 s, gear timed out: no odometer update gated (accepted {acc})");
+        assert!(acc >= 7 && rev == acc, "10..10.9 s: accepted {acc}, reversing {rev}");
     }
 
     /// A signed source reversing faster than 1 m/s was dropped as out of range before (the input guard
