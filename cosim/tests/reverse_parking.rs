@@ -145,7 +145,11 @@ fn a_long_reverse_in_an_outage_keeps_the_odometer() {
     report("old", &old);
     assert_keeps("given", &given);
     assert_keeps("inferred", &inferred);
-    assert_eq!(old.reverse_updates, 0, "the old behaviour never has a negative odometer speed");
+    // what the old behaviour (magnitudes taken as forward) gets wrong, measured at seed 7: +5.32 m
+    // (+6.5 %) over the 82 m reverse, 105 m off at the outage's end, a glitch reset
+    assert!(old.dist_err_m > 0.04 * old.true_dist_m, "old: the reverse distance is no longer overcounted {old:?}");
+    assert!(old.pos_end_m > 30.0, "old: the outage no longer ends far off {old:?}");
+    assert!(old.glitch_resets + old.nhc_resets > 0, "old: no divergence reset any more {old:?}");
 }
 
 /// Reversing out of a parking space at the start, before the heading is known: the GNSS course then is

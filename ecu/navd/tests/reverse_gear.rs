@@ -130,11 +130,15 @@ fn a_reverse_gear_makes_the_wheel_speeds_reversing() {
     assert_eq!(at(5.51), Direction::Unknown, "0.61 s after it: timed out");
     // the speeds stay magnitudes: the direction carries the sign
     assert!(got.iter().all(|g| (g.2 - 1.5).abs() < 1e-9), "{got:?}");
-    // the same frames through the whole pipeline: the filter takes them (no rejection of the samples)
+    // the same frames through the whole pipeline: the filter takes them (its input guard rejects none of
+    // the 60 samples; no IMU frames here, so the filter does not align and the odometer is not run: the
+    // odometer on this path is ecu's `the_odometer_stays_reversing_after_the_gear_times_out`)
     for (t, f) in &frames {
         p.on_frame(0, (t * 1e9) as i64, f, &mut |_| {});
     }
     assert_eq!(p.map_counters().signals_absent, 0);
+    let rej = p.estimator().rejections();
+    assert_eq!(rej.total(), 0, "the filter rejected samples: {:?}", rej.by_reason);
 }
 
 /// `navd check-config` loads the file and builds the pipeline: a bad mapping is refused at the value.
