@@ -349,10 +349,10 @@ mod tests {
                 let _ = f.process(&Sample::Gnss(g));
             }
             if k == 1000 {
-                at_10 = Some(f.stats.clone());
+                at_10 = Some(f.stats);
             }
         }
-        let (a, b) = (at_10.unwrap(), f.stats.clone());
+        let (a, b) = (at_10.unwrap(), f.stats);
         let w = MeasKind::Wheel as usize;
         let (acc, gated) = (b.meas[w].accepted - a.meas[w].accepted, b.meas[w].gated - a.meas[w].gated);
         let rev = b.reverse_odometer_updates - a.reverse_odometer_updates;
