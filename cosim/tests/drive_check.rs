@@ -332,8 +332,11 @@ fn wheel_direction_is_a_known_column_and_signs_the_speeds() {
     let mut raw = read_drive_raw(&dir).unwrap();
     let r = check::check_and_fix(&mut raw.drive, Some(&raw.sources));
     assert!(!r.findings.iter().any(|f| f.column.as_deref() == Some("direction")), "{:#?}", r.findings);
+    // the speeds stay magnitudes, the direction is carried to the core
     let late = raw.drive.wheels.iter().find(|w| w.t_ns >= 150_000_000_000 && w.speed_mps.unwrap() != 0.0).unwrap();
-    assert!(late.speed_mps.unwrap() < 0.0);
+    assert!(late.speed_mps.unwrap() > 0.0 && late.direction == cosim::drive::WheelDirection::Reverse, "{late:?}");
+    let early = raw.drive.wheels.iter().find(|w| w.t_ns < 150_000_000_000).unwrap();
+    assert_eq!(early.direction, cosim::drive::WheelDirection::Forward);
     // a negative magnitude with a direction is refused by the reader, with its line
     edit_lines(&dir.join("wheels.csv"), |v| v[3] = "0.05,-1.5,1".into());
     let e = read_drive_raw(&dir).unwrap_err().to_string();

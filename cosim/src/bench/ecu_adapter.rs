@@ -17,6 +17,15 @@ use crate::drive::DriveToml;
 use crate::error::{CosimError, Result};
 use crate::geo::{self, Lla};
 
+/// wheels.csv's direction as the core's.
+pub fn to_ecu_direction(d: crate::drive::WheelDirection) -> ecu::Direction {
+    match d {
+        crate::drive::WheelDirection::Forward => ecu::Direction::Forward,
+        crate::drive::WheelDirection::Reverse => ecu::Direction::Reverse,
+        crate::drive::WheelDirection::Unknown => ecu::Direction::Unknown,
+    }
+}
+
 /// Converts one benchmark sample to the core's sample type.
 pub fn to_ecu(s: &Sample) -> Option<ecu::Sample> {
     Some(match s {
@@ -26,8 +35,8 @@ pub fn to_ecu(s: &Sample) -> Option<ecu::Sample> {
             gyro_frd_radps: *gyro_frd_radps,
         }),
         Sample::Wheels(w) => match (w.wheels_mps, w.speed_mps) {
-            (Some(ws), _) => ecu::Sample::WheelSpeed(ecu::WheelSpeedSample { t_ns: w.t_ns, wheels_mps: ws, direction: ecu::Direction::Unknown }),
-            (None, Some(v)) => ecu::Sample::VehicleSpeed(ecu::VehicleSpeedSample { t_ns: w.t_ns, speed_mps: v, direction: ecu::Direction::Unknown }),
+            (Some(ws), _) => ecu::Sample::WheelSpeed(ecu::WheelSpeedSample { t_ns: w.t_ns, wheels_mps: ws, direction: to_ecu_direction(w.direction) }),
+            (None, Some(v)) => ecu::Sample::VehicleSpeed(ecu::VehicleSpeedSample { t_ns: w.t_ns, speed_mps: v, direction: to_ecu_direction(w.direction) }),
             (None, None) => return None,
         },
         Sample::YawRate(y) => {

@@ -130,6 +130,7 @@ impl Nav for OdoGyroDr {
             }
             Sample::Wheels(w) => {
                 let v = w.speed_mps.or_else(|| w.wheels_mps.map(|x| x.iter().sum::<f64>() / 4.0));
+                let v = v.map(|v| super::ecu_adapter::to_ecu_direction(w.direction).signed(v));
                 self.wheel_speed_mps = v;
                 if let Some(v) = v {
                     self.speed_mps = v * self.wheel_scale;

@@ -7,8 +7,8 @@
 //! order and where each sample came from (header, line numbers), for the drive check.
 //!
 //! wheels.csv `direction` (1 forward, -1 reverse, 0 or empty unknown): where given the speeds are
-//! magnitudes and a reverse row is read as negative speeds; a negative speed with a direction of 1 or -1
-//! is an error.
+//! magnitudes and stay so, the direction is carried in `WheelSample::direction` (the core signs them);
+//! a negative speed with a direction of 1 or -1 is an error. Written back as it was read.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -16,7 +16,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::{
-    Drive, DriveToml, GnssSample, ImuSample, MagSample, TruthSample, WheelSample, YawRateSample, ns_to_s_text,
+    Drive, DriveToml, GnssSample, ImuSample, MagSample, TruthSample, WheelDirection, WheelSample, YawRateSample, ns_to_s_text,
     parse_s_to_ns,
 };
 use crate::error::{CosimError, Result};
@@ -189,27 +189,23 @@ fn read_wheels(path: &Path) -> Result<(Vec<WheelSample>, Source)> {
             t.opt_f64(l, r, "rl_mps")?,
             t.opt_f64(l, r, "rr_mps")?,
         ];
-        let mut wheels_mps = match w {
+        let wheels_mps = match w {
             [Some(a), Some(b), Some(c), Some(d)] => Some([a, b, c, d]),
             _ => None,
         };
-        let mut speed_mps = t.opt_f64(l, r, "speed_mps")?;
-        let sign = direction_sign(&t, l, r, wheels_mps.iter().flatten().chain(speed_mps.iter()).copied())?;
-        if sign < 0.0 {
-            wheels_mps = wheels_mps.map(|w| w.map(|x| -x));
-            speed_mps = speed_mps.map(|x| -x);
-        }
-        out.push(WheelSample { t_ns: t.time(l, r, c)?, wheels_mps, speed_mps });
+        let speed_mps = t.opt_f64(l, r, "speed_mps")?;
+        let direction = read_direction(&t, l, r, wheels_mps.iter().flatten().chain(speed_mps.iter()).copied())?;
+        out.push(WheelSample { t_ns: t.time(l, r, c)?, wheels_mps, speed_mps, direction });
     }
     Ok((out, t.source()))
 }
 
-/// The sign wheels.csv's `direction` gives a row's speeds: -1 reverse, else 1 (forward or unknown). Where
-/// the direction is given the speeds must be magnitudes.
-fn direction_sign(t: &Table, l: u64, r: &csv::StringRecord, speeds: impl Iterator<Item = f64>) -> Result<f64> {
-    let Some(d) = t.opt_f64(l, r, "direction")? else { return Ok(1.0) };
+/// wheels.csv's `direction` of a row: 1 forward, -1 reverse, 0 or empty unknown. Where the direction is
+/// given the speeds must be magnitudes.
+fn read_direction(t: &Table, l: u64, r: &csv::StringRecord, speeds: impl Iterator<Item = f64>) -> Result<WheelDirection> {
+    let Some(d) = t.opt_f64(l, r, "direction")? else { return Ok(WheelDirection::Unknown) };
     if d == 0.0 {
-        return Ok(1.0);
+        return Ok(WheelDirection::Unknown);
     }
     if d != 1.0 && d != -1.0 {
         return Err(t.err(l, format!("column `direction`: {d} is not a direction (1 forward, -1 reverse, 0 or empty unknown)")));
@@ -220,7 +216,7 @@ fn direction_sign(t: &Table, l: u64, r: &csv::StringRecord, speeds: impl Iterato
             format!("speed {v} m/s is negative with `direction` {d}: where the direction is given the speeds are magnitudes"),
         ));
     }
-    Ok(d)
+    Ok(if d > 0.0 { WheelDirection::Forward } else { WheelDirection::Reverse })
 }
 
 fn read_yaw(path: &Path) -> Result<(Vec<YawRateSample>, Source)> {
@@ -395,13 +391,18 @@ pub fn write_drive(d: &Drive, dir: &Path) -> Result<()> {
     if !d.wheels.is_empty() {
         write_lines(
             &dir.join("wheels.csv"),
-            "t_s,fl_mps,fr_mps,rl_mps,rr_mps,speed_mps",
+            "t_s,fl_mps,fr_mps,rl_mps,rr_mps,speed_mps,direction",
             d.wheels.iter().map(|s| {
                 let w = match s.wheels_mps {
                     Some([a, b, c, e]) => format!("{a},{b},{c},{e}"),
                     None => ",,,".to_string(),
                 };
-                format!("{},{w},{}", ns_to_s_text(s.t_ns), opt_text(s.speed_mps))
+                let dir = match s.direction {
+                    WheelDirection::Forward => "1",
+                    WheelDirection::Reverse => "-1",
+                    WheelDirection::Unknown => "",
+                };
+                format!("{},{w},{},{dir}", ns_to_s_text(s.t_ns), opt_text(s.speed_mps))
             }),
         )?;
     }

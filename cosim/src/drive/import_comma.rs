@@ -21,7 +21,7 @@ use std::path::Path;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-use super::{Drive, GnssSample, ImuSample, MagSample, TruthSample, WheelSample, YawRateSample, parse_s_to_ns};
+use super::{Drive, GnssSample, ImuSample, MagSample, TruthSample, WheelDirection, WheelSample, YawRateSample, parse_s_to_ns};
 use crate::error::{CosimError, Result};
 use crate::geo;
 
@@ -124,7 +124,7 @@ pub fn import_with(src: &Path, gyro: GyroFile) -> Result<Drive> {
     let ws = read_num(&src.join("can_wheel_speed.csv"), &["fl_mps", "fr_mps", "rl_mps", "rr_mps"])?;
     let sp: HashMap<i64, f64> = read_num(&src.join("can_speed.csv"), &["speed_mps"])?.into_iter().map(|(t, v)| (t, v[0])).collect();
     for (t, w) in ws {
-        d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some([w[0], w[1], w[2], w[3]]), speed_mps: sp.get(&t).copied() });
+        d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some([w[0], w[1], w[2], w[3]]), speed_mps: sp.get(&t).copied(), direction: WheelDirection::Unknown });
     }
     let log = src.join("vehicle_can.log");
     let text = std::fs::read_to_string(&log).map_err(|e| CosimError::io(&log, e))?;

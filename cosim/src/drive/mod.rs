@@ -37,12 +37,26 @@ pub struct GnssSample {
     pub fix: Option<u8>,
 }
 
-/// Wheel speeds (m/s): the four wheels FL, FR, RL, RR and/or one vehicle speed.
+/// Direction of travel of a wheel sample, from the car's gear or direction signal (wheels.csv `direction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WheelDirection {
+    /// 1: the speeds are magnitudes, driving forward.
+    Forward,
+    /// -1: the speeds are magnitudes, reversing.
+    Reverse,
+    /// 0 or empty: no signal (a signed source, or magnitudes of unknown sign).
+    #[default]
+    Unknown,
+}
+
+/// Wheel speeds (m/s): the four wheels FL, FR, RL, RR and/or one vehicle speed; magnitudes where
+/// `direction` is Forward or Reverse, else as the source gives them (signed or magnitudes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WheelSample {
     pub t_ns: i64,
     pub wheels_mps: Option<[f64; 4]>,
     pub speed_mps: Option<f64>,
+    pub direction: WheelDirection,
 }
 
 /// Yaw rate of the vehicle (rad/s), positive clockwise seen from above (FRD z).

@@ -28,7 +28,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use super::frames::{FrameLog, TimedFrame};
-use super::{Drive, DriveToml, GnssMeta, GnssSample, ImuMeta, ImuSample, MagSample, NotesMeta, WheelSample, YawRateSample, dbc_ref};
+use super::{Drive, DriveToml, GnssMeta, GnssSample, ImuMeta, ImuSample, MagSample, NotesMeta, WheelDirection, WheelSample, YawRateSample, dbc_ref};
 use crate::error::{CosimError, Result};
 
 /// `drive.toml` of a recorded drive.
@@ -395,10 +395,10 @@ pub fn decode(r: &Recorded, frames: &[TimedFrame]) -> (Drive, DecodeCounters) {
             if let Some(vm) = &vmap {
                 if let Some((m, s, f)) = vm.wheels.filter(|w| w.0 == mi) {
                     let _ = m;
-                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some(s.map(|k| v(k) * f)), speed_mps: None });
+                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some(s.map(|k| v(k) * f)), speed_mps: None, direction: WheelDirection::Unknown });
                 }
                 if let Some((_, s, f)) = vm.speed.filter(|x| x.0 == mi) {
-                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: None, speed_mps: Some(v(s) * f) });
+                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: None, speed_mps: Some(v(s) * f), direction: WheelDirection::Unknown });
                 }
                 if let Some((_, s, f)) = vm.yaw.filter(|x| x.0 == mi) {
                     d.yaw_rate.push(YawRateSample { t_ns: t, yaw_rate_radps: v(s) * f });
@@ -440,12 +440,12 @@ pub fn decode(r: &Recorded, frames: &[TimedFrame]) -> (Drive, DecodeCounters) {
             }
             i if i == m_whl => {
                 has_wheels = true;
-                d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some([v(0), v(1), v(2), v(3)]), speed_mps: None });
+                d.wheels.push(WheelSample { t_ns: t, wheels_mps: Some([v(0), v(1), v(2), v(3)]), speed_mps: None, direction: WheelDirection::Unknown });
             }
             i if i == m_veh => {
                 d.yaw_rate.push(YawRateSample { t_ns: t, yaw_rate_radps: v(1) });
                 if !has_wheels {
-                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: None, speed_mps: Some(v(0)) });
+                    d.wheels.push(WheelSample { t_ns: t, wheels_mps: None, speed_mps: Some(v(0)), direction: WheelDirection::Unknown });
                 }
             }
             i if i == m_mag => d.mag.push(MagSample { t_ns: t, mag_ut: [v(0), v(1), v(2)] }),

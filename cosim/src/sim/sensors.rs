@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::imu::uniform;
 use super::trajectory::TruthState;
-use crate::drive::{GnssSample, MagSample, WheelSample};
+use crate::drive::{GnssSample, MagSample, WheelDirection, WheelSample};
 use crate::geo::{self, Lla};
 
 fn gauss(rng: &mut ChaCha20Rng) -> f64 {
@@ -24,7 +24,7 @@ fn gauss(rng: &mut ChaCha20Rng) -> f64 {
 ///
 /// Reversing (`v < 0`), every wheel reads the magnitude `|v - r y|`, as the wheel-speed sensors of most
 /// cars do; with `direction_signal` the car also has a gear or direction signal and the sample carries
-/// the signed speeds (the generic drive's convention: magnitude and direction folded into the sign),
+/// the signed speeds (a signed source: `direction` Unknown, as the generic drive writes one),
 /// without it the speeds stay magnitudes and the direction is unknown to the filter.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -104,7 +104,7 @@ impl WheelModel {
             w[i] = if d < 0.0 && self.cfg.direction_signal { -m } else { m };
         }
         let mean = w.iter().sum::<f64>() / 4.0;
-        WheelSample { t_ns: s.t_ns, wheels_mps: Some(w), speed_mps: Some(mean) }
+        WheelSample { t_ns: s.t_ns, wheels_mps: Some(w), speed_mps: Some(mean), direction: WheelDirection::Unknown }
     }
 }
 
