@@ -64,16 +64,21 @@ impl DirectionState {
 
 impl FusionEkf {
     /// A speed sample: `raw` as received (the mean of the wheels), its direction, and whether every
-    /// wheel was still. Returns the value to average for the odometer: signed where the direction is
-    /// given, as received otherwise.
+    /// wheel was still. Returns the signed value to average for the odometer, signed as it arrives: a
+    /// negative `raw` as it is (a signed source), a `raw >= 0` by the sample's direction, else by
+    /// [`Self::direction`] now (a fresh signal, else the inference, else forward).
     pub(super) fn note_speed_direction(&mut self, t_ns: i64, raw: f64, dir: Direction, still: bool) -> f64 {
+        let noise = self.cfg.wheels.still_speed_mps;
         let d = &mut self.dir;
         match dir {
             Direction::Forward | Direction::Reverse => d.signal = Some((t_ns, dir)),
-            Direction::Unknown if raw < 0.0 => {
+            // a signed source: only a reading beyond the still threshold in motion proves it (a
+            // -0.001 m/s of noise at standstill does not)
+            Direction::Unknown if raw < -noise && !still => {
                 d.signed_source = true;
                 d.signal = Some((t_ns, Direction::Reverse));
             }
+            Direction::Unknown if d.signed_source && raw < 0.0 => d.signal = Some((t_ns, Direction::Reverse)),
             Direction::Unknown if d.signed_source && raw > 0.0 => d.signal = Some((t_ns, Direction::Forward)),
             Direction::Unknown => {}
         }
@@ -84,7 +89,10 @@ impl FusionEkf {
             d.llr = 0.0;
             d.step_start = None;
         }
-        dir.signed(raw)
+        match dir {
+            Direction::Unknown => self.direction().signed(raw),
+            given => given.signed(raw),
+        }
     }
 
     /// The direction of travel now: the signal while fresh, else the inference (`reverse.infer`).
@@ -111,13 +119,6 @@ impl FusionEkf {
     /// True when the vehicle is known or inferred to be reversing.
     pub(super) fn reversing(&self) -> bool {
         self.direction() == Direction::Reverse
-    }
-
-    /// The odometer's signed speed from a period mean `z` of the received values: a magnitude (z >= 0)
-    /// is negated while reversing unless its samples already carried the sign.
-    pub(super) fn signed_odometer_speed(&self, z: f64) -> f64 {
-        let given = matches!(self.dir.signal, Some((t, _)) if (self.t_ns - t) as f64 * 1e-9 <= self.cfg.reverse.signal_timeout_s);
-        if z > 0.0 && !given && self.reversing() { -z } else { z }
     }
 
     /// One IMU step of the inference: `a_v` the kinematic acceleration and `w_z` the yaw rate, vehicle
@@ -190,6 +191,7 @@ mod tests {
     use super::*;
     use crate::estimators::CommonConfig;
     use crate::fusion::FusionConfig;
+    use crate::fusion::aiding::MeasKind;
 
     fn filter() -> FusionEkf {
         FusionEkf::new(FusionConfig::default(), CommonConfig::default())
@@ -218,7 +220,7 @@ mod tests {
         run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Reverse, "{:?}", f.dir.inference());
         assert!(f.reversing());
-        assert_eq!(f.signed_odometer_speed(1.5), -1.5);
+        assert_eq!(f.direction().signed(1.5), -1.5);
     }
 
     #[test]
@@ -226,7 +228,7 @@ mod tests {
         let mut f = filter();
         run(&mut f, 4.0, |t| 1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Forward);
-        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+        assert_eq!(f.direction().signed(1.5), 1.5);
         // constant speed in a turn: only the centripetal term speaks, and it says forward too
         let mut g = filter();
         run(&mut g, 4.0, |_| 2.0, 0.3);
@@ -242,7 +244,7 @@ mod tests {
         let mut f = filter();
         run(&mut f, 3.0, |_| -2.0, 0.0);
         assert_eq!(f.direction(), Direction::Unknown, "no acceleration, no turn: no evidence");
-        assert_eq!(f.signed_odometer_speed(2.0), 2.0, "unknown: a magnitude is taken as forward");
+        assert_eq!(f.direction().signed(2.0), 2.0, "unknown: a magnitude is taken as forward");
         let mut r = filter();
         run(&mut r, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert!(r.reversing());
@@ -257,7 +259,7 @@ mod tests {
         let t = f.t_ns;
         assert_eq!(f.note_speed_direction(t, 1.5, Direction::Reverse, false), -1.5);
         assert_eq!(f.direction(), Direction::Reverse);
-        assert_eq!(f.signed_odometer_speed(-1.5), -1.5, "already signed");
+        assert_eq!(f.direction().signed(-1.5), -1.5, "already signed");
         f.t_ns = t + 1_500_000_000;
         assert_eq!(f.direction(), Direction::Forward, "signal expired: the inference again");
         // a signed source: a negative speed is reverse, later positive ones of it forward
@@ -266,6 +268,99 @@ mod tests {
         assert!(s.reversing());
         s.note_speed_direction(10_000_000, 0.5, Direction::Unknown, false);
         assert_eq!(s.direction(), Direction::Forward);
+    }
+
+    /// navd stamps `Unknown` after `Reverse` (the gear frame timed out, or R -> N while rolling back):
+    /// the sample is signed by the still fresh signal, -|v| (it was +|v| before, against v_x = -|v|).
+    #[test]
+    fn an_unknown_sample_after_a_reverse_signal_is_reversing() {
+        let mut f = filter();
+        for k in 0..10 {
+            f.t_ns = k * 100_000_000;
+            assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Reverse, false), -1.5);
+        }
+        let t0 = f.t_ns;
+        for k in 1..=9 {
+            f.t_ns = t0 + k * 100_000_000;
+            assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Unknown, false), -1.5, "{} s after the signal", k as f64 * 0.1);
+        }
+        // the signal expired (signal_timeout_s = 1 s), nothing inferred: a magnitude is forward
+        f.t_ns = t0 + 1_100_000_000;
+        assert_eq!(f.note_speed_direction(f.t_ns, 1.5, Direction::Unknown, false), 1.5);
+    }
+
+    /// A signed sensor's negative reading is kept whatever the gear: rolling back in D on a hill start.
+    #[test]
+    fn a_negative_reading_keeps_its_sign_in_any_gear() {
+        assert_eq!(Direction::Forward.signed(-0.8), -0.8);
+        assert_eq!(Direction::Reverse.signed(-0.8), -0.8);
+        assert_eq!(Direction::Forward.signed(0.8), 0.8);
+        assert_eq!(Direction::Reverse.signed(0.8), -0.8);
+        let mut f = filter();
+        assert_eq!(f.note_speed_direction(0, -0.8, Direction::Forward, false), -0.8);
+    }
+
+    /// A -0.001 m/s of noise at standstill, or below the still threshold, does not make the source
+    /// signed: the inference still decides a later reverse start from magnitudes.
+    #[test]
+    fn noise_below_the_still_speed_does_not_latch_a_signed_source() {
+        let mut f = filter();
+        f.note_speed_direction(0, -0.001, Direction::Unknown, true);
+        f.note_speed_direction(10_000_000, -0.04, Direction::Unknown, false);
+        assert!(!f.dir.signed_source);
+        assert_eq!(f.dir.signal, None);
+        run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
+        assert_eq!(f.direction(), Direction::Reverse, "{:?}", f.dir.inference());
+        // -0.06 m/s in motion does
+        f.note_speed_direction(f.t_ns, -0.06, Direction::Unknown, false);
+        assert!(f.dir.signed_source);
+    }
+
+    /// The whole filter on navd's path for a gear signal: 6 s still (aligned with an unknown heading),
+    /// 3 s reversing from rest at 0.5 m/s^2 to -1.5 m/s, then -1.5 m/s; the wheels are magnitudes stamped
+    /// `Reverse` until 10 s, `Unknown` after (the gear frame timed out); GNSS until 10 s. Over 10..10.9 s
+    /// the odometer must be accepted as a reversing update, not gated.
+    #[test]
+    fn the_odometer_stays_reversing_after_the_gear_times_out() {
+        use crate::estimator::Estimator;
+        use crate::sample::{GnssFix, GnssSample, ImuSample, Sample, WheelSpeedSample};
+        let mut cfg = FusionConfig::default();
+        cfg.align.still_unknown_heading = true;
+        let mut f = FusionEkf::new(cfg, CommonConfig::default());
+        let v = |t: f64| -0.5 * (t - 6.0).clamp(0.0, 3.0);
+        let north = |t: f64| -0.25 * (t - 6.0).clamp(0.0, 3.0).powi(2) - 1.5 * (t - 9.0).max(0.0);
+        let (lat0, lon0) = (0.8, 0.2);
+        let mut at_10 = None;
+        for k in 0..1090 {
+            let t = k as f64 * 0.01;
+            let t_ns = k * 10_000_000;
+            let a_x = if (6.0..9.0).contains(&t) { -0.5 } else { 0.0 };
+            let imu = ImuSample { t_ns, accel_frd_mps2: [a_x, 0.0, -9.80665], gyro_frd_radps: [0.0; 3] };
+            let _ = f.process(&Sample::Imu(imu));
+            if k % 2 == 0 {
+                let direction = if t < 6.0 { Direction::Unknown } else if t < 10.0 { Direction::Reverse } else { Direction::Unknown };
+                let _ = f.process(&Sample::WheelSpeed(WheelSpeedSample { t_ns: t_ns + 1, wheels_mps: [v(t).abs(); 4], direction }));
+            }
+            if k % 100 == 0 && t < 10.0 {
+                let mut g = GnssSample::position(t_ns + 2, lat0 + north(t) / 6_378_137.0, lon0, 100.0);
+                g.vel_ned_mps = Some([v(t), 0.0, 0.0]);
+                g.fix = GnssFix::Fix3d;
+                g.h_acc_m = Some(1.0);
+                let _ = f.process(&Sample::Gnss(g));
+            }
+            if k == 1000 {
+                at_10 = Some(f.stats);
+            }
+        }
+        let (a, b) = (at_10.unwrap(), f.stats);
+        let w = MeasKind::Wheel as usize;
+        let (acc, gated) = (b.meas[w].accepted - a.meas[w].accepted, b.meas[w].gated - a.meas[w].gated);
+        let rev = b.reverse_odometer_updates - a.reverse_odometer_updates;
+        assert!(f.aligned);
+        assert!(a.reverse_odometer_updates > 0, "the odometer was used reversing with the gear: {a:?}");
+        eprintln!("10..10.9 s, gear timed out: wheel updates accepted {acc}, gated {gated}, reversing {rev}");
+        assert_eq!(gated, 0, "10..10.9 s, gear timed out: no odometer update gated (accepted {acc})");
+        assert!(acc >= 7 && rev == acc, "10..10.9 s: accepted {acc}, reversing {rev}");
     }
 
     /// A signed source reversing faster than 1 m/s was dropped as out of range before (the input guard
@@ -288,6 +383,6 @@ mod tests {
         let mut f = FusionEkf::new(cfg, CommonConfig::default());
         run(&mut f, 4.0, |t| -1.5 * (t / 3.0).clamp(0.0, 1.0), 0.0);
         assert_eq!(f.direction(), Direction::Unknown);
-        assert_eq!(f.signed_odometer_speed(1.5), 1.5);
+        assert_eq!(f.direction().signed(1.5), 1.5);
     }
 }
