@@ -228,6 +228,11 @@ fn assert_equal(v: &serde_json::Value, can: &HashMap<&str, f64>, what: &str) {
     check(Signal::TraveledDistance, can["TRIP_DISTANCE"], 1.05);
     check(Signal::HorizontalAccuracy, can["POS_STD_N"].hypot(can["POS_STD_E"]), 0.015);
     assert_eq!(v["values"][Signal::Timestamp.path()]["type"], "string");
+    // The acceleration is not in the CAN output: published once aligned, finite and of a car's size.
+    for s in [Signal::AccelLongitudinal, Signal::AccelLateral, Signal::AccelVertical] {
+        let a = num(v, s);
+        assert!(a.abs() <= 15.0, "{what}: {} is {a} m/s^2 at the broker", s.path());
+    }
 }
 
 /// The server's metadata: every signal navd publishes, with navd's datatype and unit.

@@ -16,9 +16,15 @@
 //! | `Vehicle.Speed` | float, km/h | same | ground speed x 3.6 |
 //! | `Vehicle.TraveledDistance` | float, km | uint32, m | lifetime distance (persisted base + trip) |
 //! | `Vehicle.AngularVelocity.Yaw` | float, degrees/s | same | yaw rate, ISO 8855 (z up): -FRD z rate |
+//! | `Vehicle.Acceleration.Longitudinal` | float, m/s^2 | same | the filter's kinematic acceleration (gravity removed, bias corrected), FRD x |
+//! | `Vehicle.Acceleration.Lateral` | float, m/s^2 | same | the same, ISO 8855 y (left): -FRD y |
+//! | `Vehicle.Acceleration.Vertical` | float, m/s^2 | same | the same, ISO 8855 z (up): -FRD z |
 //!
-//! ISO 8855 (the VSS axis definition) has x forward, y left, z up; navd's body frame is FRD (z down), so a
-//! left turn, negative FRD yaw rate, is a positive VSS yaw rate.
+//! ISO 8855 (the VSS axis definition: "Axis definitions according to ISO 8855" in the releases' JSON) has
+//! x forward, y left, z up; navd's body frame is FRD (z down), so a left turn, negative FRD yaw rate, is a
+//! positive VSS yaw rate, and a left turn's centripetal acceleration (FRD -y) a positive VSS Lateral. The
+//! acceleration is what the estimator reports as `Estimate::accel_frd_mps2` (the fusion filter once
+//! aligned: its NED acceleration rotated into the vehicle frame); an estimator without one publishes none.
 
 use ecu::estimate::{Estimate, Mode};
 
@@ -86,10 +92,16 @@ pub enum Signal {
     TraveledDistance,
     /// `Vehicle.AngularVelocity.Yaw`.
     Yaw,
+    /// `Vehicle.Acceleration.Longitudinal`.
+    AccelLongitudinal,
+    /// `Vehicle.Acceleration.Lateral`.
+    AccelLateral,
+    /// `Vehicle.Acceleration.Vertical`.
+    AccelVertical,
 }
 
 /// How many signals.
-pub const N: usize = 10;
+pub const N: usize = 13;
 
 impl Signal {
     /// Every signal, in index order.
@@ -104,6 +116,9 @@ impl Signal {
         Self::Speed,
         Self::TraveledDistance,
         Self::Yaw,
+        Self::AccelLongitudinal,
+        Self::AccelLateral,
+        Self::AccelVertical,
     ];
 
     /// The VSS path.
@@ -119,6 +134,9 @@ impl Signal {
             Self::Speed => "Vehicle.Speed",
             Self::TraveledDistance => "Vehicle.TraveledDistance",
             Self::Yaw => "Vehicle.AngularVelocity.Yaw",
+            Self::AccelLongitudinal => "Vehicle.Acceleration.Longitudinal",
+            Self::AccelLateral => "Vehicle.Acceleration.Lateral",
+            Self::AccelVertical => "Vehicle.Acceleration.Vertical",
         }
     }
 
@@ -132,7 +150,7 @@ impl Signal {
         match self {
             Self::Latitude | Self::Longitude | Self::Altitude | Self::Heading | Self::HorizontalAccuracy | Self::VerticalAccuracy => DataType::Double,
             Self::Timestamp => DataType::String,
-            Self::Speed | Self::Yaw => DataType::Float,
+            Self::Speed | Self::Yaw | Self::AccelLongitudinal | Self::AccelLateral | Self::AccelVertical => DataType::Float,
             Self::TraveledDistance if release == VssRelease::V6_0 => DataType::Uint32,
             Self::TraveledDistance => DataType::Float,
         }
@@ -149,13 +167,13 @@ impl Signal {
             Self::TraveledDistance if release == VssRelease::V6_0 => Some("m"),
             Self::TraveledDistance => Some("km"),
             Self::Yaw => Some("degrees/s"),
+            Self::AccelLongitudinal | Self::AccelLateral | Self::AccelVertical => Some("m/s^2"),
         }
     }
 }
 
 /// The VSS signals of issue #17 that navd does not publish, and why (for the docs and `check-config`).
-pub const NOT_PUBLISHED: [(&str, &str); 4] = [
-    ("Vehicle.Acceleration.{Longitudinal,Lateral,Vertical}", "the pipeline's epoch carries no acceleration estimate"),
+pub const NOT_PUBLISHED: [(&str, &str); 3] = [
     ("Vehicle.AngularVelocity.{Roll,Pitch}", "the pipeline's epoch carries only the yaw rate"),
     ("Vehicle.CurrentLocation.GNSSReceiver.FixType", "the epoch carries the filter's mode, not the receiver's 2-D/3-D fix"),
     ("(all of them)", "while the filter is aligning, except TraveledDistance"),
@@ -257,6 +275,12 @@ pub fn map(v: &EpochView<'_>, release: VssRelease, gnss_seen: bool) -> [Option<V
     }
     out[Signal::Speed as usize] = finite(e.speed_mps * 3.6).map(|s| VssValue::Float(s as f32));
     out[Signal::Yaw as usize] = v.yaw_rate_radps.and_then(finite).map(|r| VssValue::Float((-r).to_degrees() as f32));
+    if let Some([ax, ay, az]) = e.accel_frd_mps2.filter(|a| a.iter().all(|x| x.is_finite())) {
+        // FRD -> ISO 8855 (x forward, y left, z up)
+        out[Signal::AccelLongitudinal as usize] = Some(VssValue::Float(ax as f32));
+        out[Signal::AccelLateral as usize] = Some(VssValue::Float(-ay as f32));
+        out[Signal::AccelVertical as usize] = Some(VssValue::Float(-az as f32));
+    }
     out
 }
 

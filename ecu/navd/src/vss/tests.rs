@@ -16,6 +16,8 @@ fn estimate() -> Estimate {
         speed_mps: 10.0,
         heading_rad: 270.0_f64.to_radians(),
         std: EstimateStd { heading_rad: Some(0.01), pos_ned_m: Some([3.0, 4.0, 2.5]), ..EstimateStd::default() },
+        // braking at 2 m/s^2 in a right turn (centripetal +1.5 m/s^2 on FRD y), 0.1 m/s^2 down
+        accel_frd_mps2: Some([-2.0, 1.5, 0.1]),
         ..Estimate::default()
     }
 }
@@ -56,6 +58,11 @@ fn units_and_signs_are_the_releases() {
     // A right turn is a positive FRD z rate and a negative ISO 8855 (z up) yaw rate.
     assert!(close(f64_of(get(&v, Signal::Yaw)), -0.1_f64.to_degrees(), 1e-4));
     assert_eq!(get(&v, Signal::Timestamp), Some(&VssValue::Str("2023-11-14T22:13:20.123Z".into())));
+    // ISO 8855: braking is negative longitudinal, a right turn negative lateral (y left), down negative vertical.
+    assert!(close(f64_of(get(&v, Signal::AccelLongitudinal)), -2.0, 1e-6));
+    assert!(close(f64_of(get(&v, Signal::AccelLateral)), -1.5, 1e-6));
+    assert!(close(f64_of(get(&v, Signal::AccelVertical)), -0.1, 1e-6));
+    assert_eq!(Signal::AccelLateral.unit(VssRelease::V6_0), Some("m/s^2"));
     for s in Signal::ALL {
         let ok = matches!(
             (s.datatype(VssRelease::V4_0), get(&v, s)),
@@ -83,8 +90,9 @@ fn unknown_values_are_not_published() {
     e.lat_lon_alt = None;
     e.std = EstimateStd::default();
     e.speed_mps = f64::NAN;
+    e.accel_frd_mps2 = Some([f64::NAN, 0.0, 0.0]);
     let v = map::map(&view(&e, None, f64::NAN), VssRelease::V4_0, true);
-    assert!(v.iter().all(Option::is_none), "no position, no heading state, NaN speed, no live yaw source, NaN distance: {v:?}");
+    assert!(v.iter().all(Option::is_none), "no position, no heading state, NaN speed, no live yaw source, NaN distance, a NaN acceleration: {v:?}");
 
     // No GNSS update yet, or a boot clock: no timestamp, but the position (dead reckoning from a
     // configured reference) is still sent.
@@ -143,7 +151,7 @@ fn config_is_checked_and_names_the_key() {
     assert!(cfg("release = \"4.0\"\nspeed = 1").unwrap_err().contains("unknown field"));
     assert!(cfg("release = \"4.0\"\nbroker = \"https://x:1\"").unwrap_err().contains("vss.broker"));
     assert!(cfg("release = \"4.0\"\nrate_hz = 20.0").unwrap_err().contains("vss.rate_hz"));
-    let e = cfg("release = \"4.0\"\nrates = { \"Vehicle.Acceleration.Lateral\" = 1.0 }").unwrap_err();
+    let e = cfg("release = \"4.0\"\nrates = { \"Vehicle.AngularVelocity.Roll\" = 1.0 }").unwrap_err();
     assert!(e.contains("does not publish"), "{e}");
     let c = cfg("release = \"6.0\"\nrates = { \"Vehicle.Speed\" = 10.0 }").unwrap();
     assert_eq!(c.rates_hz()[Signal::Speed as usize], 10.0);
