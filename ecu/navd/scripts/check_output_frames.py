@@ -8,7 +8,9 @@ usage: check_output_frames.py OUTPUT_DBC FRAMES_LOG   (FRAMES_LOG: candump -L, a
 Prints one JSON object: {"frames", "crc_bad", "counter_jumps", "epoch_counter_mismatch", "messages":
 {name: {"frames", "first": {signal: value}, "last": {signal: value}}}}. A counter jump is a message whose
 COUNTER did not advance by exactly one (mod 16) from its previous frame; an epoch counter mismatch is a
-timestamp whose frames do not all carry the same COUNTER. Exit 0 when every frame decoded, else 1.
+timestamp whose periodic frames (GenMsgCycleTime > 0) do not all carry the same COUNTER; a record counter
+mismatch is a position where the event messages (GenMsgCycleTime 0: NAV_EVENT and NAV_EVENT_DETAIL, one
+pair per event record with one COUNTER) disagree. Exit 0 when every frame decoded, else 1.
 """
 import json
 import sys
@@ -19,8 +21,9 @@ from crccheck.crc import Crc8SaeJ1850
 
 def main() -> int:
     db = cantools.database.load_file(sys.argv[1], strict=True)
-    out = {"frames": 0, "crc_bad": 0, "counter_jumps": 0, "epoch_counter_mismatch": 0, "messages": {}}
-    last_counter, epoch = {}, {}
+    out = {"frames": 0, "crc_bad": 0, "counter_jumps": 0, "epoch_counter_mismatch": 0, "record_counter_mismatch": 0,
+           "messages": {}}
+    last_counter, epoch, records = {}, {}, {}
     with open(sys.argv[2], encoding="ascii") as f:
         for line in f:
             stamp, _iface, frame = line.split()
@@ -35,11 +38,17 @@ def main() -> int:
             if msg.name in last_counter and c != (last_counter[msg.name] + 1) % 16:
                 out["counter_jumps"] += 1
             last_counter[msg.name] = c
-            epoch.setdefault(stamp, set()).add(c)
+            if msg.cycle_time:
+                epoch.setdefault(stamp, set()).add(c)
+            else:
+                records.setdefault(msg.name, []).append(c)
             m = out["messages"].setdefault(msg.name, {"frames": 0, "first": sig})
             m["frames"] += 1
             m["last"] = sig
     out["epoch_counter_mismatch"] = sum(1 for cs in epoch.values() if len(cs) > 1)
+    seqs = list(records.values())
+    out["record_counter_mismatch"] = sum(
+        sum(1 for a, b in zip(s, seqs[0]) if a != b) + abs(len(s) - len(seqs[0])) for s in seqs[1:])
     json.dump(out, sys.stdout)
     print()
     return 0

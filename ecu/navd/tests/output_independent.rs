@@ -1,8 +1,8 @@
 //! navd's output frames checked by tools nobody here wrote: `navd replay --frames-out` on the project's
 //! demo drive, then `scripts/check_output_frames.py` decodes every frame with cantools (the output DBC,
 //! strict) and recomputes every CRC byte with crccheck's `Crc8SaeJ1850` (docs/output-frames.md's integrity
-//! profile): no CRC may differ, the rolling counter steps by one per message, the frames of one epoch share
-//! it, and cantools' decoded values equal navd's own decoder (the dbc crate) on the first and last frame of
+//! profile): no CRC may differ, the rolling counter steps by one per message, the periodic frames of one
+//! epoch share it, each event record's NAV_EVENT and NAV_EVENT_DETAIL share theirs, and cantools' decoded values equal navd's own decoder (the dbc crate) on the first and last frame of
 //! each message. Needs python3 with cantools and crccheck (`.ci/run` installs them): says SKIPPED loudly
 //! without them, and fails under NAVECU_REQUIRE_SHARED=1 (CI), where they must be there.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -44,6 +44,7 @@ fn output_frames_pass_cantools_and_crccheck() {
     assert_eq!(v["crc_bad"], 0, "frames whose CRC crccheck computes otherwise: {v}");
     assert_eq!(v["counter_jumps"], 0, "{v}");
     assert_eq!(v["epoch_counter_mismatch"], 0, "{v}");
+    assert_eq!(v["record_counter_mismatch"], 0, "{v}");
 
     // cantools' values equal the dbc crate's, signal by signal, on the first and last frame of each message.
     let db = dbc::load::load_file(&dbc_path).unwrap();

@@ -196,6 +196,8 @@ impl Checks {
 #[derive(Debug, Default, Clone, Copy)]
 struct Wire {
     frames: u64,
+    /// Of them, vehicle-event records (NAV_EVENT, NAV_EVENT_DETAIL: GenMsgCycleTime 0, not per epoch).
+    event_frames: u64,
     bad_crc: u64,
     non_finite: u64,
     out_of_range: u64,
@@ -219,6 +221,10 @@ async fn read_wire(mut out: MemoryBus) -> Wire {
             continue;
         };
         let msg = &db.messages[m];
+        // Event records are sent when something happens, not per epoch (their GenMsgCycleTime is 0).
+        if !msg.cycle_time_ms.is_some_and(|c| c > 0) {
+            w.event_frames += 1;
+        }
         for (i, v) in buf.iter() {
             let s = &msg.signals[i];
             if !v.is_finite() {
@@ -333,8 +339,8 @@ impl Totals {
         self.oracle = (self.oracle.0 + o.jumps, self.oracle.1 + o.lost, self.oracle.2 + o.repeats);
         self.no_fix_frames += o.no_fix;
         let x = &mut self.wire;
-        (x.frames, x.bad_crc, x.non_finite, x.out_of_range, x.counter_breaks, x.total_km) =
-            (x.frames + w.frames, x.bad_crc + w.bad_crc, x.non_finite + w.non_finite, x.out_of_range + w.out_of_range, x.counter_breaks + w.counter_breaks, w.total_km);
+        (x.frames, x.event_frames, x.bad_crc, x.non_finite, x.out_of_range, x.counter_breaks, x.total_km) =
+            (x.frames + w.frames, x.event_frames + w.event_frames, x.bad_crc + w.bad_crc, x.non_finite + w.non_finite, x.out_of_range + w.out_of_range, x.counter_breaks + w.counter_breaks, w.total_km);
         self.frames_sent_by_navd += r.frames_sent;
         self.send_errors += r.send_errors;
         self.input_errors += r.input_errors;
@@ -552,7 +558,7 @@ impl Outcome {
         assert!(c.max_gap_ns <= MAX_EPOCH_GAP_NS, "output epochs stalled: {} ms", c.max_gap_ns / 1_000_000);
         assert_eq!((c.non_finite, t.wire.non_finite, t.wire.out_of_range), (0, 0, 0), "non-finite or out-of-range output");
         assert_eq!((t.wire.bad_crc, t.wire.counter_breaks), (0, 0), "output frames damaged");
-        assert_eq!(t.wire.frames, 6 * c.epochs, "six frames on the wire per epoch");
+        assert_eq!(t.wire.frames - t.wire.event_frames, 6 * c.epochs, "six navigation frames on the wire per epoch (besides {} event frames)", t.wire.event_frames);
         assert_eq!((t.send_errors, t.input_errors), (0, 0));
         assert_eq!((c.decreases, c.jumps), (0, 0), "the lifetime distance went back or jumped");
         // Every rejection under its reason: the counts equal what was injected (ids, kinds, lengths) and
