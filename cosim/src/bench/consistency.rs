@@ -9,7 +9,9 @@
 //! and the error is inside the 95 % bound (an ellipse with semi-axes `sqrt(5.991) s_N`, `sqrt(5.991) s_E`,
 //! i.e. 2.45 sigma, not the per-axis 1.96 sigma) when `d^2 <= chi2.ppf(0.95, 2) = -2 ln 0.05 = 5.9915`
 //! ([`CHI2_2DOF_95`]; scipy gives 5.991464547107979). A sigma of zero or below with a non-zero error
-//! gives an infinite or undefined NEES: outside. A consistent estimator has 0.95 of its epochs inside;
+//! gives an infinite or undefined NEES: outside. A sigma that is not finite (infinite or NaN) claims
+//! nothing, so its epoch is outside too (an infinite sigma would give NEES 0 and buy the share), and it
+//! stays in the median sigma as infinite. A consistent estimator has 0.95 of its epochs inside;
 //! fewer means over-confident sigmas, more means pessimistic ones.
 //!
 //! The sigma reported beside the share: the horizontal 1-sigma `sqrt(s_N^2 + s_E^2)` (the square root of
@@ -28,10 +30,10 @@ pub fn nees_2d(err: [f64; 2], sigma: [f64; 2]) -> f64 {
     (err[0] / sigma[0]).powi(2) + (err[1] / sigma[1]).powi(2)
 }
 
-/// Whether a horizontal error lies inside its 95 % bound (a NaN NEES, from 0 / 0, is outside).
+/// Whether a horizontal error lies inside its 95 % bound (a NaN NEES, from 0 / 0, is outside; so is any
+/// epoch whose sigma is not finite).
 pub fn inside_95(err: [f64; 2], sigma: [f64; 2]) -> bool {
-    let d2 = nees_2d(err, sigma);
-    d2 <= CHI2_2DOF_95
+    sigma.iter().all(|s| s.is_finite()) && nees_2d(err, sigma) <= CHI2_2DOF_95
 }
 
 /// Accumulates, over epochs, the share inside the 95 % bound and the horizontal sigmas.
@@ -59,15 +61,19 @@ impl Consistency {
     }
 
     /// Median horizontal 1-sigma `sqrt(s_N^2 + s_E^2)` over the epochs (mean of the two middle values
-    /// for an even count; None without epochs).
+    /// for an even count; None without epochs). A non-finite sigma counts as infinite, never dropped.
     pub fn median_sigma(&self) -> Option<f64> {
-        median(&self.sigmas)
+        sorted_median(self.sigmas.iter().map(|s| if s.is_finite() { *s } else { f64::INFINITY }).collect())
     }
 }
 
 /// Median of finite values (mean of the two middle ones for an even count).
 pub fn median(v: &[f64]) -> Option<f64> {
-    let mut x: Vec<f64> = v.iter().copied().filter(|a| a.is_finite()).collect();
+    sorted_median(v.iter().copied().filter(|a| a.is_finite()).collect())
+}
+
+/// Median of values without NaN (mean of the two middle ones for an even count).
+fn sorted_median(mut x: Vec<f64>) -> Option<f64> {
     if x.is_empty() {
         return None;
     }
@@ -121,5 +127,19 @@ mod tests {
         assert_eq!(c.share_in_95(), Some(4.0 / 6.0));
         assert_eq!(c.median_sigma(), Some(5.0));
         assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), Some(2.5));
+    }
+
+    #[test]
+    fn a_share_cannot_be_bought_with_infinite_sigmas() {
+        assert!(!inside_95([0.0, 0.0], [f64::INFINITY, 1.0]));
+        assert!(!inside_95([1.0, 0.0], [1.0, f64::NAN]));
+        let mut c = Consistency::default();
+        c.add([0.1, 0.0], [1.0, 1.0]);
+        for _ in 0..2 {
+            c.add([100.0, 0.0], [f64::INFINITY, f64::INFINITY]);
+        }
+        assert_eq!(c.share_in_95(), Some(1.0 / 3.0));
+        // two of three sigmas infinite: the median is infinite, not the one finite value
+        assert_eq!(c.median_sigma(), Some(f64::INFINITY));
     }
 }

@@ -270,8 +270,9 @@ pub struct Integrity {
     vel_sigma: Vec<f64>,
 }
 
+/// As cosim's `bench::consistency::inside_95`: a non-finite sigma is outside.
 fn inside_95(e: Vector3<f64>, s: [f64; 3]) -> bool {
-    (e.x / s[0]).powi(2) + (e.y / s[1]).powi(2) <= CHI2_2DOF_95
+    s[0].is_finite() && s[1].is_finite() && (e.x / s[0]).powi(2) + (e.y / s[1]).powi(2) <= CHI2_2DOF_95
 }
 
 impl Integrity {
