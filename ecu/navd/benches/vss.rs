@@ -75,7 +75,7 @@ fn main() {
             e.t_ns += 1;
         }
     }
-    // The GNSS-aided epochs alone: every one of the ten signals is known and due there.
+    // The GNSS-aided epochs alone: every signal is known and due there.
     let aided: Vec<Epoch> = eps.iter().filter(|e| matches!(e.estimate.mode, ecu::estimate::Mode::GnssAided)).copied().collect();
     let mut aided_ns = Vec::new();
     let mut aided_values = 0usize;

@@ -31,6 +31,12 @@ pub struct Epoch {
     pub estimate: Estimate,
     /// Bias-corrected yaw rate about FRD z, rad/s.
     pub yaw_rate_radps: f64,
+    /// The last IMU sample's rate corrected by the estimated gyro bias, FRD, rad/s (`None` before the
+    /// first IMU sample); [`Epoch::health`] says whether the IMU is still live.
+    pub rate_frd_radps: Option<[f64; 3]>,
+    /// The fix type of the last GNSS sample decoded (`None` before the first); [`Epoch::health`] says
+    /// whether the receiver is still live.
+    pub gnss_fix: Option<ecu::sample::GnssFix>,
     /// Lifetime distance, m (persisted base plus this trip).
     pub total_distance_m: f64,
     /// The estimator's learned calibration, when it learns one (to persist).
@@ -127,8 +133,9 @@ macro_rules! feeder {
             est: $p.estimator.as_mut(),
             counters: &mut $p.counters,
             health: &mut $p.health,
-            gyro_z: &mut $p.last_gyro_z,
+            gyro: &mut $p.last_gyro,
             yaw_rate: &mut $p.last_yaw_rate,
+            gnss_fix: &mut $p.last_gnss_fix,
             events: $p.events.as_mut(),
         }
     };
@@ -141,8 +148,9 @@ struct Feeder<'a> {
     est: &'a mut dyn Estimator,
     counters: &'a mut Counters,
     health: &'a mut HealthMonitor,
-    gyro_z: &'a mut Option<f64>,
+    gyro: &'a mut Option<[f64; 3]>,
     yaw_rate: &'a mut Option<f64>,
+    gnss_fix: &'a mut Option<ecu::sample::GnssFix>,
     /// The event detector sees the samples the estimator accepted, and the estimate after each IMU one.
     events: Option<&'a mut EventDetector>,
 }
@@ -157,8 +165,9 @@ impl Feeder<'_> {
             return;
         }
         match s {
-            Sample::Imu(i) => *self.gyro_z = Some(i.gyro_frd_radps[2]),
+            Sample::Imu(i) => *self.gyro = Some(i.gyro_frd_radps),
             Sample::YawRate(y) => *self.yaw_rate = Some(y.yaw_rate_radps),
+            Sample::Gnss(g) => *self.gnss_fix = Some(g.fix),
             _ => {}
         }
         match self.est.process(s) {
@@ -193,8 +202,9 @@ pub struct Pipeline {
     encoder: OutputEncoder,
     events: Option<EventDetector>,
     event_encoder: EventEncoder,
-    last_gyro_z: Option<f64>,
+    last_gyro: Option<[f64; 3]>,
     last_yaw_rate: Option<f64>,
+    last_gnss_fix: Option<ecu::sample::GnssFix>,
     /// When an input last drove the output (a frame that decoded, NMEA bytes), or when the service's
     /// tick first saw silence: the start of the current silence for [`Pipeline::tick`].
     last_input_ns: Option<i64>,
@@ -240,8 +250,9 @@ impl Pipeline {
             rolling: RollingCheck::new(&dbs, &names),
             nmea,
             encoder: OutputEncoder::new()?,
-            last_gyro_z: None,
+            last_gyro: None,
             last_yaw_rate: None,
+            last_gnss_fix: None,
             last_input_ns: None,
             total_distance_base_m: 0.0,
             dbs,
@@ -374,8 +385,9 @@ impl Pipeline {
         if t_ns >= next {
             let e = self.estimator.estimate();
             // The IMU's rate corrected by the estimated bias; the vehicle's own yaw rate when there is no IMU.
-            let yaw_rate_radps = match (self.last_gyro_z, self.last_yaw_rate) {
-                (Some(g), _) => g - e.gyro_bias_frd_radps[2],
+            let rate_frd_radps = self.last_gyro.map(|g| [0, 1, 2].map(|k| g[k] - e.gyro_bias_frd_radps[k]));
+            let yaw_rate_radps = match (rate_frd_radps, self.last_yaw_rate) {
+                (Some(g), _) => g[2],
                 (None, Some(y)) => y,
                 (None, None) => 0.0,
             };
@@ -390,7 +402,8 @@ impl Pipeline {
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
             let calibration = self.estimator.calibration();
             let events = self.take_events();
-            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, total_distance_m, calibration, health, health_changed, frames, events });
+            let gnss_fix = self.last_gnss_fix;
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, rate_frd_radps, gnss_fix, total_distance_m, calibration, health, health_changed, frames, events });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;

@@ -228,11 +228,20 @@ fn assert_equal(v: &serde_json::Value, can: &HashMap<&str, f64>, what: &str) {
     check(Signal::TraveledDistance, can["TRIP_DISTANCE"], 1.05);
     check(Signal::HorizontalAccuracy, can["POS_STD_N"].hypot(can["POS_STD_E"]), 0.015);
     assert_eq!(v["values"][Signal::Timestamp.path()]["type"], "string");
-    // The acceleration is not in the CAN output: published once aligned, finite and of a car's size.
+    // Acceleration and roll/pitch rates are not in the CAN output: published once aligned, finite and of
+    // a car's size.
     for s in [Signal::AccelLongitudinal, Signal::AccelLateral, Signal::AccelVertical] {
         let a = num(v, s);
         assert!(a.abs() <= 15.0, "{what}: {} is {a} m/s^2 at the broker", s.path());
     }
+    for s in [Signal::Roll, Signal::Pitch] {
+        let r = num(v, s);
+        assert!(r.abs() <= 90.0, "{what}: {} is {r} deg/s at the broker", s.path());
+    }
+    // The receiver's fix type, a string the broker checks against the release's allowed values: the demo
+    // receiver's 3-D fix, or NONE once the drive's frames ended and the GNSS input stopped.
+    let fix = &v["values"][Signal::FixType.path()]["value"];
+    assert!(fix == "THREE_D" || fix == "NONE", "{what}: FixType {fix} at the broker");
 }
 
 /// The server's metadata: every signal navd publishes, with navd's datatype and unit.

@@ -36,6 +36,13 @@ fn every_signal_has_the_releases_datatype_and_unit() {
             assert_eq!(n["datatype"], vss_name(s.datatype(release)), "{} datatype in VSS {}", s.path(), release.name());
             assert_eq!(n.get("unit").and_then(|u| u.as_str()), s.unit(release), "{} unit in VSS {}", s.path(), release.name());
         }
+        // Every fix type navd can send is one of the release's allowed words.
+        let allowed = node(&tree, Signal::FixType.path()).unwrap()["allowed"].as_array().unwrap().clone();
+        use ecu::sample::GnssFix;
+        for f in [GnssFix::None, GnssFix::Fix2d, GnssFix::Fix3d, GnssFix::Dgnss, GnssFix::RtkFloat, GnssFix::RtkFixed] {
+            let w = navd::vss::map::fix_type(f);
+            assert!(allowed.iter().any(|a| a == w), "{w} is not an allowed FixType in VSS {}", release.name());
+        }
         // Heading's range is what the mapping wraps into.
         let h = node(&tree, Signal::Heading.path()).unwrap();
         assert_eq!((h["min"].as_f64(), h["max"].as_f64()), (Some(0.0), Some(360.0)));

@@ -21,7 +21,7 @@ fn check(extra: &str) -> (bool, String) {
 fn check_config_describes_the_vss_provider_and_names_bad_keys() {
     let (ok, text) = check("[vss]\nrelease = \"6.0\"\nrates = { \"Vehicle.Speed\" = 5.0 }\n");
     assert!(ok, "{text}");
-    assert!(text.contains("VSS provider: 13 signals of VSS 6.0 to the Kuksa databroker at http://127.0.0.1:55555, each at most 1 Hz (Vehicle.Speed at 5 Hz); no token"), "{text}");
+    assert!(text.contains("VSS provider: 16 signals of VSS 6.0 to the Kuksa databroker at http://127.0.0.1:55555, each at most 1 Hz (Vehicle.Speed at 5 Hz); no token"), "{text}");
     let (ok, text) = check("");
     assert!(ok && !text.contains("VSS provider"), "off by default: {text}");
     let (ok, text) = check("[vss]\nrelease = \"6.0\"\nrate = 1.0\n");

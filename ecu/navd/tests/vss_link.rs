@@ -19,6 +19,7 @@ fn estimate(t_ns: i64) -> Estimate {
         speed_mps: 12.0,
         heading_rad: 1.0,
         std: EstimateStd { heading_rad: Some(0.01), pos_ned_m: Some([1.0, 1.0, 2.0]), ..EstimateStd::default() },
+        accel_frd_mps2: Some([0.5, -0.2, 0.0]),
         ..Estimate::default()
     }
 }
@@ -26,7 +27,7 @@ fn estimate(t_ns: i64) -> Estimate {
 fn feed(out: &mut VssOut, from_ns: i64, n: i64) {
     for k in 0..n {
         let e = estimate(from_ns + k * 100_000_000);
-        out.on_view(&EpochView { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: &e, yaw_rate_radps: Some(0.05), total_distance_m: 1234.0 });
+        out.on_view(&EpochView { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: &e, yaw_rate_radps: Some(0.05), rate_frd_radps: Some([0.0, 0.0, 0.05]), gnss_fix: Some(ecu::sample::GnssFix::Fix3d), total_distance_m: 1234.0 });
     }
 }
 
@@ -42,7 +43,8 @@ async fn an_absent_broker_is_reported_down_and_never_holds_the_epochs() {
     feed(&mut out, T0, 10_000);
     let c = out.counters();
     assert_eq!(c.epochs, 10_000);
-    assert_eq!(c.overwritten, c.queued - 10, "one entry per signal: all but the newest ten were replaced");
+    let n = navd::vss::map::N as u64;
+    assert_eq!(c.overwritten, c.queued - n, "one entry per signal: all but the newest {n} were replaced");
     // Let the task try: connection refused, link down, nothing published; the epochs go on meanwhile.
     let mut k = 0;
     while k < 40 && (k < 10 || out.link() != Some(LinkState::Down)) {

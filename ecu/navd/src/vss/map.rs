@@ -19,6 +19,9 @@
 //! | `Vehicle.Acceleration.Longitudinal` | float, m/s^2 | same | the filter's kinematic acceleration (gravity removed, bias corrected), FRD x |
 //! | `Vehicle.Acceleration.Lateral` | float, m/s^2 | same | the same, ISO 8855 y (left): -FRD y |
 //! | `Vehicle.Acceleration.Vertical` | float, m/s^2 | same | the same, ISO 8855 z (up): -FRD z |
+//! | `Vehicle.AngularVelocity.Roll` | float, degrees/s | same | the IMU's bias-corrected rate about FRD x (ISO 8855 x is forward too) |
+//! | `Vehicle.AngularVelocity.Pitch` | float, degrees/s | same | the same about ISO 8855 y (left): -FRD y rate |
+//! | `Vehicle.CurrentLocation.GNSSReceiver.FixType` | string, allowed values | same | the receiver's last fix ([`fix_type`]); `NONE` once it stopped |
 //!
 //! ISO 8855 (the VSS axis definition: "Axis definitions according to ISO 8855" in the releases' JSON) has
 //! x forward, y left, z up; navd's body frame is FRD (z down), so a left turn, negative FRD yaw rate, is a
@@ -98,10 +101,16 @@ pub enum Signal {
     AccelLateral,
     /// `Vehicle.Acceleration.Vertical`.
     AccelVertical,
+    /// `Vehicle.AngularVelocity.Roll`.
+    Roll,
+    /// `Vehicle.AngularVelocity.Pitch`.
+    Pitch,
+    /// `Vehicle.CurrentLocation.GNSSReceiver.FixType`.
+    FixType,
 }
 
 /// How many signals.
-pub const N: usize = 13;
+pub const N: usize = 16;
 
 impl Signal {
     /// Every signal, in index order.
@@ -119,6 +128,9 @@ impl Signal {
         Self::AccelLongitudinal,
         Self::AccelLateral,
         Self::AccelVertical,
+        Self::Roll,
+        Self::Pitch,
+        Self::FixType,
     ];
 
     /// The VSS path.
@@ -137,6 +149,9 @@ impl Signal {
             Self::AccelLongitudinal => "Vehicle.Acceleration.Longitudinal",
             Self::AccelLateral => "Vehicle.Acceleration.Lateral",
             Self::AccelVertical => "Vehicle.Acceleration.Vertical",
+            Self::Roll => "Vehicle.AngularVelocity.Roll",
+            Self::Pitch => "Vehicle.AngularVelocity.Pitch",
+            Self::FixType => "Vehicle.CurrentLocation.GNSSReceiver.FixType",
         }
     }
 
@@ -149,8 +164,8 @@ impl Signal {
     pub fn datatype(self, release: VssRelease) -> DataType {
         match self {
             Self::Latitude | Self::Longitude | Self::Altitude | Self::Heading | Self::HorizontalAccuracy | Self::VerticalAccuracy => DataType::Double,
-            Self::Timestamp => DataType::String,
-            Self::Speed | Self::Yaw | Self::AccelLongitudinal | Self::AccelLateral | Self::AccelVertical => DataType::Float,
+            Self::Timestamp | Self::FixType => DataType::String,
+            Self::Speed | Self::Yaw | Self::Roll | Self::Pitch | Self::AccelLongitudinal | Self::AccelLateral | Self::AccelVertical => DataType::Float,
             Self::TraveledDistance if release == VssRelease::V6_0 => DataType::Uint32,
             Self::TraveledDistance => DataType::Float,
         }
@@ -166,16 +181,15 @@ impl Signal {
             Self::Speed => Some("km/h"),
             Self::TraveledDistance if release == VssRelease::V6_0 => Some("m"),
             Self::TraveledDistance => Some("km"),
-            Self::Yaw => Some("degrees/s"),
+            Self::Yaw | Self::Roll | Self::Pitch => Some("degrees/s"),
+            Self::FixType => None,
             Self::AccelLongitudinal | Self::AccelLateral | Self::AccelVertical => Some("m/s^2"),
         }
     }
 }
 
 /// The VSS signals of issue #17 that navd does not publish, and why (for the docs and `check-config`).
-pub const NOT_PUBLISHED: [(&str, &str); 3] = [
-    ("Vehicle.AngularVelocity.{Roll,Pitch}", "the pipeline's epoch carries only the yaw rate"),
-    ("Vehicle.CurrentLocation.GNSSReceiver.FixType", "the epoch carries the filter's mode, not the receiver's 2-D/3-D fix"),
+pub const NOT_PUBLISHED: [(&str, &str); 1] = [
     ("(all of them)", "while the filter is aligning, except TraveledDistance"),
 ];
 
@@ -204,6 +218,11 @@ pub struct EpochView<'a> {
     pub estimate: &'a Estimate,
     /// The yaw rate about FRD z, rad/s, when an input measures it now.
     pub yaw_rate_radps: Option<f64>,
+    /// The IMU's bias-corrected rate, FRD, rad/s, while the IMU is live.
+    pub rate_frd_radps: Option<[f64; 3]>,
+    /// The receiver's fix: its last one while it is live, `GnssFix::None` once it stopped; `None` without
+    /// a GNSS input or before its first sample.
+    pub gnss_fix: Option<ecu::sample::GnssFix>,
     /// Lifetime distance, m.
     pub total_distance_m: f64,
 }
@@ -214,7 +233,26 @@ impl<'a> From<&'a Epoch> for EpochView<'a> {
         // signal when there is no IMU, and 0 when neither exists: only a live source counts as known.
         let (imu, yaw) = (e.health[0], e.health[3]);
         let known = imu == Health::Ok || (imu == Health::NotConfigured && yaw == Health::Ok);
-        Self { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: &e.estimate, yaw_rate_radps: known.then_some(e.yaw_rate_radps), total_distance_m: e.total_distance_m }
+        let rate_frd_radps = e.rate_frd_radps.filter(|_| imu == Health::Ok);
+        let gnss_fix = e.gnss_fix.map(|f| if e.health[1] == Health::Ok { f } else { ecu::sample::GnssFix::None });
+        Self { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: &e.estimate, yaw_rate_radps: known.then_some(e.yaw_rate_radps), rate_frd_radps, gnss_fix, total_distance_m: e.total_distance_m }
+    }
+}
+
+/// The VSS `GNSSReceiver.FixType` value (one of the releases' `allowed` strings, the same in 4.0, 5.1 and
+/// 6.0) of a fix. RTK (float or fixed) corrects with a ground reference station: ground-based
+/// augmentation. A differential fix without more detail (`Dgnss`: NMEA GGA quality 2, which automotive
+/// receivers report for SBAS as well as for DGPS beacons) is called satellite-based, SBAS being what a
+/// car receiver has in practice: the sample type cannot tell the two apart. All of navd's fixes are 3-D
+/// except `Fix2d`.
+pub fn fix_type(f: ecu::sample::GnssFix) -> &'static str {
+    use ecu::sample::GnssFix;
+    match f {
+        GnssFix::None => "NONE",
+        GnssFix::Fix2d => "TWO_D",
+        GnssFix::Fix3d => "THREE_D",
+        GnssFix::Dgnss => "THREE_D_SATELLITE_BASED_AUGMENTATION",
+        GnssFix::RtkFloat | GnssFix::RtkFixed => "THREE_D_GROUND_BASED_AUGMENTATION",
     }
 }
 
@@ -251,8 +289,15 @@ pub fn map(v: &EpochView<'_>, release: VssRelease, gnss_seen: bool) -> [Option<V
         VssRelease::V6_0 => (d < f64::from(u32::MAX)).then(|| VssValue::Uint32(d.floor() as u32)),
         VssRelease::V4_0 | VssRelease::V5_1 => Some(VssValue::Float((d / 1000.0) as f32)),
     });
+    // The receiver's own state, whatever the filter does.
+    out[Signal::FixType as usize] = v.gnss_fix.map(|f| VssValue::Str(fix_type(f).to_owned()));
     if matches!(e.mode, Mode::Aligning) {
         return out;
+    }
+    if let Some([p, q, _]) = v.rate_frd_radps.filter(|r| r.iter().all(|x| x.is_finite())) {
+        // FRD -> ISO 8855: roll about x forward (same), pitch about y left (-FRD y)
+        out[Signal::Roll as usize] = Some(VssValue::Float(p.to_degrees() as f32));
+        out[Signal::Pitch as usize] = Some(VssValue::Float((-q).to_degrees() as f32));
     }
     if let Some([lat, lon, alt]) = e.lat_lon_alt {
         let (lat, lon) = (lat.to_degrees(), ecu::estimate::wrap_pi(lon).to_degrees());

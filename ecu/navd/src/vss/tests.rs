@@ -23,7 +23,12 @@ fn estimate() -> Estimate {
 }
 
 fn view(e: &Estimate, yaw: Option<f64>, dist: f64) -> EpochView<'_> {
-    EpochView { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: e, yaw_rate_radps: yaw, total_distance_m: dist }
+    EpochView { t_ns: e.t_ns, utc_ns: e.t_ns, estimate: e, yaw_rate_radps: yaw, rate_frd_radps: yaw.map(|r| [0.02, 0.03, r]), gnss_fix: None, total_distance_m: dist }
+}
+
+/// [`view`] with a live receiver's 3-D fix: every signal has a value.
+fn full_view(e: &Estimate, yaw: Option<f64>, dist: f64) -> EpochView<'_> {
+    EpochView { gnss_fix: Some(ecu::sample::GnssFix::Fix3d), ..view(e, yaw, dist) }
 }
 
 fn get(v: &[Option<VssValue>; N], s: Signal) -> Option<&VssValue> {
@@ -46,7 +51,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 #[test]
 fn units_and_signs_are_the_releases() {
     let e = estimate();
-    let v = map::map(&view(&e, Some(0.1), 12_345.6), VssRelease::V4_0, true);
+    let v = map::map(&full_view(&e, Some(0.1), 12_345.6), VssRelease::V4_0, true);
     assert!(close(f64_of(get(&v, Signal::Latitude)), 48.137, 1e-12));
     assert!(close(f64_of(get(&v, Signal::Longitude)), 11.575, 1e-12));
     assert!(close(f64_of(get(&v, Signal::Altitude)), 519.25, 1e-12));
@@ -63,6 +68,10 @@ fn units_and_signs_are_the_releases() {
     assert!(close(f64_of(get(&v, Signal::AccelLateral)), -1.5, 1e-6));
     assert!(close(f64_of(get(&v, Signal::AccelVertical)), -0.1, 1e-6));
     assert_eq!(Signal::AccelLateral.unit(VssRelease::V6_0), Some("m/s^2"));
+    // Roll about x forward (FRD and ISO 8855 agree); pitch: nose up is a positive rate about FRD y (right)
+    // and a negative one about ISO 8855 y (left), where positive pitch is nose down.
+    assert!(close(f64_of(get(&v, Signal::Roll)), 0.02_f64.to_degrees(), 1e-4));
+    assert!(close(f64_of(get(&v, Signal::Pitch)), -0.03_f64.to_degrees(), 1e-4));
     for s in Signal::ALL {
         let ok = matches!(
             (s.datatype(VssRelease::V4_0), get(&v, s)),
@@ -102,6 +111,27 @@ fn unknown_values_are_not_published() {
     e.t_ns = 5_000_000_000;
     let v = map::map(&view(&e, None, 0.0), VssRelease::V4_0, true);
     assert!(get(&v, Signal::Timestamp).is_none() && get(&v, Signal::Latitude).is_some());
+}
+
+#[test]
+fn the_fix_type_is_the_receivers_in_the_releases_allowed_words() {
+    use ecu::sample::GnssFix;
+    let e = estimate();
+    let mut v = view(&e, None, 0.0);
+    for (f, want) in [(GnssFix::Fix3d, "THREE_D"), (GnssFix::RtkFixed, "THREE_D_GROUND_BASED_AUGMENTATION"), (GnssFix::None, "NONE")] {
+        v.gnss_fix = Some(f);
+        assert_eq!(get(&map::map(&v, VssRelease::V6_0, true), Signal::FixType), Some(&VssValue::Str(want.into())));
+    }
+    // The receiver's state is published while the filter aligns too; without a GNSS input, nothing.
+    let mut e = estimate();
+    e.mode = Mode::Aligning;
+    let mut v = view(&e, Some(0.1), 0.0);
+    v.gnss_fix = Some(GnssFix::Fix2d);
+    let out = map::map(&v, VssRelease::V4_0, true);
+    assert_eq!(get(&out, Signal::FixType), Some(&VssValue::Str("TWO_D".into())));
+    assert!(get(&out, Signal::Roll).is_none(), "no rates while aligning");
+    v.gnss_fix = None;
+    assert!(get(&map::map(&v, VssRelease::V4_0, true), Signal::FixType).is_none());
 }
 
 #[test]
@@ -151,7 +181,7 @@ fn config_is_checked_and_names_the_key() {
     assert!(cfg("release = \"4.0\"\nspeed = 1").unwrap_err().contains("unknown field"));
     assert!(cfg("release = \"4.0\"\nbroker = \"https://x:1\"").unwrap_err().contains("vss.broker"));
     assert!(cfg("release = \"4.0\"\nrate_hz = 20.0").unwrap_err().contains("vss.rate_hz"));
-    let e = cfg("release = \"4.0\"\nrates = { \"Vehicle.AngularVelocity.Roll\" = 1.0 }").unwrap_err();
+    let e = cfg("release = \"4.0\"\nrates = { \"Vehicle.Powertrain.Range\" = 1.0 }").unwrap_err();
     assert!(e.contains("does not publish"), "{e}");
     let c = cfg("release = \"6.0\"\nrates = { \"Vehicle.Speed\" = 10.0 }").unwrap();
     assert_eq!(c.rates_hz()[Signal::Speed as usize], 10.0);
@@ -177,7 +207,7 @@ fn newest_value_wins_while_the_task_is_behind() {
     for k in 0..5i64 {
         e.t_ns = T + k * 100_000_000;
         e.speed_mps = k as f64;
-        out.on_view(&view(&e, Some(0.0), 1.0));
+        out.on_view(&full_view(&e, Some(0.0), 1.0));
     }
     let pending = out.take_pending();
     assert_eq!(pending.len(), N, "one entry per signal, however many epochs");
