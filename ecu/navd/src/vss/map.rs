@@ -190,7 +190,7 @@ impl Signal {
 
 /// The VSS signals of issue #17 that navd does not publish, and why (for the docs and `check-config`).
 pub const NOT_PUBLISHED: [(&str, &str); 1] = [
-    ("(all of them)", "while the filter is aligning, except TraveledDistance"),
+    ("(all of them)", "while the filter is aligning, except TraveledDistance and the receiver's FixType"),
 ];
 
 /// One value in its VSS datatype.
