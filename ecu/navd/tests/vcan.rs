@@ -146,10 +146,27 @@ fn frames_of(path: &std::path::Path) -> Vec<(i64, Frame)> {
 /// The whole chain on real SocketCAN: canplayer plays the demo drive into vcan0, `navd run` reads it and
 /// writes its output frames to vcan1, candump records both buses. The output recording equals, frame for
 /// frame, the offline replay of the input recording through the same configuration.
+///
+/// Equality holds only while the bus never falls silent for two output periods: then navd's clock tick
+/// sends a status-only epoch the offline replay (which has no clock) cannot know of. The demo drive's
+/// largest gap is 10 ms, but under emulation with a loaded host canplayer itself can stall for longer;
+/// a run whose input recording shows a gap of 150 ms or more is repeated (up to three runs), and the
+/// test fails if no run is free of such a stall.
 #[test]
 #[ignore = "needs vcan: run tests/vcan/suite.sh"]
 fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
-    let dir = std::env::temp_dir().join(format!("navd-vcan-{}", std::process::id()));
+    for attempt in 1..=3 {
+        match vcan_run_against_offline_replay(attempt) {
+            None => return,
+            Some(stall) => eprintln!("vcan run {attempt}: the input recording has a gap of {stall:.0} ms (canplayer stalled): navd's tick may legitimately differ from the offline replay there; running again"),
+        }
+    }
+    panic!("three runs in a row had canplayer stall for 150 ms or more: the machine is too loaded to compare a live run with its replay");
+}
+
+/// One run of the test above; `Some(gap in ms)` when canplayer stalled and the comparison does not apply.
+fn vcan_run_against_offline_replay(attempt: u32) -> Option<f64> {
+    let dir = std::env::temp_dir().join(format!("navd-vcan-{}-{attempt}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let sensors = repo().join("dbc/data/navecu_sensors.dbc");
     let output_dbc = repo().join("dbc/data/navecu_output.dbc");
@@ -196,6 +213,10 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
     for (i, ((_, g), e)) in input.iter().zip(&drive).enumerate() {
         assert_eq!(g, e, "input frame {i} on vcan0 differs from the drive");
     }
+    let stall_ns = input.windows(2).map(|w| w[1].0 - w[0].0).max().unwrap_or(0);
+    if stall_ns >= 150_000_000 {
+        return Some(stall_ns as f64 / 1e6);
+    }
     let replay_cfg = format!(
         "[[bus]]\nname = \"sensor\"\ndbc = [{sensors:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan0\" }}\n\n\
          [[bus]]\nname = \"out\"\ndbc = [{output_dbc:?}]\ntransport = {{ kind = \"replay\", log_iface = \"vcan1\" }}\n\n{body}"
@@ -221,7 +242,8 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
     for (t, _) in &output_t[expected.len()..] {
         assert!(*t > last_in + 200_000_000, "an extra output frame before the inputs went silent");
     }
-    eprintln!("vcan ({}): navd run produced {} output frames equal to the offline replay", std::env::var("VCAN_KERNEL").unwrap_or_default(), output.len());
+    eprintln!("vcan ({}): navd run produced {} output frames equal to the offline replay (run {attempt}, largest input gap {:.1} ms)", std::env::var("VCAN_KERNEL").unwrap_or_default(), output.len(), stall_ns as f64 / 1e6);
+    None
 }
 
 /// `ip link set vcan0 down` during a run: navd logs the loss, keeps sending NAV_STATUS with the inputs
