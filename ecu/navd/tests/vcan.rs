@@ -232,7 +232,7 @@ fn vcan_run_against_offline_replay(attempt: u32) -> Option<f64> {
     // more than two output periods); everything up to then is the offline replay exactly.
     assert!(output.len() >= expected.len(), "output frame count {} < {}", output.len(), expected.len());
     for (i, (g, e)) in output.iter().zip(&expected).enumerate() {
-        assert_eq!(g, e, "output frame {i} differs");
+        assert_eq!(g, e, "output frame {i} differs (largest gap between input frames {:.1} ms, input from {} to {})", stall_ns as f64 / 1e6, input[0].0, input[input.len() - 1].0);
     }
     // The recording decodes with the repo's output DBC: every frame is one of its messages.
     let out_db = dbc::load::load_file(&output_dbc).unwrap();
