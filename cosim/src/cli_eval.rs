@@ -222,14 +222,14 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// The drive's vehicle events, one line each, in start order.
+/// The drive's vehicle events, in start order: the table `navd replay` and `cosim replay` print.
 fn list_events(d: &Drive, spec: &str) -> Result<()> {
     let samples = cosim::events_eval::drive_samples(d);
-    let mut ev = cosim::events_eval::run_detector(&samples, ecu::events::EventsConfig::default())?.events;
-    ev.sort_by_key(|e| e.start_ns);
-    eprintln!("{spec}: {} vehicle event records (fusion-ekf, default thresholds)", ev.len());
-    for e in &ev {
-        eprintln!("  {}", navd::events::describe(e));
+    let run = cosim::events_eval::run_detector(&samples, ecu::events::EventsConfig::default())?;
+    let mut list = navd::events::EventList::default();
+    for e in &run.events {
+        list.push(e);
     }
+    eprintln!("{spec}: {} vehicle event records (fusion-ekf, default thresholds)\n{}", run.events.len(), list.table(Some(&run.stats)));
     Ok(())
 }

@@ -77,6 +77,10 @@ pub struct ReplayArgs {
     /// Write the decoded output frames (one row per epoch) as CSV here.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write the vehicle event records decoded from NAV_EVENT/NAV_EVENT_DETAIL (one row per record) as
+    /// CSV here.
+    #[arg(long)]
+    pub events_csv: Option<PathBuf>,
     #[command(flatten)]
     pub faults: FaultArgs,
 }
@@ -112,6 +116,10 @@ pub fn replay(a: &ReplayArgs, load_drive: impl Fn(&str) -> Result<cosim::drive::
     if let Some(p) = &a.csv {
         dec.write_csv(&rows, p)?;
         eprintln!("wrote {}", p.display());
+    }
+    if let Some(p) = &a.events_csv {
+        r.events.write_csv(p)?;
+        eprintln!("wrote {} ({} event records)", p.display(), r.events.records.len());
     }
     Ok(())
 }

@@ -8,6 +8,8 @@
 //!   (`MemoryBus`, one per drive bus). One feeder task per bus sends that bus's frames in order; the
 //!   receiver merges the buses by `(time, bus)`, the order of [`crate::drive::frames::FrameLog::sort`],
 //!   so the run is deterministic and equals the pipeline fed directly ([`run_offline`]) frame for frame;
+//!   each epoch's six frames go out, then its vehicle event frames (NAV_EVENT, NAV_EVENT_DETAIL), as
+//!   navd's service sends them;
 //! - [`realtime`]: in real time (or `speed` times faster) through cannelloni UDP or SocketCAN, with navd's
 //!   own service loop (`navd::service::run`) reading the transports; receive times are the host's.
 
@@ -88,8 +90,14 @@ pub struct ReplayResult {
     pub health_transitions: [u64; ecu::sample::Stream::COUNT],
     /// The last estimate.
     pub last: Option<ecu::estimate::Estimate>,
-    /// The output frames as the receiver got them, with their receive times.
+    /// The output frames of the epochs (the six messages of navecu_output.dbc each epoch) as the receiver
+    /// got them, with their receive times.
     pub outputs: Vec<(i64, Frame)>,
+    /// The vehicle event frames (NAV_EVENT, NAV_EVENT_DETAIL) the receiver got after them, and the
+    /// records decoded from them (docs/events.md).
+    pub events: output::ReceivedEvents,
+    /// navd's event detector's counters of what it did not report (None with `[events] enabled = false`).
+    pub event_stats: Option<ecu::events::EventStats>,
     /// Frames put onto the buses.
     pub frames_in: u64,
     /// Wall-clock time of the replay, s.
@@ -127,8 +135,12 @@ impl EpochSink {
     }
 }
 
-fn result(pipe: &Pipeline, sink: &EpochSink, outputs: Vec<(i64, Frame)>, p: &Prepared, wall_s: f64) -> ReplayResult {
-    ReplayResult {
+/// The result of a run; `received`: every output frame the receiver got (epoch and event frames).
+fn result(pipe: &Pipeline, sink: &EpochSink, received: Vec<(i64, Frame)>, p: &Prepared, wall_s: f64) -> Result<ReplayResult> {
+    let (outputs, events) = output::split_events(received)?;
+    Ok(ReplayResult {
+        events,
+        event_stats: pipe.event_stats(),
         counters: pipe.counters,
         map: pipe.map_counters(),
         health: sink.last.map(|e| e.health),
@@ -139,7 +151,7 @@ fn result(pipe: &Pipeline, sink: &EpochSink, outputs: Vec<(i64, Frame)>, p: &Pre
         wall_s,
         log_s: p.log.duration_s(),
         faults: p.faults,
-    }
+    })
 }
 
 /// The reference: navd's pipeline fed the frames directly, in log order; every output frame with its
@@ -152,10 +164,10 @@ pub fn run_offline(p: &Prepared) -> Result<ReplayResult> {
     for f in &p.log.frames {
         pipe.on_frame(f.bus, f.t_ns, &f.frame, &mut |e: &Epoch| {
             sink.on(e);
-            out.extend(e.frames.iter().map(|fr| (e.t_ns, *fr)));
+            out.extend(e.frames.iter().chain(e.events.iter().flat_map(|(_, f)| f)).map(|fr| (e.t_ns, *fr)));
         });
     }
-    Ok(result(&pipe, &sink, out, p, t0.elapsed().as_secs_f64()))
+    result(&pipe, &sink, out, p, t0.elapsed().as_secs_f64())
 }
 
 /// Frames in flight per in-memory bus: deep enough that the feeder and the receiver take turns rarely.
@@ -211,7 +223,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
         for e in &epochs {
             sink.on(e);
             out_tx.set_time_ns(e.t_ns);
-            for f in &e.frames {
+            for f in e.frames.iter().chain(e.events.iter().flat_map(|(_, f)| f)) {
                 out_tx.send(f).await.map_err(bus_err)?;
             }
         }
@@ -221,7 +233,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
         f.await.map_err(|e| CosimError::Invalid(format!("feeder task: {e}")))?;
     }
     let outputs = collector.await.map_err(|e| CosimError::Invalid(format!("collector task: {e}")))?;
-    Ok(result(&pipe, &sink, outputs, p, t0.elapsed().as_secs_f64()))
+    result(&pipe, &sink, outputs, p, t0.elapsed().as_secs_f64())
 }
 
 /// A Markdown summary of a replay.
@@ -262,5 +274,6 @@ pub fn summary(p: &Prepared, r: &ReplayResult, how: &str) -> String {
         }
         let _ = writeln!(s, "| speed | {:.3} m/s |\n| heading | {:.2} deg |\n| distance | {:.2} m |", e.speed_mps, e.heading_rad.to_degrees(), e.distance_m);
     }
+    s.push_str(&r.events.summary(r.event_stats.as_ref()));
     s
 }

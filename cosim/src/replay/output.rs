@@ -1,10 +1,14 @@
 //! The receiver's side of the ECU's output: frames of dbc/data/navecu_output.dbc decoded back into values
-//! (as any other ECU on the bus would), one row per output epoch, with the CRC of every frame checked.
+//! (as any other ECU on the bus would), one row per output epoch, with the CRC of every frame checked;
+//! and the vehicle event records of the NAV_EVENT and NAV_EVENT_DETAIL frames, decoded by the frames
+//! layer's one decoder ([`frames::events::EventDecoder`]: CRC, pairing and counter checked).
 
 use std::io::Write;
 use std::path::Path;
 
 use dbc::Frame;
+use ecu::events::{Event, EventStats};
+use frames::events::{EventDecoder, EventList, EventRxCounters};
 
 use crate::drive::dbc_ref::OUTPUT_DBC;
 use crate::error::{CosimError, Result};
@@ -89,6 +93,85 @@ impl OutputDecoder {
                 write!(w, ",{v}").map_err(io)?;
             }
             writeln!(w).map_err(io)?;
+        }
+        w.flush().map_err(io)
+    }
+}
+
+/// The vehicle event frames a receiver got, and the records decoded from them.
+#[derive(Debug, Clone, Default)]
+pub struct ReceivedEvents {
+    /// NAV_EVENT and NAV_EVENT_DETAIL frames with their receive times, in the order received.
+    pub frames: Vec<(i64, Frame)>,
+    /// Every record in the order received (start records of trips, standstills and idles, and end
+    /// records), each with the receive time of its NAV_EVENT_DETAIL.
+    pub records: Vec<(i64, Event)>,
+    /// What the decoder found wrong (CRC, pairing, counter jumps).
+    pub counters: EventRxCounters,
+}
+
+/// Splits the frames a receiver got (receive time, frame) into the epochs' frames and the event frames,
+/// and decodes the event records.
+pub fn split_events(received: Vec<(i64, Frame)>) -> Result<(Vec<(i64, Frame)>, ReceivedEvents)> {
+    let mut dec = EventDecoder::new().map_err(|e| CosimError::Invalid(format!("event frames: {e}")))?;
+    let (frames, outputs): (Vec<_>, Vec<_>) = received.into_iter().partition(|(_, f)| dec.is_event(f));
+    let records = frames.iter().filter_map(|(t, f)| dec.on_frame(*t, f).map(|e| (*t, e))).collect();
+    Ok((outputs, ReceivedEvents { frames, records, counters: dec.counters() }))
+}
+
+impl ReceivedEvents {
+    /// The records as one list (a long event's start record replaced by its end record).
+    pub fn list(&self) -> EventList {
+        let mut l = EventList::default();
+        for (_, e) in &self.records {
+            l.push(e);
+        }
+        l
+    }
+
+    /// The replay summary's events part: the table `navd replay` prints (with navd's counters of what
+    /// it did not report) and what the receiver found wrong with the frames.
+    pub fn summary(&self, stats: Option<&EventStats>) -> String {
+        let c = &self.counters;
+        let mut s = format!(
+            "\nvehicle events: {} records decoded from {} NAV_EVENT/NAV_EVENT_DETAIL frames\n\n",
+            self.records.len(),
+            self.frames.len()
+        );
+        s.push_str(&self.list().table(stats));
+        if *c != (EventRxCounters { records: c.records, ..EventRxCounters::default() }) {
+            s.push_str(&format!(
+                "\nevent frames lost: {} with a bad CRC, {} unpaired, {} counter jumps ({} records missing), {} of a reserved type\n",
+                c.bad_crc, c.unpaired, c.counter_jumps, c.lost, c.unknown_type
+            ));
+        }
+        s
+    }
+
+    /// Writes the records as CSV, one row per record as received: `received_s,type,event,phase,start_s,
+    /// end_s,duration_s,peak_mps2,direction_deg,speed_at_start_mps` (phase `started` for the record that
+    /// announces a long event, `ended` otherwise; empty end, peak and direction where there is none).
+    pub fn write_csv(&self, path: &Path) -> Result<()> {
+        let io = |e| CosimError::io(path, e);
+        let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+        writeln!(w, "received_s,type,event,phase,start_s,end_s,duration_s,peak_mps2,direction_deg,speed_at_start_mps").map_err(io)?;
+        let opt = |v: Option<f64>, digits: usize| v.map_or(String::new(), |x| format!("{x:.digits$}"));
+        for (t, e) in &self.records {
+            writeln!(
+                w,
+                "{},{},{},{},{},{},{:.2},{},{},{:.2}",
+                crate::drive::ns_to_s_text(*t),
+                e.kind.code(),
+                e.kind.name(),
+                if e.end_ns.is_none() { "started" } else { "ended" },
+                crate::drive::ns_to_s_text(e.start_ns),
+                e.end_ns.map_or(String::new(), crate::drive::ns_to_s_text),
+                e.duration_s(),
+                opt(e.peak_mps2, 3),
+                opt(e.direction_rad.map(frames::events::direction_deg), 1),
+                e.speed_at_start_mps,
+            )
+            .map_err(io)?;
         }
         w.flush().map_err(io)
     }

@@ -101,6 +101,7 @@ pub async fn realtime<T: Transport + Send + 'static>(
         let _ = done_tx.send(r);
     });
     let dec = OutputDecoder::new()?;
+    let events = frames::events::EventDecoder::new().map_err(|e| CosimError::Invalid(format!("event frames: {e}")))?;
     let (stop_tx, mut stop_rx) = tokio::sync::oneshot::channel::<()>();
     let collect = tokio::spawn(async move {
         let mut got = Vec::new();
@@ -108,7 +109,7 @@ pub async fn realtime<T: Transport + Send + 'static>(
             tokio::select! {
                 _ = &mut stop_rx => break,
                 r = collector.recv() => match r {
-                    Ok(Some(r)) if dec.is_output(&r.frame) => got.push((r.t_ns, r.frame)),
+                    Ok(Some(r)) if dec.is_output(&r.frame) || events.is_event(&r.frame) => got.push((r.t_ns, r.frame)),
                     Ok(Some(_)) => {}
                     Ok(None) | Err(_) => break,
                 }
@@ -136,5 +137,5 @@ pub async fn realtime<T: Transport + Send + 'static>(
     if input_errors > 0 {
         return Err(CosimError::Invalid(format!("{input_errors} input transport error(s)")));
     }
-    Ok(result(&pipe, &sink, outputs, p, t0.elapsed().as_secs_f64()))
+    result(&pipe, &sink, outputs, p, t0.elapsed().as_secs_f64())
 }

@@ -110,61 +110,8 @@ pub fn warnings(anomaly: Option<StillForceAnomaly>, to_vehicle: Option<[[f64; 3]
     out
 }
 
-/// The events of a replay: the records that ended (and long events still going at the end of the log).
-#[derive(Debug, Default, Clone)]
-pub struct EventList {
-    ended: Vec<ecu::events::Event>,
-    open: Vec<ecu::events::Event>,
-}
-
-impl EventList {
-    /// Adds one record of an output epoch.
-    pub fn push(&mut self, e: &ecu::events::Event) {
-        match e.end_ns {
-            None => self.open.push(*e),
-            Some(_) => {
-                self.open.retain(|o| !(o.kind == e.kind && o.start_ns == e.start_ns));
-                self.ended.push(*e);
-            }
-        }
-    }
-
-    /// The Markdown table of the drive's events, by start time, in words and units (empty when none),
-    /// with the detector's counters of what it did not report.
-    pub fn table(&self, stats: Option<&ecu::events::EventStats>) -> String {
-        let mut all: Vec<&ecu::events::Event> = self.ended.iter().chain(&self.open).collect();
-        all.sort_by_key(|e| e.start_ns);
-        let mut s = String::new();
-        if !all.is_empty() {
-            s.push_str("| event | start | duration | peak | direction | speed at start |\n|---|---|---|---|---|---|\n");
-            for e in all {
-                let dur = if e.end_ns.is_none() { "still going at the end".to_owned() } else { format!("{:.2} s", e.duration_s()) };
-                let peak = e.peak_mps2.map_or("-".to_owned(), |p| match e.kind {
-                    ecu::events::EventKind::EngineOn | ecu::events::EventKind::EngineOff => format!("{p:.3} m/s^2 RMS"),
-                    _ => format!("{p:.2} m/s^2 ({:.2} g)", p / ecu::events::config::G0_MPS2),
-                });
-                let dir = e.direction_rad.map_or("-".to_owned(), |d| format!("{:.0} deg", navd::events::direction_deg(d)));
-                s.push_str(&format!(
-                    "| {} | {:.3} s | {dur} | {peak} | {dir} | {:.1} km/h |\n",
-                    e.kind.name(),
-                    ecu::time::ns_to_s(e.start_ns),
-                    e.speed_at_start_mps * 3.6
-                ));
-            }
-        }
-        if let Some(st) = stats {
-            let suppressed: u64 = st.suppressed.iter().sum();
-            if suppressed + st.road_shocks + st.short_pulses + st.long_pulses + st.queue_overflows > 0 {
-                s.push_str(&format!(
-                    "\nnot reported: {suppressed} events over the rate limit, {} road shocks (potholes, kerbs), {} spikes shorter than an impact, \
-                     {} pulses longer than an impact, {} records lost in a full queue\n",
-                    st.road_shocks, st.short_pulses, st.long_pulses, st.queue_overflows
-                ));
-            }
-        }
-        s
-    }
-}
+/// The events of a replay: the frames layer's one table of records (`frames::events::EventList`).
+pub use navd::events::EventList;
 
 /// Whether an estimate is worth a row: nothing is known before the first IMU sample (time 0, no state).
 pub fn has_state(e: &Estimate) -> bool {
@@ -187,27 +134,6 @@ mod tests {
         assert_eq!(m.seconds(2), 1.0);
         assert_eq!(m.seconds(3), 0.0);
         assert!(m.table().contains("| GNSS-aided | 3.0 s | 60.0 % | 1 |"), "{}", m.table());
-    }
-
-    #[test]
-    fn events_are_listed_in_words_and_units() {
-        use ecu::events::{Event, EventKind};
-        let mut l = EventList::default();
-        let brake = Event { kind: EventKind::HarshBraking, start_ns: 12_300_000_000, end_ns: Some(13_500_000_000), peak_mps2: Some(4.1), direction_rad: Some(std::f64::consts::PI), speed_at_start_mps: 15.0 };
-        let trip = Event { kind: EventKind::Trip, start_ns: 2_000_000_000, end_ns: None, peak_mps2: None, direction_rad: None, speed_at_start_mps: 1.5 };
-        l.push(&trip);
-        l.push(&brake);
-        let t = l.table(None);
-        let rows: Vec<&str> = t.lines().collect();
-        assert_eq!(rows.len(), 4, "{t}");
-        assert_eq!(rows[2], "| trip | 2.000 s | still going at the end | - | - | 5.4 km/h |");
-        assert_eq!(rows[3], "| harsh braking | 12.300 s | 1.20 s | 4.10 m/s^2 (0.42 g) | 180 deg | 54.0 km/h |");
-        l.push(&Event { end_ns: Some(40_000_000_000), ..trip });
-        assert!(l.table(None).contains("| trip | 2.000 s | 38.00 s |"), "{}", l.table(None));
-        let mut st = ecu::events::EventStats::default();
-        st.road_shocks = 3;
-        assert!(l.table(Some(&st)).contains("3 road shocks"));
-        assert_eq!(EventList::default().table(None), "");
     }
 
     #[test]
