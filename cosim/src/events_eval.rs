@@ -14,6 +14,7 @@
 //!
 //! The command: `cargo run -p cosim --bin events_eval -- --drive /tmp/ev-rtk --drive /tmp/ev-comma`.
 
+pub mod cabin;
 pub mod sim;
 
 use crate::bench::input_stream;
@@ -78,6 +79,16 @@ pub struct Run {
 /// The detector fed by the fusion filter (default configuration) over a drive's samples, as in navd:
 /// each accepted sample, and the estimate after each IMU sample.
 pub fn run_detector(samples: &[ecu::Sample], cfg: EventsConfig) -> Result<Run> {
+    run_detector_with(samples, cfg, |_, _| {})
+}
+
+/// As [`run_detector`], calling `on_imu(t_ns, detector)` after each accepted IMU sample has reached the
+/// detector (to read its diagnostics).
+pub fn run_detector_with(
+    samples: &[ecu::Sample],
+    cfg: EventsConfig,
+    mut on_imu: impl FnMut(i64, &EventDetector),
+) -> Result<Run> {
     let mut est =
         ecu::build(EstimatorKind::FusionEkf, &EstimatorConfig::default()).map_err(invalid)?;
     let mut det = EventDetector::new(cfg).map_err(invalid)?;
@@ -91,6 +102,7 @@ pub fn run_detector(samples: &[ecu::Sample], cfg: EventsConfig) -> Result<Run> {
                 if e.still == Some(true) {
                     run.stopped_vibration = Some(det.vibration());
                 }
+                on_imu(e.t_ns, &det);
             }
         }
         while let Some(e) = det.pop() {

@@ -6,6 +6,7 @@
 //! same floors hold on both but one (a door slam missed on the held-out set); each says why.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use cosim::events_eval::cabin::{cabin_features, cabin_markdown};
 use cosim::events_eval::sim::{SimReport, evaluate};
 use cosim::sim::events_model::{LabelKind, scenario_script};
 use ecu::events::{EventKind, EventsConfig};
@@ -65,6 +66,17 @@ fn engine_floor(seeds: &[u64]) {
 fn development_seeds() {
     floors(&report(&DEV), 0);
     engine_floor(&DEV);
+}
+
+/// The cabin rule's features for each scripted door slam and occupant of the development seeds (the
+/// held-out seeds are not looked at this way): printed with `--nocapture`, for docs/events.md.
+#[test]
+fn cabin_features_of_the_development_seeds() {
+    let cfg = EventsConfig::default();
+    let rows = cabin_features(&DEV, cfg).unwrap();
+    eprintln!("{}", cabin_markdown(&rows, &cfg));
+    // every scripted cabin event of the six drives has a row (two occupants in, one out, three doors)
+    assert_eq!(rows.len(), DEV.len() * 6);
 }
 
 #[test]

@@ -3,7 +3,8 @@
 //!
 //! Usage: `cargo run -p cosim --bin events_eval -- --drive /tmp/ev-rtk --drive /tmp/ev-comma`, and on
 //! simulated drives with scripted engine, door, occupant, impact and pothole events
-//! (`cosim::events_eval::sim`): `cargo run -p cosim --bin events_eval -- --sim 1,2,3,4,5,6`.
+//! (`cosim::events_eval::sim`): `cargo run -p cosim --bin events_eval -- --sim 1,2,3,4,5,6` (add
+//! `--cabin` for the cabin rule's features of each scripted door slam and occupant).
 #![allow(clippy::print_stdout)]
 
 use std::path::PathBuf;
@@ -34,6 +35,14 @@ struct Args {
     /// Also list every record of the detector (default thresholds) on stderr, in words and units.
     #[arg(long)]
     list: bool,
+    /// With --sim: also print the cabin rule's features for each scripted door slam and occupant
+    /// (the residual, each judged transient's length, peak and attitude step).
+    #[arg(long)]
+    cabin: bool,
+    /// With --sim: the cabin transient threshold, m/s^2 (default: `[events.cabin] threshold_mps2`'s
+    /// default), to see what another level does on the simulated drives.
+    #[arg(long)]
+    cabin_threshold_mps2: Option<f64>,
 }
 
 fn main() -> Result<()> {
@@ -43,8 +52,16 @@ fn main() -> Result<()> {
         "--scale must be > 0"
     );
     if !args.sim.is_empty() {
-        let rep = cosim::events_eval::sim::evaluate(&args.sim, ecu::events::EventsConfig::default())?;
+        let mut cfg = ecu::events::EventsConfig::default();
+        if let Some(t) = args.cabin_threshold_mps2 {
+            cfg.cabin.threshold_mps2 = t;
+        }
+        let rep = cosim::events_eval::sim::evaluate(&args.sim, cfg)?;
         print!("{}", rep.markdown());
+        if args.cabin {
+            let rows = cosim::events_eval::cabin::cabin_features(&args.sim, cfg)?;
+            print!("\n{}", cosim::events_eval::cabin::cabin_markdown(&rows, &cfg));
+        }
         if args.drive.is_empty() {
             return Ok(());
         }

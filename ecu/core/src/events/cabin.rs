@@ -21,6 +21,25 @@ use super::lean::LeanHistory;
 use super::outbox::Outbox;
 use super::{Event, EventKind, EventStats, lp_gain, step_s, tau_of_hz};
 
+/// How the detector judged its latest transient: the features of the rule (diagnostics for the
+/// evaluation, docs/events.md; nothing here is sent).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CabinDecision {
+    /// First sample at the threshold, ns.
+    pub start_ns: i64,
+    /// Last sample at half the threshold or more, ns.
+    pub last_loud_ns: i64,
+    /// Largest residual, m/s^2.
+    pub peak_mps2: f64,
+    /// Magnitude of the change of the mean low-passed specific force from the window before to the
+    /// window after, m/s^2 (None: no quiet window before, or none after).
+    pub step_mps2: Option<f64>,
+    /// The window after, s (shorter than `lean_window_s` when a new transient cut it short).
+    pub after_s: f64,
+    /// What was reported.
+    pub kind: EventKind,
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Transient {
     start_ns: i64,
@@ -35,6 +54,9 @@ struct Transient {
 struct Pending {
     tr: Transient,
     until_ns: i64,
+    /// First and last sample time of the window after.
+    from_ns: i64,
+    to_ns: i64,
     sum: [f64; 3],
     n: u32,
 }
@@ -51,6 +73,11 @@ pub(super) struct Cabin {
     /// Start of the current stop (the first `settle_s` of it only re-seed the resting value).
     stopped_since: Option<i64>,
     without_lean: u64,
+    /// Transients judged, and the latest decision.
+    decisions: u64,
+    last: Option<CabinDecision>,
+    /// The residual magnitude of the latest sample, while the detector judges (stopped and settled).
+    residual: Option<f64>,
 }
 
 impl Cabin {
@@ -65,7 +92,20 @@ impl Cabin {
             history: LeanHistory::new(),
             stopped_since: None,
             without_lean: 0,
+            decisions: 0,
+            last: None,
+            residual: None,
         }
+    }
+
+    /// Transients judged so far, and the latest decision.
+    pub(super) fn last_decision(&self) -> (u64, Option<CabinDecision>) {
+        (self.decisions, self.last)
+    }
+
+    /// The residual magnitude of the latest sample, m/s^2; None while not judging (moving, settling).
+    pub(super) fn residual(&self) -> Option<f64> {
+        self.residual
     }
 
     pub(super) fn count_into(&self, s: &mut EventStats) {
@@ -96,6 +136,7 @@ impl Cabin {
         // on the move, and while the body settles after a stop (the last braking ends, the body pitches
         // back on its suspension), the resting value follows the signal and nothing is reported
         if since.is_none_or(|s| crate::time::ns_to_s(t_ns - s) < self.cfg.settle_s) {
+            self.residual = None;
             self.rest = lp;
             self.tr = None;
             if let Some(p) = self.pending.take() {
@@ -107,6 +148,7 @@ impl Cabin {
             return;
         }
         let m = sq.sqrt();
+        self.residual = Some(m);
         self.transient(t_ns, m, &lp, out);
         let loud = self.tr.is_some() || m >= 0.5 * self.cfg.threshold_mps2;
         self.history.push(t_ns, &lp, loud);
@@ -121,6 +163,7 @@ impl Cabin {
                 self.decide(&p, out);
             } else {
                 p.n += 1;
+                p.to_ns = t_ns;
                 for (s, x) in p.sum.iter_mut().zip(lp) {
                     *s += x;
                 }
@@ -148,6 +191,8 @@ impl Cabin {
                     self.pending = Some(Pending {
                         tr: *tr,
                         until_ns: t_ns + crate::time::s_to_ns(c.lean_window_s),
+                        from_ns: t_ns,
+                        to_ns: t_ns,
                         sum: [0.0; 3],
                         n: 0,
                     });
@@ -171,12 +216,22 @@ impl Cabin {
             self.without_lean += 1;
         }
         let lean = step.is_some_and(|s| s >= c.lean_step_mps2);
+        let kind = if long || lean {
+            EventKind::OccupantsMoving
+        } else {
+            EventKind::DoorClosed
+        };
+        self.decisions += 1;
+        self.last = Some(CabinDecision {
+            start_ns: d.start_ns,
+            last_loud_ns: d.last_loud_ns,
+            peak_mps2: d.peak,
+            step_mps2: step,
+            after_s: crate::time::ns_to_s(p.to_ns - p.from_ns),
+            kind,
+        });
         out.push(Event {
-            kind: if long || lean {
-                EventKind::OccupantsMoving
-            } else {
-                EventKind::DoorClosed
-            },
+            kind,
             start_ns: d.start_ns,
             end_ns: Some(d.last_loud_ns),
             peak_mps2: Some(d.peak),

@@ -26,6 +26,7 @@ mod outbox;
 mod trip;
 
 pub use config::EventsConfig;
+pub use cabin::CabinDecision;
 
 use crate::estimate::Estimate;
 use crate::sample::Sample;
@@ -223,6 +224,18 @@ impl EventDetector {
     /// Whether the engine runs, as far as the vibration tells (None: not decided yet).
     pub fn engine_running(&self) -> Option<bool> {
         self.engine.running()
+    }
+
+    /// The cabin detector's transients judged so far and the features of the latest judgement
+    /// (diagnostics for the evaluation).
+    pub fn cabin_decision(&self) -> (u64, Option<CabinDecision>) {
+        self.cabin.last_decision()
+    }
+
+    /// The cabin detector's residual (low-passed specific force minus its resting value) at the latest
+    /// sample, m/s^2; None while it does not judge (moving, or within `cabin.settle_s` of the stop).
+    pub fn cabin_residual(&self) -> Option<f64> {
+        self.cabin.residual()
     }
 }
 
