@@ -58,20 +58,20 @@ pub struct EvalArgs {
 }
 
 /// Where an output goes, opened before the run.
-enum Out {
+pub(crate) enum Out {
     Stdout,
     File(PathBuf, std::fs::File),
 }
 
 impl Out {
-    fn open(p: &Path, flag: &str) -> Result<Self> {
+    pub(crate) fn open(p: &Path, flag: &str) -> Result<Self> {
         if p == Path::new("-") {
             return Ok(Self::Stdout);
         }
         let f = std::fs::File::create(p).with_context(|| format!("{flag} {}: cannot create the file", p.display()))?;
         Ok(Self::File(p.to_path_buf(), f))
     }
-    fn write(self, text: &str) -> Result<()> {
+    pub(crate) fn write(self, text: &str) -> Result<()> {
         match self {
             Self::Stdout => {
                 let mut o = std::io::stdout().lock();
@@ -84,9 +84,9 @@ impl Out {
 
 /// A drive ready for the benchmark: the drive (header, truth; its samples for the check, the plots and
 /// `--events`) and the estimators' input stream.
-struct Loaded {
-    drive: Drive,
-    stream: Vec<bench::Sample>,
+pub(crate) struct Loaded {
+    pub(crate) drive: Drive,
+    pub(crate) stream: Vec<bench::Sample>,
 }
 
 /// Reads and checks a drive and makes its input stream. A generic CSV or simulated drive without faults
@@ -96,7 +96,7 @@ struct Loaded {
 /// faults, navd's whole pipeline (`fusion-ekf`) also replays the frames and its counters are reported:
 /// decode errors, counter jumps and repeats, samples by kind, rejections under navd's reasons, input
 /// health. The drive is checked before the faults: faults are deliberate.
-fn load(spec: &str, f: &cosim::replay::faults::Faults, strict: bool) -> Result<Loaded> {
+pub(crate) fn load(spec: &str, f: &cosim::replay::faults::Faults, strict: bool) -> Result<Loaded> {
     let d = load_checked(spec, strict)?;
     let p = Path::new(spec);
     let is_recorded = p.join("sensors.log").exists();

@@ -12,6 +12,7 @@ use cosim::bench::{self, estimators};
 use cosim::drive::{csv_io, import_comma, import_rtk, recorded};
 use cosim::sim::{Profile, SimConfig, Window, simulate};
 
+mod cli_ablation;
 mod cli_check;
 mod cli_eval;
 mod cli_replay;
@@ -75,6 +76,9 @@ enum Cmd {
     },
     /// Run the outage benchmark (every drive passes the drive check first).
     Eval(EvalArgs),
+    /// The fusion filter's ablation on the outage benchmark with each drive's per-vehicle configuration
+    /// (docs/fusion/benchmark.md): one feature off per row, the thesis filters and dr-hold, NIS per aiding kind.
+    Ablation(cli_ablation::AblationArgs),
     /// Check a drive: unknown columns, units, ranges, clocks, time order, positions, `to_vehicle`. Exit
     /// status 0 passed (warnings allowed), 1 failed (errors, or warnings with --strict), 2 usage error,
     /// 3 the drive cannot be read.
@@ -183,6 +187,7 @@ fn main() -> Result<()> {
     match cli.cmd {
         None => cli_eval::eval(&EvalArgs { estimator: "default".into(), ..EvalArgs::default() }),
         Some(Cmd::Eval(a)) => cli_eval::eval(&a),
+        Some(Cmd::Ablation(a)) => cli_ablation::run(&a),
         Some(Cmd::Check(a)) => std::process::exit(i32::from(cli_check::run(&a))),
         Some(Cmd::ThesisTable(a)) => thesis_table(&a),
         Some(Cmd::Simulate { profile: p, seed, out, outage }) => {

@@ -24,6 +24,7 @@
 //! navd's input mapper and rolling-counter check, as in the car ([`crate::drive::navd_path`],
 //! [`stream_of`]).
 
+pub mod ablation;
 pub mod consistency;
 pub mod ecu_adapter;
 pub mod estimators;
