@@ -2,8 +2,10 @@
 //! `docs/fusion/configs/rtklibexplorer-drive0708.toml`) replayed on the first 160 s of the raw
 //! rtklibexplorer drive0708 (`../shared/drives`, read directly, see `fusion_drive/rtk_raw.rs`) with the
 //! benchmark's first 30 s outage (first GNSS epoch + 120 s). The rounded 1 Hz trace of the estimates
-//! must equal `tests/fusion_golden/rtk_drive0708.txt` (decoded estimates only, no raw data), two replays
-//! must be bit-identical, and the outage must stay within accuracy bounds against the RTK truth.
+//! must equal `tests/fusion_golden/rtk_drive0708.txt` (decoded estimates only, no raw data) and two
+//! replays must be bit-identical. The accuracy of this window against the RTK truth is measured by the
+//! benchmark's own metrics in `cosim/tests/fusion_vehicle_rtk_window.rs` (same drive span, configuration
+//! and window), which bounds it.
 //! Regenerate after an intended change: `FUSION_BLESS=1 cargo test -p ecu --test fusion_golden_rtk`.
 //! Without `../shared`: loud SKIPPED.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -11,7 +13,7 @@
 mod fusion_drive;
 
 use ecu::{EstimatorConfig, EstimatorKind, Sample, build};
-use fusion_drive::{Window, golden_line, replay, window_metrics};
+use fusion_drive::{Window, golden_line, replay};
 use std::path::Path;
 
 fn shared_drive() -> Option<std::path::PathBuf> {
@@ -24,7 +26,7 @@ fn config() -> EstimatorConfig {
 }
 
 #[test]
-fn rtk_drive_replay_matches_snapshot_and_bounds() {
+fn rtk_drive_replay_matches_snapshot() {
     let Some(dir) = shared_drive() else { return };
     let d = fusion_drive::rtk_raw::load(&dir, 243_258.5 + 160.0);
     let first_gnss = d.stream.iter().find_map(|s| if let Sample::Gnss(g) = s { Some(g.t_ns) } else { None }).unwrap();
@@ -42,21 +44,6 @@ fn rtk_drive_replay_matches_snapshot_and_bounds() {
         text += &golden_line(e);
     }
     fusion_drive::check_snapshot(&text, "rtk_drive0708.txt");
-    let m = window_metrics(&d, &a, &w);
-    eprintln!(
-        "rtk window {}-{} s: speed RMSE {:.2} km/h, vector {:.2} km/h, end {:.2} m ({:.2} %), heading RMSE {:.2} deg",
-        (w.start_ns - first_gnss) / 1_000_000_000,
-        (w.end_ns - first_gnss) / 1_000_000_000,
-        m.speed_rmse_kmh,
-        m.vel_rmse_kmh,
-        m.end_error_m,
-        m.end_error_pct,
-        m.heading_rmse_deg
-    );
-    // the benchmark's 30 s windows on this drive: median 1.08, max 2.47 km/h (docs/fusion.md)
-    assert!(m.vel_rmse_kmh < 3.0, "vector velocity RMSE {}", m.vel_rmse_kmh);
-    assert!(m.end_error_pct < 10.0, "end error {} %", m.end_error_pct);
-    assert!(m.heading_rmse_deg < 2.0, "heading RMSE {}", m.heading_rmse_deg);
 }
 
 #[test]

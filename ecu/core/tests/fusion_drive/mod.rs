@@ -1,33 +1,25 @@
-//! A small, self-contained outage-benchmark driver for the fusion tests (ecu cannot depend on cosim):
-//! reads a generic CSV drive folder (docs/contracts/drive-format.md, e.g. made by `cosim import`),
-//! builds the time-ordered ecu sample stream exactly like cosim's `bench::input_stream` + `to_ecu`
-//! (IMU rotated by `to_vehicle` and shifted by `time_offset_s`, GNSS decimated to the epoch nearest each
-//! whole second, four wheels when present else the vehicle speed), and computes the metrics of
-//! docs/contracts/outage-benchmark.md. Cross-checked against `cosim eval` on the default configuration
-//! (docs/fusion.md, "Results on the real drives").
+//! The drive loader of the fusion tests and benches (ecu cannot depend on cosim): reads a generic CSV
+//! drive folder (docs/contracts/drive-format.md, e.g. made by `cosim import`) and builds the time-ordered
+//! ecu sample stream as cosim's `bench::input_stream` does (IMU rotated by `to_vehicle` and shifted by
+//! `time_offset_s`, GNSS decimated to the epoch nearest each whole second, four wheels when present else
+//! the vehicle speed); replays an estimator to the truth epochs; and writes and compares the regression
+//! snapshots of `fusion_golden*.rs`. The benchmark's metrics and the ablation are cosim's (`cosim
+//! ablation`, cosim/src/bench/ablation.rs); the accuracy bounds of the rtk snapshot window are checked there
+//! too (cosim/tests/fusion_vehicle_rtk_window.rs).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use ecu::geodesy::{Geodetic, LocalNed};
 use ecu::{Estimate, Estimator, GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
-
-/// One truth epoch.
-#[derive(Debug, Clone, Copy)]
-pub struct Truth {
-    pub t_ns: i64,
-    pub geo: Geodetic,
-    pub vel_ned: Option<Vector3<f64>>,
-    pub heading_deg: Option<f64>,
-}
 
 /// A loaded drive.
 #[derive(Debug, Clone)]
 pub struct Drive {
     pub name: String,
     pub stream: Vec<Sample>,
-    pub truth: Vec<Truth>,
+    /// The truth epochs (truth.csv times), ns: where [`replay`] estimates.
+    pub truth_t_ns: Vec<i64>,
     pub lever_arm_m: [f64; 3],
 }
 
@@ -180,20 +172,8 @@ pub fn assemble(name: String, m: &Matrix3<f64>, off_ns: i64, lever_arm_m: [f64; 
         }
     }
     stream.sort_by_key(Sample::t_ns);
-    let truth = rows
-        .truth
-        .into_iter()
-        .map(|(t, r)| Truth {
-            t_ns: t,
-            geo: Geodetic { lat_rad: get(&r, "lat_deg").unwrap().to_radians(), lon_rad: get(&r, "lon_deg").unwrap().to_radians(), alt_m: get(&r, "alt_m").unwrap() },
-            vel_ned: match (get(&r, "vn_mps"), get(&r, "ve_mps")) {
-                (Some(n), Some(e)) => Some(Vector3::new(n, e, get(&r, "vu_mps").map_or(0.0, |u| -u))),
-                _ => None,
-            },
-            heading_deg: get(&r, "heading_deg"),
-        })
-        .collect();
-    Drive { name, stream, truth, lever_arm_m }
+    let truth_t_ns = rows.truth.into_iter().map(|(t, _)| t).collect();
+    Drive { name, stream, truth_t_ns, lever_arm_m }
 }
 
 /// One outage window (ns, inclusive).
@@ -204,34 +184,17 @@ pub struct Window {
     pub end_ns: i64,
 }
 
-/// The protocol's windows.
-pub fn windows(d: &Drive) -> Vec<Window> {
-    let s = 1_000_000_000i64;
-    let first_gnss = d.stream.iter().find_map(|x| if let Sample::Gnss(g) = x { Some(g.t_ns) } else { None }).unwrap();
-    let (t_first, t_last) = (d.truth[0].t_ns, d.truth[d.truth.len() - 1].t_ns);
-    let t0 = first_gnss + if t_last - t_first < 180 * s { 15 } else { 120 } * s;
-    let mut out = Vec::new();
-    for l in [30u32, 60, 90] {
-        let mut start = t0;
-        while start + i64::from(l) * s < t_last {
-            out.push(Window { length_s: l, start_ns: start, end_ns: start + i64::from(l) * s });
-            start += 60 * s;
-        }
-    }
-    out
-}
-
-/// The estimate at each truth epoch (after every sample with t <= epoch), up to `until_ns`.
-/// `on_step` sees the estimator after each truth epoch (for NEES/NIS).
+/// The estimate at each truth epoch (after every sample with t <= epoch), up to `until_ns`, GNSS inside
+/// `outage` withheld (None where the estimator has no position yet).
 pub fn replay(est: &mut dyn Estimator, d: &Drive, outage: Option<Window>, until_ns: Option<i64>) -> Vec<Option<Estimate>> {
     let mut k = 0;
-    let mut out = Vec::with_capacity(d.truth.len());
-    for tr in &d.truth {
-        if until_ns.is_some_and(|u| tr.t_ns > u) {
+    let mut out = Vec::with_capacity(d.truth_t_ns.len());
+    for &t in &d.truth_t_ns {
+        if until_ns.is_some_and(|u| t > u) {
             break;
         }
         while let Some(s) = d.stream.get(k) {
-            if s.t_ns() > tr.t_ns {
+            if s.t_ns() > t {
                 break;
             }
             let withheld = matches!(s, Sample::Gnss(g) if outage.is_some_and(|o| g.t_ns >= o.start_ns && g.t_ns <= o.end_ns));
@@ -244,208 +207,6 @@ pub fn replay(est: &mut dyn Estimator, d: &Drive, outage: Option<Window>, until_
         out.push(e.lat_lon_alt.is_some().then_some(e));
     }
     out
-}
-
-/// Horizontal NED of an estimate at a truth epoch (extrapolated with its velocity, at most 50 ms).
-pub fn est_pos_vel(e: &Estimate, t_ns: i64, frame: &LocalNed) -> (Vector3<f64>, Vector3<f64>) {
-    let [la, lo, h] = e.lat_lon_alt.unwrap_or([0.0; 3]);
-    let v = Vector3::from(e.vel_ned_mps);
-    let dt = ((t_ns - e.t_ns) as f64 * 1e-9).clamp(0.0, 0.05);
-    let p = frame.geodetic_to_ned(&Geodetic { lat_rad: la, lon_rad: lo, alt_m: h }) + v * dt;
-    (p, v)
-}
-
-/// The 95 % quantile of chi-square with 2 dof, `-2 ln 0.05` (scipy `chi2.ppf(0.95, 2)` = 5.991464547107979).
-pub const CHI2_2DOF_95: f64 = 5.991_464_547_107_979;
-
-/// Integrity of the reported sigmas over epochs (cosim's `bench::consistency`, the same definition): a
-/// horizontal error is inside its 95 % bound when `(e_N / s_N)^2 + (e_E / s_E)^2 <= 5.991` (per-axis
-/// sigmas of the estimate, north-east correlation assumed zero); the sigma beside it is the median of
-/// `sqrt(s_N^2 + s_E^2)`.
-#[derive(Debug, Clone, Default)]
-pub struct Integrity {
-    pos_in: usize,
-    vel_in: usize,
-    pos_sigma: Vec<f64>,
-    vel_sigma: Vec<f64>,
-}
-
-/// As cosim's `bench::consistency::inside_95`: a non-finite sigma is outside.
-fn inside_95(e: Vector3<f64>, s: [f64; 3]) -> bool {
-    s[0].is_finite() && s[1].is_finite() && (e.x / s[0]).powi(2) + (e.y / s[1]).powi(2) <= CHI2_2DOF_95
-}
-
-impl Integrity {
-    /// Adds one epoch (position and velocity errors, estimate minus truth).
-    pub fn add(&mut self, e: &Estimate, dp: Vector3<f64>, dv: Vector3<f64>) {
-        if let Some(sp) = e.std.pos_ned_m {
-            self.pos_in += usize::from(inside_95(dp, sp));
-            self.pos_sigma.push(sp[0].hypot(sp[1]));
-        }
-        if let Some(sv) = e.std.vel_ned_mps {
-            self.vel_in += usize::from(inside_95(dv, sv));
-            self.vel_sigma.push(sv[0].hypot(sv[1]));
-        }
-    }
-    /// Share of the epochs with a position sigma whose position error is inside the bound (NaN: none).
-    pub fn pos_in_95(&self) -> f64 {
-        self.pos_in as f64 / self.pos_sigma.len() as f64
-    }
-    pub fn vel_in_95(&self) -> f64 {
-        self.vel_in as f64 / self.vel_sigma.len() as f64
-    }
-    /// Median horizontal position 1-sigma, m (NaN: none).
-    pub fn pos_sigma_m(&self) -> f64 {
-        median_max(&self.pos_sigma).0
-    }
-    pub fn vel_sigma_mps(&self) -> f64 {
-        median_max(&self.vel_sigma).0
-    }
-}
-
-/// The metrics of one window.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct WindowMetrics {
-    pub speed_rmse_kmh: f64,
-    pub vel_rmse_kmh: f64,
-    pub max_dv_kmh: f64,
-    pub end_error_m: f64,
-    pub end_error_pct: f64,
-    pub heading_rmse_deg: f64,
-    pub pos_in_95: f64,
-    pub vel_in_95: f64,
-    pub pos_sigma_m: f64,
-    pub vel_sigma_mps: f64,
-}
-
-fn truth_vel(d: &Drive, i: usize, frame: &LocalNed) -> Vector3<f64> {
-    if let Some(v) = d.truth[i].vel_ned {
-        return v;
-    }
-    let (a, b) = if i + 1 < d.truth.len() { (i, i + 1) } else { (i - 1, i) };
-    let pa = frame.geodetic_to_ned(&d.truth[a].geo);
-    let pb = frame.geodetic_to_ned(&d.truth[b].geo);
-    (pb - pa) / ((d.truth[b].t_ns - d.truth[a].t_ns) as f64 * 1e-9)
-}
-
-/// Metrics of a window's track.
-pub fn window_metrics(d: &Drive, track: &[Option<Estimate>], w: &Window) -> WindowMetrics {
-    let frame = LocalNed::new(d.truth[0].geo);
-    let (mut ss, mut sv, mut n, mut maxdv, mut hs, mut hn) = (0.0, 0.0, 0usize, 0.0f64, 0.0, 0usize);
-    let mut dist = 0.0;
-    let mut last_p: Option<Vector3<f64>> = None;
-    let mut end = None;
-    let mut integ = Integrity::default();
-    for (i, e) in track.iter().enumerate() {
-        let t = d.truth[i].t_ns;
-        if t < w.start_ns || t > w.end_ns {
-            continue;
-        }
-        let pt = frame.geodetic_to_ned(&d.truth[i].geo);
-        if let Some(lp) = last_p {
-            dist += (pt - lp).xy().norm();
-        }
-        last_p = Some(pt);
-        let vt = truth_vel(d, i, &frame);
-        let Some(e) = e else { continue };
-        let (pe, ve) = est_pos_vel(e, t, &frame);
-        let dv = (ve - vt).xy().norm();
-        sv += dv * dv;
-        let ds = ve.xy().norm() - vt.xy().norm();
-        ss += ds * ds;
-        n += 1;
-        maxdv = maxdv.max(dv);
-        if vt.xy().norm() > 2.0 {
-            let th = d.truth[i].heading_deg.map_or(vt.y.atan2(vt.x), f64::to_radians);
-            let dh = ecu::estimate::wrap_pi(e.heading_rad - th);
-            hs += dh * dh;
-            hn += 1;
-        }
-        end = Some((pe - pt).xy().norm());
-        integ.add(e, pe - pt, ve - vt);
-    }
-    let k = 3.6;
-    let end_m = end.unwrap_or(f64::NAN);
-    WindowMetrics {
-        speed_rmse_kmh: (ss / n as f64).sqrt() * k,
-        vel_rmse_kmh: (sv / n as f64).sqrt() * k,
-        max_dv_kmh: maxdv * k,
-        end_error_m: end_m,
-        end_error_pct: 100.0 * end_m / dist,
-        heading_rmse_deg: if hn > 0 { (hs / hn as f64).sqrt().to_degrees() } else { f64::NAN },
-        pos_in_95: integ.pos_in_95(),
-        vel_in_95: integ.vel_in_95(),
-        pos_sigma_m: integ.pos_sigma_m(),
-        vel_sigma_mps: integ.vel_sigma_mps(),
-    }
-}
-
-/// No-outage metrics: horizontal position RMSE, distance vs truth, and the [`Integrity`] of the whole
-/// drive (shares of epochs whose horizontal position and velocity NEES, 2 dof, diagonal std of the
-/// estimate, are within the 95 % chi-square bound 5.991, and the median sigmas).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoOutage {
-    pub pos_rmse_m: f64,
-    pub distance_m: f64,
-    pub distance_true_m: f64,
-    pub distance_error_pct: f64,
-    pub nees_pos_share_95: f64,
-    pub nees_vel_share_95: f64,
-    pub pos_sigma_m: f64,
-    pub vel_sigma_mps: f64,
-    /// 100 (sum |v_est,h| / sum |v_true,h| - 1) over the truth epochs, %.
-    pub mean_speed_error_pct: f64,
-}
-
-pub fn no_outage_metrics(d: &Drive, track: &[Option<Estimate>]) -> NoOutage {
-    let frame = LocalNed::new(d.truth[0].geo);
-    let (mut s2, mut n, mut dist_t) = (0.0, 0usize, 0.0);
-    let mut integ = Integrity::default();
-    let mut last: Option<Vector3<f64>> = None;
-    let mut d_first = None;
-    let mut d_last = 0.0;
-    let (mut sum_se, mut sum_st) = (0.0, 0.0);
-    for (i, e) in track.iter().enumerate() {
-        let pt = frame.geodetic_to_ned(&d.truth[i].geo);
-        if let Some(lp) = last
-            && d_first.is_some() {
-                dist_t += (pt - lp).xy().norm();
-            }
-        last = Some(pt);
-        let Some(e) = e else { continue };
-        let (pe, ve) = est_pos_vel(e, d.truth[i].t_ns, &frame);
-        d_first.get_or_insert(e.distance_m);
-        d_last = e.distance_m;
-        let dp = pe - pt;
-        sum_se += ve.xy().norm();
-        sum_st += truth_vel(d, i, &frame).xy().norm();
-        s2 += dp.xy().norm_squared();
-        n += 1;
-        integ.add(e, dp, ve - truth_vel(d, i, &frame));
-    }
-    let dist = d_last - d_first.unwrap_or(0.0);
-    NoOutage {
-        pos_rmse_m: (s2 / n as f64).sqrt(),
-        distance_m: dist,
-        distance_true_m: dist_t,
-        distance_error_pct: 100.0 * (dist - dist_t) / dist_t,
-        nees_pos_share_95: integ.pos_in_95(),
-        nees_vel_share_95: integ.vel_in_95(),
-        pos_sigma_m: integ.pos_sigma_m(),
-        vel_sigma_mps: integ.vel_sigma_mps(),
-        mean_speed_error_pct: 100.0 * (sum_se / sum_st - 1.0),
-    }
-}
-
-/// Median and max of finite values.
-pub fn median_max(v: &[f64]) -> (f64, f64) {
-    let mut x: Vec<f64> = v.iter().copied().filter(|a| a.is_finite()).collect();
-    if x.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    x.sort_by(f64::total_cmp);
-    let m = if x.len() % 2 == 1 { x[x.len() / 2] } else { 0.5 * (x[x.len() / 2 - 1] + x[x.len() / 2]) };
-    (m, x[x.len() - 1])
 }
 
 /// One line of a golden trace: the estimate rounded (t, mode, lat/lon deg, height, NED velocity,
