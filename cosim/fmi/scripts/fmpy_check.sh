@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # FMPy checks of every FMU the project builds (CI can run this; needs `pip install fmpy==0.3.32`):
 # builds navecu_plant / navecu_filter as FMI 2.0 and FMI 3.0 FMUs, runs `fmpy validate` on all four,
-# simulates the plant through both FMI versions with FMPy and requires identical results, and regenerates
+# simulates the plant through both FMI versions with FMPy and requires identical results in the columns
+# both versions have, and regenerates
 # every FMPy golden file (plant, filter) into a temp dir and fails if one differs from the committed one.
 # Usage: fmpy_check.sh [BUILD_DIR] [--update]   (--update rewrites the committed golden files instead)
 set -euo pipefail
@@ -21,11 +22,19 @@ done
 fmpy simulate "$out/navecu_plant.fmu" --output-file "$out/plant_fmpy_sim.csv" --output-interval 0.01 > /dev/null
 fmpy simulate "$out/navecu_plant_fmi3.fmu" --output-file "$out/plant3_fmpy_sim.csv" --output-interval 0.01 > /dev/null
 echo "fmpy simulate: $(wc -l < "$out/plant_fmpy_sim.csv") lines (FMI 2.0), $(wc -l < "$out/plant3_fmpy_sim.csv") (FMI 3.0)"
-if ! cmp -s "$out/plant_fmpy_sim.csv" "$out/plant3_fmpy_sim.csv"; then
+# the FMI 3.0 plant has more outputs (Float32, Int8..UInt64): the columns both have must be identical text
+if ! python3 - "$out/plant_fmpy_sim.csv" "$out/plant3_fmpy_sim.csv" <<'PY'
+import csv, sys
+a, b = (list(csv.DictReader(open(f))) for f in sys.argv[1:3])
+shared = [k for k in a[0] if k in b[0]]
+if len(a) != len(b) or len(shared) != len(a[0]) or any(ra[k] != rb[k] for ra, rb in zip(a, b) for k in shared):
+    sys.exit("differ")
+print(f"== plant: the {len(shared)} columns of the FMI 2.0 result identical in the FMI 3.0 one ({len(b[0])} columns)")
+PY
+then
   echo "FAIL: FMPy gives different plant outputs through FMI 2.0 and FMI 3.0" >&2
   exit 1
 fi
-echo "== plant: FMI 2.0 and FMI 3.0 results identical"
 if [ "$update" = 1 ]; then
   python3 cosim/fmi/scripts/make_plant_reference.py "$out/navecu_plant.fmu"
   cosim/fmi/scripts/make_filter_goldens.sh "$golden" "$out"

@@ -10,6 +10,8 @@ Same scenario as import/config/plant_200s.toml: 200 s, communication step 0.01 s
 import os
 import sys
 
+import numpy as np
+
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
@@ -19,7 +21,9 @@ if problems:
     sys.exit("fmpy validate: " + "; ".join(problems))
 res = simulate_fmu(fmu, start_time=0.0, stop_time=200.0, step_size=0.01, output_interval=0.01,
                    start_values={"profile": 0, "wheelbase_m": 2.7})
-names = [n for n in res.dtype.names]
+# the Float64 (Real) columns only: the Boolean output `standstill` is left out (the Rust tests compare
+# the Real outputs; FMPy does not record the String output at all)
+names = [n for n in res.dtype.names if res.dtype[n] == np.float64]
 out = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..", "import", "tests", "golden", "plant_fmpy.csv")
 with open(out, "w") as f:
     f.write(",".join(names) + "\n")

@@ -4,11 +4,14 @@
 //! Signatures follow the FMI 2.0 standard (fmi2FunctionTypes.h): fmi2Component = void*,
 //! fmi2ValueReference = unsigned int, fmi2Real = double, fmi2Integer = fmi2Boolean = int. Every function
 //! runs inside `catch_unwind` ([`instance::with`]); a panic is logged and returns fmi2Error.
-//! Not supported (fmi2Error): FMU state, directional and input derivatives, cancelStep; there are no
-//! Boolean or String variables (an empty request is fmi2OK).
+//! Boolean values are fmi2Boolean (int: 0 false, anything else true; the FMU returns 0 or 1), String
+//! values `const char*`: an fmi2GetString text is owned by the instance and valid until the next
+//! String get, a set text is copied. Not supported (fmi2Error): FMU state, directional and input
+//! derivatives, cancelStep.
 #![allow(unsafe_code)]
 
 use crate::instance::{self, Instance, Sink, Status, slice, slice_mut};
+use crate::vars::{Kind, Value};
 use crate::slave::Slave;
 use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -113,6 +116,58 @@ pub unsafe fn set_integer<T: Slave>(c: *mut c_void, vr: *const c_uint, nvr: usiz
         instance::with::<T>(c, "fmi2SetInteger", |i| match (slice(vr, nvr), slice(value, nvr)) {
             (Some(v), Some(x)) => i.set_integers("fmi2SetInteger", v, x),
             _ => i.fail(Status::Error, "fmi2SetInteger: null array"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` and `value` hold `nvr` elements.
+pub unsafe fn get_boolean<T: Slave>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> c_int {
+    let conv = |v: Value<'_>| if let Value::Bool(b) = v { Some(c_int::from(b)) } else { None };
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi2GetBoolean", |i| match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(v), Some(o)) => i.get_values("fmi2GetBoolean", Kind::Boolean, v, o, conv),
+            _ => i.fail(Status::Error, "fmi2GetBoolean: null array"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` and `value` hold `nvr` elements.
+pub unsafe fn set_boolean<T: Slave>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi2SetBoolean", |i| match (slice(vr, nvr), slice(value, nvr)) {
+            (Some(v), Some(x)) => {
+                let values: Vec<Value<'_>> = x.iter().map(|&b| Value::Bool(b != 0)).collect();
+                i.set_values("fmi2SetBoolean", Kind::Boolean, v, &values)
+            }
+            _ => i.fail(Status::Error, "fmi2SetBoolean: null array"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` and `value` hold `nvr` elements.
+pub unsafe fn get_string<T: Slave>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut *const c_char) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi2GetString", |i| match (slice(vr, nvr), slice_mut(value, nvr)) {
+            (Some(v), Some(o)) => i.get_strings("fmi2GetString", v, o),
+            _ => i.fail(Status::Error, "fmi2GetString: null array"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` and `value` hold `nvr` elements, each text NUL-terminated.
+pub unsafe fn set_string<T: Slave>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const *const c_char) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi2SetString", |i| match (slice(vr, nvr), slice(value, nvr)) {
+            (Some(v), Some(x)) => instance::set_texts(i, "fmi2SetString", v, x),
+            _ => i.fail(Status::Error, "fmi2SetString: null array"),
         })
     }
 }
@@ -253,21 +308,29 @@ macro_rules! export_fmi2 {
         pub unsafe extern "C" fn fmi2SetInteger(c: *mut c_void, vr: *const c_uint, n: usize, v: *const c_int) -> c_int {
             unsafe { $crate::fmi2::set_integer::<$t>(c, vr, n, v) }
         }
+        /// # Safety
+        /// FMI contract.
         #[unsafe(no_mangle)]
-        pub extern "C" fn fmi2GetBoolean(_c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut c_int) -> c_int {
-            if n == 0 { S::Ok as c_int } else { S::Error as c_int }
+        pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, vr: *const c_uint, n: usize, v: *mut c_int) -> c_int {
+            unsafe { $crate::fmi2::get_boolean::<$t>(c, vr, n, v) }
         }
+        /// # Safety
+        /// FMI contract.
         #[unsafe(no_mangle)]
-        pub extern "C" fn fmi2SetBoolean(_c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const c_int) -> c_int {
-            if n == 0 { S::Ok as c_int } else { S::Error as c_int }
+        pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: *const c_uint, n: usize, v: *const c_int) -> c_int {
+            unsafe { $crate::fmi2::set_boolean::<$t>(c, vr, n, v) }
         }
+        /// # Safety
+        /// FMI contract.
         #[unsafe(no_mangle)]
-        pub extern "C" fn fmi2GetString(_c: *mut c_void, _vr: *const c_uint, n: usize, _v: *mut *const c_char) -> c_int {
-            if n == 0 { S::Ok as c_int } else { S::Error as c_int }
+        pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: *const c_uint, n: usize, v: *mut *const c_char) -> c_int {
+            unsafe { $crate::fmi2::get_string::<$t>(c, vr, n, v) }
         }
+        /// # Safety
+        /// FMI contract.
         #[unsafe(no_mangle)]
-        pub extern "C" fn fmi2SetString(_c: *mut c_void, _vr: *const c_uint, n: usize, _v: *const *const c_char) -> c_int {
-            if n == 0 { S::Ok as c_int } else { S::Error as c_int }
+        pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: *const c_uint, n: usize, v: *const *const c_char) -> c_int {
+            unsafe { $crate::fmi2::set_string::<$t>(c, vr, n, v) }
         }
         #[unsafe(no_mangle)]
         pub extern "C" fn fmi2GetFMUstate(_c: *mut c_void, _s: *mut *mut c_void) -> c_int {

@@ -2,15 +2,18 @@
 //!
 //! Signatures follow the FMI 3.0 standard (fmi3FunctionTypes.h): fmi3Instance = void*,
 //! fmi3ValueReference = uint32_t, fmi3Float64 = double, fmi3Int32 = int32_t, fmi3Boolean = bool,
-//! status = int. Real variables are Float64, Integer ones Int32; `time` ([`crate::xml::TIME_VR`]) is
+//! status = int. Real variables are Float64, Integer ones Int32; Float32, Int8..UInt64 use the C types
+//! of the same width, fmi3Boolean = bool, fmi3String = const char* (a get text is owned by the
+//! instance until the next String get, a set text is copied); `time` ([`crate::xml::TIME_VR`]) is
 //! readable. Every function runs inside `catch_unwind`; a panic is logged and returns fmi3Error.
 //! Importers (FMPy) resolve every FMI 3.0 symbol, so all are exported; the ones this co-simulation-only
-//! FMU does not support (model exchange, scheduled execution, clocks, FMU state, derivatives, other
-//! integer widths, Boolean/String/Binary values) return fmi3Error, or fmi3OK for an empty request.
+//! FMU does not support (model exchange, scheduled execution, clocks, FMU state, derivatives, Binary
+//! values) return fmi3Error.
 #![allow(unsafe_code)]
 
 use crate::instance::{self, Sink, Status, slice, slice_mut};
 use crate::slave::Slave;
+use crate::vars::{Kind, Value};
 use crate::xml::TIME_VR;
 use std::ffi::{CStr, CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -104,6 +107,114 @@ pub unsafe fn set_int32<T: Slave>(c: *mut c_void, vr: *const u32, nvr: usize, va
     }
 }
 
+/// The C value of a Float32 variable.
+pub fn to_f32(v: Value<'_>) -> Option<f32> {
+    if let Value::Float32(x) = v { Some(x) } else { None }
+}
+/// The C value of an integer variable of type `X`: None when the model's value is out of its range.
+pub fn to_int<X: TryFrom<i64> + TryFrom<u64>>(v: Value<'_>) -> Option<X> {
+    match v {
+        Value::Int(i) => X::try_from(i).ok(),
+        Value::UInt(u) => X::try_from(u).ok(),
+        _ => None,
+    }
+}
+/// The C value of a Boolean variable.
+pub fn to_bool(v: Value<'_>) -> Option<bool> {
+    if let Value::Bool(b) = v { Some(b) } else { None }
+}
+/// A Float32 from the importer.
+pub fn from_f32(x: f32) -> Value<'static> {
+    Value::Float32(x)
+}
+/// A signed integer from the importer.
+pub fn from_signed<X: Into<i64>>(x: X) -> Value<'static> {
+    Value::Int(x.into())
+}
+/// An unsigned integer from the importer.
+pub fn from_unsigned<X: Into<u64>>(x: X) -> Value<'static> {
+    Value::UInt(x.into())
+}
+/// A Boolean from the importer.
+pub fn from_bool(x: bool) -> Value<'static> {
+    Value::Bool(x)
+}
+
+/// fmi3Get<Type> of a scalar type other than Float64/Int32/String.
+///
+/// # Safety
+/// FMI contract: `vr` holds `nvr` elements and `value` `nv` (= nvr for scalars).
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn get_typed<T: Slave, X>(
+    c: *mut c_void,
+    function: &'static str,
+    kind: Kind,
+    vr: *const u32,
+    nvr: usize,
+    value: *mut X,
+    nv: usize,
+    conv: fn(Value<'_>) -> Option<X>,
+) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, function, |i| match (slice(vr, nvr), slice_mut(value, nv)) {
+            (Some(v), Some(o)) if nv == nvr => i.get_values(function, kind, v, o, conv),
+            _ => i.fail(Status::Error, &format!("{function}: null array or nValues != nValueReferences")),
+        })
+    }
+}
+
+/// fmi3Set<Type> of a scalar type other than Float64/Int32/String.
+///
+/// # Safety
+/// FMI contract: `vr` holds `nvr` elements and `value` `nv`.
+#[allow(clippy::too_many_arguments)]
+pub unsafe fn set_typed<T: Slave, X: Copy>(
+    c: *mut c_void,
+    function: &'static str,
+    kind: Kind,
+    vr: *const u32,
+    nvr: usize,
+    value: *const X,
+    nv: usize,
+    conv: fn(X) -> Value<'static>,
+) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, function, |i| match (slice(vr, nvr), slice(value, nv)) {
+            (Some(v), Some(x)) if nv == nvr => {
+                let values: Vec<Value<'_>> = x.iter().map(|&e| conv(e)).collect();
+                i.set_values(function, kind, v, &values)
+            }
+            _ => i.fail(Status::Error, &format!("{function}: null array or nValues != nValueReferences")),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` holds `nvr` elements and `value` `nv`.
+pub unsafe fn get_string<T: Slave>(c: *mut c_void, vr: *const u32, nvr: usize, value: *mut *const c_char, nv: usize) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi3GetString", |i| match (slice(vr, nvr), slice_mut(value, nv)) {
+            (Some(v), Some(o)) if nv == nvr => i.get_strings("fmi3GetString", v, o),
+            _ => i.fail(Status::Error, "fmi3GetString: null array or nValues != nValueReferences"),
+        })
+    }
+}
+
+/// # Safety
+/// FMI contract: `vr` holds `nvr` elements and `value` `nv`, each text NUL-terminated.
+pub unsafe fn set_string<T: Slave>(c: *mut c_void, vr: *const u32, nvr: usize, value: *const *const c_char, nv: usize) -> c_int {
+    // SAFETY: FMI contract.
+    unsafe {
+        instance::with::<T>(c, "fmi3SetString", |i| match (slice(vr, nvr), slice(value, nv)) {
+            (Some(v), Some(x)) if nv == nvr => instance::set_texts(i, "fmi3SetString", v, x),
+            _ => i.fail(Status::Error, "fmi3SetString: null array or nValues != nValueReferences"),
+        })
+    }
+}
+
 /// fmi3DoStep; the out-parameters (each may be null) say: no event handling, no termination, no early
 /// return, and the last successful time.
 ///
@@ -156,22 +267,24 @@ macro_rules! fmi3_unsupported {
     };
 }
 
-/// Defines exported value getters/setters of types this FMU has no variables of: fmi3OK for an empty
-/// request, fmi3Error otherwise.
+/// Defines the exported fmi3Get<Type> / fmi3Set<Type> pair of each listed type over
+/// [`get_typed`] / [`set_typed`]: (getter, setter, C type, [`Kind`], to C, from C).
 #[macro_export]
 #[doc(hidden)]
-macro_rules! fmi3_empty_ok {
-    ($($name:ident),*) => {
+macro_rules! fmi3_typed {
+    ($t:ty; $($get:ident, $set:ident, $x:ty, $kind:ident, $to:expr, $from:expr;)*) => {
         $(
+            /// # Safety
+            /// FMI contract.
             #[unsafe(no_mangle)]
-            pub extern "C" fn $name(
-                _c: *mut ::std::ffi::c_void,
-                _vr: *mut ::std::ffi::c_void,
-                n: usize,
-                _v: *mut ::std::ffi::c_void,
-                _nv: usize,
-            ) -> ::std::ffi::c_int {
-                if n == 0 { 0 } else { 3 }
+            pub unsafe extern "C" fn $get(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *mut $x, nv: usize) -> ::std::ffi::c_int {
+                unsafe { $crate::fmi3::get_typed::<$t, $x>(c, stringify!($get), $crate::vars::Kind::$kind, vr, n, v, nv, $to) }
+            }
+            /// # Safety
+            /// FMI contract.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $set(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *const $x, nv: usize) -> ::std::ffi::c_int {
+                unsafe { $crate::fmi3::set_typed::<$t, $x>(c, stringify!($set), $crate::vars::Kind::$kind, vr, n, v, nv, $from) }
             }
         )*
     };
@@ -263,14 +376,26 @@ macro_rules! export_fmi3 {
         pub unsafe extern "C" fn fmi3DoStep(c: P, t: f64, h: f64, _no_prior: bool, event: *mut bool, term: *mut bool, early: *mut bool, last: *mut f64) -> c_int {
             unsafe { $crate::fmi3::do_step::<$t>(c, t, h, event, term, early, last) }
         }
-        // Other value types: no such variables; an empty request is fine.
-        $crate::fmi3_unsupported! { S::Ok;
-            fmi3GetFloat32(c: P, vr: P, n: usize, v: P, nv: usize);
-            fmi3SetFloat32(c: P, vr: P, n: usize, v: P, nv: usize);
+        // The other scalar types, each with the C type of its width.
+        $crate::fmi3_typed! { $t;
+            fmi3GetFloat32, fmi3SetFloat32, f32, Float32, $crate::fmi3::to_f32, $crate::fmi3::from_f32;
+            fmi3GetInt8, fmi3SetInt8, i8, Int8, $crate::fmi3::to_int::<i8>, $crate::fmi3::from_signed::<i8>;
+            fmi3GetUInt8, fmi3SetUInt8, u8, UInt8, $crate::fmi3::to_int::<u8>, $crate::fmi3::from_unsigned::<u8>;
+            fmi3GetInt16, fmi3SetInt16, i16, Int16, $crate::fmi3::to_int::<i16>, $crate::fmi3::from_signed::<i16>;
+            fmi3GetUInt16, fmi3SetUInt16, u16, UInt16, $crate::fmi3::to_int::<u16>, $crate::fmi3::from_unsigned::<u16>;
+            fmi3GetUInt32, fmi3SetUInt32, u32, UInt32, $crate::fmi3::to_int::<u32>, $crate::fmi3::from_unsigned::<u32>;
+            fmi3GetInt64, fmi3SetInt64, i64, Int64, $crate::fmi3::to_int::<i64>, $crate::fmi3::from_signed::<i64>;
+            fmi3GetUInt64, fmi3SetUInt64, u64, UInt64, $crate::fmi3::to_int::<u64>, $crate::fmi3::from_unsigned::<u64>;
+            fmi3GetBoolean, fmi3SetBoolean, bool, Boolean, $crate::fmi3::to_bool, $crate::fmi3::from_bool;
         }
-        $crate::fmi3_empty_ok!(fmi3GetInt8, fmi3GetUInt8, fmi3GetInt16, fmi3GetUInt16, fmi3GetUInt32, fmi3GetInt64, fmi3GetUInt64,
-            fmi3GetBoolean, fmi3GetString, fmi3SetInt8, fmi3SetUInt8, fmi3SetInt16, fmi3SetUInt16, fmi3SetUInt32,
-            fmi3SetInt64, fmi3SetUInt64, fmi3SetBoolean, fmi3SetString);
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3GetString(c: P, vr: *const u32, n: usize, v: *mut *const c_char, nv: usize) -> c_int {
+            unsafe { $crate::fmi3::get_string::<$t>(c, vr, n, v, nv) }
+        }
+        #[unsafe(no_mangle)]
+        pub unsafe extern "C" fn fmi3SetString(c: P, vr: *const u32, n: usize, v: *const *const c_char, nv: usize) -> c_int {
+            unsafe { $crate::fmi3::set_string::<$t>(c, vr, n, v, nv) }
+        }
         $crate::fmi3_unsupported! { S::Error;
             fmi3GetBinary(c: P, vr: P, n: usize, sizes: P, v: P, nv: usize);
             fmi3SetBinary(c: P, vr: P, n: usize, sizes: P, v: P, nv: usize);

@@ -6,7 +6,7 @@
 #![allow(unsafe_code)]
 
 use crate::slave::{Slave, StepError};
-use crate::vars::{self, Causality, Kind};
+use crate::vars::{self, Causality, Kind, Value};
 use std::ffi::{CString, c_char, c_int, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -54,11 +54,13 @@ pub struct Instance<T> {
     pub start_s: f64,
     /// Current communication point, s.
     pub t_s: f64,
+    /// The texts of the last String get (FMI: valid until the next call on the instance).
+    pub strings: Vec<CString>,
 }
 
 impl<T: Slave> Instance<T> {
     pub fn new(name: CString, sink: Sink) -> Self {
-        Self { name, sink, model: T::new(), phase: Phase::Instantiated, start_s: 0.0, t_s: 0.0 }
+        Self { name, sink, model: T::new(), phase: Phase::Instantiated, start_s: 0.0, t_s: 0.0, strings: Vec::new() }
     }
 
     /// Sends `msg` to the importer's logger.
@@ -166,6 +168,52 @@ impl<T: Slave> Instance<T> {
                 Some(x) => *o = x,
                 None => return self.fail(Status::Error, &format!("{function}: value reference {vr} not served")),
             }
+        }
+        Status::Ok
+    }
+
+    /// Sets Boolean, String or FMI 3.0-only variables of `kind` (the model receives [`Value`]s).
+    pub fn set_values(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[Value<'_>]) -> Status {
+        for (&vr, &v) in vrs.iter().zip(values) {
+            if let Err(m) = self.settable(function, vr, kind) {
+                return self.fail(Status::Error, &m);
+            }
+            if !self.model.set_value(vr, v) {
+                return self.fail(Status::Error, &format!("{function}: value reference {vr} refused"));
+            }
+        }
+        Status::Ok
+    }
+
+    /// Reads Boolean or FMI 3.0-only variables of `kind`; `conv` gives the C value, None when the
+    /// model's value does not fit the variable's type.
+    pub fn get_values<X>(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [X], conv: impl Fn(Value<'_>) -> Option<X>) -> Status {
+        for (&vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Err(m) = self.gettable(function, vr, kind) {
+                return self.fail(Status::Error, &m);
+            }
+            match self.model.get_value(vr).and_then(&conv) {
+                Some(x) => *o = x,
+                None => return self.fail(Status::Error, &format!("{function}: value reference {vr} not served as {kind:?}")),
+            }
+        }
+        Status::Ok
+    }
+
+    /// Reads String variables: the texts are kept in [`Instance::strings`] until the next String get.
+    pub fn get_strings(&mut self, function: &str, vrs: &[u32], out: &mut [*const c_char]) -> Status {
+        self.strings.clear();
+        for &vr in vrs {
+            if let Err(m) = self.gettable(function, vr, Kind::String) {
+                return self.fail(Status::Error, &m);
+            }
+            let Some(Value::Text(t)) = self.model.get_value(vr) else {
+                return self.fail(Status::Error, &format!("{function}: value reference {vr} not served as String"));
+            };
+            self.strings.push(CString::new(t.replace('\0', " ")).unwrap_or_default());
+        }
+        for (o, s) in out.iter_mut().zip(&self.strings) {
+            *o = s.as_ptr();
         }
         Status::Ok
     }
@@ -294,6 +342,27 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
         // SAFETY: function contract.
         Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
+}
+
+/// The texts behind C string pointers (lossy UTF-8); None when one is null.
+///
+/// # Safety
+/// Each pointer is null or NUL-terminated (FMI contract).
+pub unsafe fn texts(p: &[*const c_char]) -> Option<Vec<String>> {
+    p.iter()
+        .map(|&c| {
+            // SAFETY: NUL-terminated by the function contract.
+            (!c.is_null()).then(|| unsafe { std::ffi::CStr::from_ptr(c) }.to_string_lossy().into_owned())
+        })
+        .collect()
+}
+
+/// Sets String variables from C strings (a null pointer is an error).
+pub fn set_texts<T: Slave>(i: &mut Instance<T>, function: &str, vrs: &[u32], p: &[*const c_char]) -> Status {
+    // SAFETY: each pointer null or NUL-terminated (FMI contract, passed on by the caller).
+    let Some(t) = (unsafe { texts(p) }) else { return i.fail(Status::Error, &format!("{function}: null string")) };
+    let values: Vec<Value<'_>> = t.iter().map(|s| Value::Text(s)).collect();
+    i.set_values(function, Kind::String, vrs, &values)
 }
 
 /// Builds an instance after checking the GUID / instantiation token; logs to `sink` and returns null on

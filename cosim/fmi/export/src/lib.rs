@@ -19,4 +19,4 @@ pub mod vars;
 pub mod xml;
 
 pub use slave::{Slave, StepError};
-pub use vars::{Causality, Kind, ModelInfo, Var, Variability};
+pub use vars::{Causality, Kind, ModelInfo, Value, Var, Variability};

@@ -36,20 +36,25 @@ fn initial(v: &Var) -> &'static str {
     }
 }
 
+/// The `start` attribute (FMI 2.0 also for String; FMI 3.0 writes a String's start as a `<Start>`
+/// element, see [`fmi3`]).
 fn start(v: &Var) -> String {
     match (v.kind, v.start) {
         (Kind::Real, Some(s)) => format!(" start=\"{s:?}\""),
-        (Kind::Integer, Some(s)) => format!(" start=\"{}\"", s as i64),
+        (Kind::Float32, Some(s)) => format!(" start=\"{:?}\"", s as f32),
+        (Kind::Boolean, Some(s)) => format!(" start=\"{}\"", s != 0.0),
+        (Kind::String, Some(_)) => format!(" start=\"{}\"", esc(v.text_start)),
+        (_, Some(s)) => format!(" start=\"{}\"", s as i64),
         (_, None) => String::new(),
     }
 }
 
 fn unit(v: &Var) -> String {
-    if v.unit.is_empty() || v.kind == Kind::Integer { String::new() } else { format!(" unit=\"{}\"", esc(v.unit)) }
+    if v.unit.is_empty() || !v.kind.is_float() { String::new() } else { format!(" unit=\"{}\"", esc(v.unit)) }
 }
 
 fn units(vars: &[Var]) -> String {
-    let mut u: Vec<&str> = vars.iter().filter(|v| v.kind == Kind::Real && !v.unit.is_empty()).map(|v| v.unit).collect();
+    let mut u: Vec<&str> = vars.iter().filter(|v| v.kind.is_float() && !v.unit.is_empty()).map(|v| v.unit).collect();
     u.sort_unstable();
     u.dedup();
     let mut s = String::from("  <UnitDefinitions>\n");
@@ -78,8 +83,10 @@ fn default_experiment(info: &ModelInfo) -> String {
     format!("  <DefaultExperiment startTime=\"0.0\" stopTime=\"{:?}\" stepSize=\"{:?}\"/>\n", info.stop_time_s, info.step_size_s)
 }
 
-/// FMI 2.0 co-simulation modelDescription.xml.
+/// FMI 2.0 co-simulation modelDescription.xml (the FMI 3.0-only kinds are left out).
 pub fn fmi2(info: &ModelInfo, vars: &[Var]) -> String {
+    let vars: Vec<Var> = vars.iter().filter(|v| !v.kind.fmi3_only()).copied().collect();
+    let vars = &vars[..];
     let mut s = header(info, "2.0", "guid");
     let _ = writeln!(
         s,
@@ -100,7 +107,12 @@ pub fn fmi2(info: &ModelInfo, vars: &[Var]) -> String {
             initial(v),
             esc(v.description)
         );
-        let tag = if v.kind == Kind::Real { "Real" } else { "Integer" };
+        let tag = match v.kind {
+            Kind::Real => "Real",
+            Kind::Boolean => "Boolean",
+            Kind::String => "String",
+            _ => "Integer",
+        };
         let _ = write!(s, "<{tag}{}{}/>\n    </ScalarVariable>\n", start(v), unit(v));
     }
     s.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
@@ -118,8 +130,9 @@ pub fn fmi2(info: &ModelInfo, vars: &[Var]) -> String {
     s
 }
 
-/// FMI 3.0 co-simulation modelDescription.xml (Real = Float64, Integer = Int32, plus the independent
-/// variable `time` at [`TIME_VR`]).
+/// FMI 3.0 co-simulation modelDescription.xml (Real = Float64, Integer = Int32, the other kinds by their
+/// FMI 3.0 names, a String start as a `<Start value>` child, plus the independent variable `time` at
+/// [`TIME_VR`]).
 pub fn fmi3(info: &ModelInfo, vars: &[Var]) -> String {
     let mut s = header(info, "3.0", "instantiationToken");
     let _ = writeln!(
@@ -135,19 +148,25 @@ pub fn fmi3(info: &ModelInfo, vars: &[Var]) -> String {
         "    <Float64 name=\"time\" valueReference=\"{TIME_VR}\" causality=\"independent\" variability=\"continuous\" description=\"Simulation time\"/>"
     );
     for v in vars {
-        let tag = if v.kind == Kind::Real { "Float64" } else { "Int32" };
-        let _ = writeln!(
+        let tag = v.kind.fmi3_name();
+        let text_start = v.kind == Kind::String && v.start.is_some();
+        let _ = write!(
             s,
-            "    <{tag} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"{}{}{} description=\"{}\"/>",
+            "    <{tag} name=\"{}\" valueReference=\"{}\" causality=\"{}\" variability=\"{}\"{}{}{} description=\"{}\"",
             esc(v.name),
             v.vr,
             causality(v),
             variability(v),
             initial(v),
-            start(v),
+            if text_start { String::new() } else { start(v) },
             unit(v),
             esc(v.description)
         );
+        if text_start {
+            let _ = writeln!(s, ">\n      <Start value=\"{}\"/>\n    </{tag}>", esc(v.text_start));
+        } else {
+            s.push_str("/>\n");
+        }
     }
     s.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     for v in vars.iter().filter(|v| v.causality == Causality::Output) {
@@ -177,12 +196,15 @@ mod tests {
         Var::param("k", 0, Kind::Integer, 3.0, "", "K"),
         Var::input("u_m", 1, Kind::Real, -1.0, "m", "U <in>"),
         Var::output("y", 2, Kind::Real, Variability::Discrete, "m", "Y"),
+        Var::param_text("label", 3, "a \"b\"", "L"),
+        Var::output("on", 4, Kind::Boolean, Variability::Discrete, "", "On"),
+        Var::output("n", 5, Kind::UInt16, Variability::Discrete, "", "N"),
     ];
 
     #[test]
     fn both_versions_describe_every_variable_once() {
         for x in [fmi2(&INFO, VARS), fmi3(&INFO, VARS)] {
-            for v in VARS {
+            for v in VARS.iter().filter(|v| !v.kind.fmi3_only()) {
                 assert_eq!(x.matches(&format!("name=\"{}\"", v.name)).count(), 1, "{}", v.name);
             }
             assert!(x.contains("a &amp; b") && x.contains("U &lt;in&gt;"));
@@ -191,9 +213,12 @@ mod tests {
         let x2 = fmi2(&INFO, VARS);
         assert!(x2.contains("guid=\"{g}\"") && x2.contains("<Unknown index=\"3\"/>"));
         assert!(x2.contains("causality=\"input\" variability=\"discrete\" description"));
+        assert!(x2.contains("<String start=\"a &quot;b&quot;\"/>") && x2.contains("<Boolean/>"));
+        assert!(!x2.contains("name=\"n\"") && x2.contains("<Unknown index=\"5\"/>") && !x2.contains("index=\"6\""));
         let x3 = fmi3(&INFO, VARS);
         assert!(x3.contains("instantiationToken=\"{g}\"") && x3.contains("<Output valueReference=\"2\"/>"));
         assert!(x3.contains("<Int32 name=\"k\"") && x3.contains("causality=\"independent\""));
+        assert!(x3.contains("<Start value=\"a &quot;b&quot;\"/>\n    </String>") && x3.contains("<UInt16 name=\"n\""));
         assert_eq!(crate::vars::check_table(VARS), Ok(()));
     }
 }

@@ -268,20 +268,8 @@ pub fn benchmark(d: &Drive, list: &str) -> Result<Vec<cosim::bench::BenchReport>
 
 /// The plant table as CSV text (`time` + the variable names, shortest round-trip floats).
 pub fn csv_text(t: &PlantTable) -> String {
-    let mut s = String::from("time");
-    for n in &t.names {
-        s.push(',');
-        s.push_str(n);
-    }
-    s.push('\n');
-    for (ts, r) in t.t_s.iter().zip(&t.rows) {
-        s.push_str(&format!("{ts:?}"));
-        for v in r {
-            s.push_str(&format!(",{v:?}"));
-        }
-        s.push('\n');
-    }
-    s
+    let rows = t.rows.iter().map(|r| r.iter().map(|&x| crate::fmu::Value::Real(x)).collect()).collect();
+    crate::simulate::csv_text(&crate::simulate::SimTable { names: t.names.clone(), t_s: t.t_s.clone(), rows })
 }
 
 /// Writes the plant table as CSV ([`csv_text`]).

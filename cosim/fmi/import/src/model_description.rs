@@ -3,7 +3,8 @@
 //! causality, base type; FMI 2.0 `<ScalarVariable><Real/>`, FMI 3.0 `<Float64 .../>`). Attribute values
 //! are unescaped for the five XML entities; comments and processing instructions are skipped.
 
-/// Base type of a scalar variable (FMI 3.0: Float64 = Real, Int32 = Integer).
+/// Base type of a scalar variable (FMI 3.0: Float64 = Real, Int32 = Integer; Float32 and Int8..UInt64
+/// exist in FMI 3.0 only).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum BaseType {
     Real,
@@ -11,7 +12,15 @@ pub enum BaseType {
     Boolean,
     String,
     Enumeration,
-    /// An FMI 3.0 type this importer does not read (Float32, Int8..UInt64, Binary, Clock).
+    Float32,
+    Int8,
+    UInt8,
+    Int16,
+    UInt16,
+    UInt32,
+    Int64,
+    UInt64,
+    /// An FMI 3.0 type this importer does not read (Binary, Clock).
     Other,
 }
 
@@ -22,14 +31,14 @@ const FMI3_TYPES: [(&str, BaseType); 15] = [
     ("Boolean", BaseType::Boolean),
     ("String", BaseType::String),
     ("Enumeration", BaseType::Enumeration),
-    ("Float32", BaseType::Other),
-    ("Int8", BaseType::Other),
-    ("UInt8", BaseType::Other),
-    ("Int16", BaseType::Other),
-    ("UInt16", BaseType::Other),
-    ("UInt32", BaseType::Other),
-    ("Int64", BaseType::Other),
-    ("UInt64", BaseType::Other),
+    ("Float32", BaseType::Float32),
+    ("Int8", BaseType::Int8),
+    ("UInt8", BaseType::UInt8),
+    ("Int16", BaseType::Int16),
+    ("UInt16", BaseType::UInt16),
+    ("UInt32", BaseType::UInt32),
+    ("Int64", BaseType::Int64),
+    ("UInt64", BaseType::UInt64),
     ("Binary", BaseType::Other),
     ("Clock", BaseType::Other),
 ];

@@ -40,16 +40,22 @@ pub struct Params {
     /// after `fault_time_s` (negative = never). Not part of the physics.
     pub fault_time_s: f64,
     pub fault_kind: i32,
+    /// Mirror the steering profile (left turns where the profile turns right).
+    pub mirror_steer: bool,
+    /// Factor on the profile's speed and acceleration (a single-precision parameter, FMI 3.0 only).
+    pub speed_scale: f32,
 }
 
 impl Default for Params {
     fn default() -> Self {
-        Self { wheelbase_m: 2.7, track_m: 1.6, profile: 0, lat0_deg: 56.95, lon0_deg: 24.1, alt0_m: 10.0, fault_time_s: -1.0, fault_kind: 0 }
+        Self { wheelbase_m: 2.7, track_m: 1.6, profile: 0, lat0_deg: 56.95, lon0_deg: 24.1, alt0_m: 10.0, fault_time_s: -1.0, fault_kind: 0, mirror_steer: false, speed_scale: 1.0 }
     }
 }
 
 /// Number of built-in profiles.
 pub const N_PROFILES: i32 = 2;
+/// The profiles' names, indexed by `Params::profile`.
+pub const PROFILE_NAMES: [&str; N_PROFILES as usize] = ["urban200", "circle"];
 
 /// Raised-cosine step from 0 to 1 over [t0, t0 + dur]: value and time derivative.
 fn smooth_step(t: f64, t0: f64, dur: f64) -> (f64, f64) {
@@ -158,8 +164,16 @@ impl Plant {
         Self { params, state }
     }
 
+    /// The profile's speed (m/s), acceleration (m/s^2) and steering (rad) at `t_s`, scaled by
+    /// `speed_scale` and mirrored by `mirror_steer` (both neutral by default: the same numbers).
+    pub fn inputs(&self, t_s: f64) -> (f64, f64, f64) {
+        let (v, a, delta) = profile_inputs(self.params.profile, t_s);
+        let k = f64::from(self.params.speed_scale);
+        (v * k, a * k, if self.params.mirror_steer { -delta } else { delta })
+    }
+
     fn deriv(&self, t: f64, x: &[f64; 5]) -> [f64; 5] {
-        let (v, _, delta) = profile_inputs(self.params.profile, t);
+        let (v, _, delta) = self.inputs(t);
         let r = v * delta.tan() / self.params.wheelbase_m;
         let (vn, ve) = (v * x[2].cos(), v * x[2].sin());
         let lat = x[3];
@@ -209,7 +223,7 @@ impl Plant {
     pub fn outputs(&self) -> Outputs {
         let p = &self.params;
         let s = &self.state;
-        let (v, a, delta) = profile_inputs(p.profile, s.t_s);
+        let (v, a, delta) = self.inputs(s.t_s);
         let r = v * delta.tan() / p.wheelbase_m;
         let half = 0.5 * p.track_m;
         let front = |y: f64| ((v - r * y).powi(2) + (r * p.wheelbase_m).powi(2)).sqrt();

@@ -20,14 +20,18 @@ mod tests {
     #[test]
     fn every_variable_is_described_once() {
         let x = model_description();
+        let x3 = model_description_fmi3();
         for v in VARS {
-            assert_eq!(x.matches(&format!("name=\"{}\"", v.name)).count(), 1, "{}", v.name);
+            let want2 = usize::from(!v.kind.fmi3_only());
+            assert_eq!(x.matches(&format!("name=\"{}\"", v.name)).count(), want2, "{}", v.name);
+            assert_eq!(x3.matches(&format!("name=\"{}\"", v.name)).count(), 1, "{}", v.name);
         }
         assert!(x.contains(GUID));
-        let n_out = VARS.iter().filter(|v| v.causality == Causality::Output).count();
-        assert_eq!(x.matches("<Unknown index=").count(), 2 * n_out);
-        let x3 = model_description_fmi3();
+        let outputs = || VARS.iter().filter(|v| v.causality == Causality::Output);
+        assert_eq!(x.matches("<Unknown index=").count(), 2 * outputs().filter(|v| !v.kind.fmi3_only()).count());
         assert!(x3.contains("fmiVersion=\"3.0\"") && x3.contains(GUID));
-        assert_eq!(x3.matches("<Output valueReference=").count(), n_out);
+        assert_eq!(x3.matches("<Output valueReference=").count(), outputs().count());
+        assert!(x.contains("<Boolean start=\"false\"/>") && x.contains("<String start=\"\"/>"));
+        assert!(x3.contains("<Float32 name=\"speed_scale\"") && x3.contains("<Start value=\"\"/>"));
     }
 }

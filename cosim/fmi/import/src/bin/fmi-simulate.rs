@@ -10,7 +10,8 @@ use std::path::PathBuf;
 
 /// Runs an FMI 2.0 or FMI 3.0 co-simulation FMU on a fixed communication step and writes its outputs at
 /// every communication point as CSV: a header `time,NAME,...` (time in s, each variable in the unit of
-/// its modelDescription.xml), one row per point, shortest round-trip decimal numbers.
+/// its modelDescription.xml), one row per point, shortest round-trip decimal numbers, Boolean as
+/// True/False and String in double quotes; columns in FMPy's order (grouped by type, String last).
 #[derive(Debug, Parser)]
 #[command(version, after_help = "Exit status: 0 = written; 1 = an error (message on stderr, naming the FMU, variable, FMI function and status).")]
 struct Args {
@@ -27,11 +28,12 @@ struct Args {
     /// the FMU's DefaultExperiment stepSize, else (stop - start) / 500.
     #[arg(long, value_name = "S")]
     step_size: Option<f64>,
-    /// Set a parameter or input before initialisation (repeatable): a Real takes a number, an Integer or
-    /// an FMI 2.0 Enumeration an integer, e.g. --set wheelbase_m=2.9 --set profile=1.
+    /// Set a parameter or input before initialisation (repeatable): Real/Float64/Float32 take a number;
+    /// Integer, Int8..UInt64 and Enumeration an integer in the type's range; Boolean true, false, 1 or
+    /// 0; String the text after `=`. E.g. --set wheelbase_m=2.9 --set mirror_steer=true.
     #[arg(long = "set", value_name = "NAME=VALUE", value_parser = parse_setting)]
     set: Vec<(String, String)>,
-    /// Variables to record, comma-separated (Real or Integer). Default: every output.
+    /// Variables to record, comma-separated (any type but Binary and Clock). Default: every output.
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     output_variables: Option<Vec<String>>,
     /// Output CSV file; `-` = stdout. Default: <FMU name>_out.csv in the current folder.
@@ -51,7 +53,7 @@ fn main() -> anyhow::Result<()> {
     };
     let t = times(&fmu, &opts)?;
     let table = simulate(&fmu, &opts)?;
-    let csv = fmi_import::master::csv_text(&table);
+    let csv = fmi_import::simulate::csv_text(&table);
     let out = a.output_file.unwrap_or_else(|| {
         let stem = a.fmu.file_stem().map_or("fmu".into(), |s| s.to_string_lossy().into_owned());
         PathBuf::from(format!("{stem}_out.csv"))
