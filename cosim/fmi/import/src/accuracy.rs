@@ -189,3 +189,20 @@ pub fn filter_fmu_report(filter: &Fmu, kind: EstimatorKind, drive: &Drive) -> Re
     let name = format!("{kind} (filter FMU)");
     Ok(cosim::bench::report::summarise(&drive.meta.name, &name, &drive_metrics(&ctx, &full), &per_window))
 }
+
+/// The accuracy table of `fmi-cosim --filter` for a plant and a filter FMU: the plant run of `cfg`, the
+/// master's sensor models ([`crate::master::noisy_drive`]), the round trip through the built-in sensor
+/// DBC, then cosim's outage benchmark of each estimator of `kinds` in-process (row `NAME`) and inside
+/// the filter FMU (row `NAME (filter FMU)`), in that order.
+pub fn in_loop_reports(plant: &Fmu, filter: &Fmu, cfg: &crate::master::MasterConfig, kinds: &[EstimatorKind]) -> Result<Vec<BenchReport>> {
+    let table = crate::master::run_plant(plant, cfg)?;
+    let drive = crate::master::noisy_drive(&table, cfg);
+    let dir = tempfile::tempdir().map_err(|e| FmiError::Io { path: "temporary folder".into(), reason: e.to_string() })?;
+    let drive = crate::master::through_project_dbc(&drive, dir.path())?;
+    let mut reports = Vec::with_capacity(2 * kinds.len());
+    for &k in kinds {
+        reports.extend(crate::master::benchmark(&drive, k.as_str())?);
+        reports.push(filter_fmu_report(filter, k, &drive)?);
+    }
+    Ok(reports)
+}

@@ -70,10 +70,25 @@ fn fmi_cosim_and_fmi_bench_run_outside_the_repo_with_the_built_in_dbc_and_config
     let out = run(
         env!("CARGO_BIN_EXE_fmi-bench"),
         cwd.path(),
-        &["--plant", plant, "--filter", filter, "--runs", "1", "--estimators", "ekf"],
+        &["--plant", plant, "--filter", filter, "--runs", "1", "--estimators", "ekf", "--md", "acc.md"],
     );
     let bench = String::from_utf8(out.stdout).unwrap();
     assert!(bench.contains("| plant FMU + filter FMU ekf | 20001 |"), "{bench}");
+    // the accuracy table of fmi-cosim: the same header, and the filter FMU's rows equal the core's
+    let header = table.lines().find(|l| l.starts_with("| estimator |")).unwrap_or_else(|| panic!("no header:
+{table}"));
+    assert!(bench.lines().any(|l| l == header), "fmi-bench lacks fmi-cosim's table header:
+{bench}");
+    let acc = std::fs::read_to_string(cwd.path().join("acc.md")).unwrap();
+    assert!(bench.contains(acc.trim()), "--md writes the printed table");
+    let brow = |name: &str, w: &str| {
+        let head = format!("| {name} | {w} |");
+        acc.lines().find_map(|l| l.strip_prefix(&head)).map(str::to_string).unwrap_or_else(|| panic!("no {name} {w} s row:
+{acc}"))
+    };
+    for w in ["30", "60"] {
+        assert_eq!(brow("ekf", w), brow("ekf (filter FMU)", w), "{acc}");
+    }
 }
 
 #[test]

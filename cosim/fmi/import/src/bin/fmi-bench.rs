@@ -10,6 +10,11 @@
 //! (build the FMUs in the same profile with `build-fmu` and `build-filter-fmu`). Each case runs `--runs` times over the 200 s
 //! scenario (20,001 communication steps); the best (smallest) wall time is reported, the least disturbed
 //! by other load on a shared machine.
+//!
+//! Then the filter's accuracy, as `fmi-cosim --filter` reports it (the same table, from the same code,
+//! `fmi_import::accuracy::in_loop_reports`): cosim's outage benchmark on the master's drive of the same
+//! plant (sensor models with noise, through the sensor DBC), each estimator in-process and inside the
+//! filter FMU. The throughput loop itself feeds ideal 1 Hz GNSS (it measures cost, not accuracy).
 
 use anyhow::Context;
 use clap::Parser;
@@ -44,6 +49,9 @@ struct Args {
     /// ekf, aekf, ukf, pf, dr-hold, fusion-ekf.
     #[arg(long, default_value = "fusion-ekf,ekf", value_name = "NAMES")]
     estimators: String,
+    /// Also write the accuracy table (fmi-cosim's Markdown table) to FILE.
+    #[arg(long, value_name = "FILE")]
+    md: Option<PathBuf>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -58,8 +66,10 @@ fn main() -> anyhow::Result<()> {
     // the cases, run round-robin (run r of every case, then run r + 1) so that other load on the machine
     // disturbs all of them alike; the best time of each is kept
     let mut cases: Vec<(String, FilterSide<'_>)> = vec![("plant FMU + sensor models".into(), FilterSide::None)];
+    let mut kinds = Vec::new();
     for name in a.estimators.split(',').map(str::trim) {
         let kind: EstimatorKind = name.parse().with_context(|| format!("estimator {name}"))?;
+        kinds.push(kind);
         let idx = EstimatorKind::ALL.iter().position(|k| *k == kind).context("kind index")? as i32;
         cases.push((format!("plant FMU + core {name} in-process"), FilterSide::Core(kind)));
         cases.push((format!("plant FMU + filter FMU {name}"), FilterSide::Fmu(&filter, idx)));
@@ -88,6 +98,16 @@ fn main() -> anyhow::Result<()> {
             FilterSide::Fmu(..) => format!("{:.2}", best[i - 1] / t),
         };
         println!("| {name} | {steps} | {t:.3} | {:.0} | {:.2} | {vs_core} |", rate(t), base / t);
+    }
+    let reports = fmi_import::accuracy::in_loop_reports(&plant, &filter, &cfg, &kinds)?;
+    let md = cosim::bench::report::markdown(&reports);
+    println!(
+        "\nfilter accuracy in the loop (as fmi-cosim --filter: outage benchmark on the plant's drive with sensor noise, \
+         through the sensor DBC; rows NAME = in-process, NAME (filter FMU) = the filter FMU)\n"
+    );
+    println!("{md}");
+    if let Some(p) = &a.md {
+        std::fs::write(p, &md).with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }
