@@ -187,14 +187,17 @@ pub fn eval(a: &EvalArgs) -> Result<()> {
     bar.finish_and_clear();
     let reports: Vec<BenchReport> = results.iter().map(|(_, _, r, _)| r.clone()).collect();
     let md = report::markdown(&reports);
-    let stdout_taken = matches!(json_out, Some(Out::Stdout)) || matches!(md_out, Some(Out::Stdout));
-    if stdout_taken && !matches!(md_out, Some(Out::Stdout)) {
-        eprintln!("{md}");
-    } else if !stdout_taken {
-        // a terminal gets the compact table with its legend (the full one is 27 columns wide with the
-        // default estimators); stdout redirected to a file or a pipe gets the full Markdown, as --md
-        use std::io::IsTerminal;
-        if std::io::stdout().is_terminal() { println!("{}", report::terminal(&reports)) } else { println!("{md}") }
+    // stdout gets the compact table with its legend whether it is a terminal, a pipe or a file (the full
+    // table is 27 columns wide with the default estimators): the full Markdown goes only where --md
+    // says (`--md -` = stdout); when --json - takes stdout, the compact table goes to stderr
+    let compact = report::terminal(&reports);
+    match (&json_out, &md_out) {
+        (_, Some(Out::Stdout)) => {}
+        (Some(Out::Stdout), _) => eprintln!("{compact}"),
+        _ => println!("{compact}"),
+    }
+    if md_out.is_none() {
+        eprintln!("the full table (max values, speed, heading, distance): --md FILE");
     }
     eprintln!("{} drive(s) x {} estimator(s) in {:.1} s", drives.len(), factories.len(), t0.elapsed().as_secs_f64());
     if let Some(o) = json_out {

@@ -26,8 +26,13 @@ fn simulate_then_eval() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // stdout is a pipe here: it gets the compact table, as a terminal does; the full one is --md's
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("| dr-hold-velocity | 30 | 1 |") && stdout.contains("| ekf | 60 | 1 |"), "{stdout}");
+    assert!(stdout.contains("sim-thesis-seed2: medians over the outage windows") && !stdout.contains("|---|"), "{stdout}");
+    assert!(stdout.lines().any(|l| l.starts_with("dr-hold-velocity ")) && stdout.lines().any(|l| l.starts_with("ekf ")), "{stdout}");
+    assert!(stdout.lines().all(|l| l.chars().count() <= 115), "{stdout}");
+    let full = std::fs::read_to_string(&md).unwrap();
+    assert!(full.contains("| dr-hold-velocity | 30 | 1 |") && full.contains("| ekf | 60 | 1 |"), "{full}");
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let arr = j.as_array().unwrap();
     assert_eq!(arr.len(), 2);
@@ -37,7 +42,10 @@ fn simulate_then_eval() {
         assert_eq!(r["outages"]["60"]["windows"], 1);
         assert!(r["outages"]["60"]["end_error_m"]["median"].is_number());
     }
-    assert_eq!(std::fs::read_to_string(&md).unwrap().trim(), stdout.trim());
+    // `--md -` puts the full table on stdout instead of the compact one
+    let o = run(&["eval", "--estimator", "dr-hold-velocity,ekf", "--drive", drive.to_str().unwrap(), "--md", "-"], &dir);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stdout).trim(), full.trim());
     let bad = Command::new(exe).args(["eval", "--estimator", "nope"]).output().unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown estimator `nope`"));
@@ -112,7 +120,7 @@ fn eval_json_to_stdout_and_progress_lines() {
     assert_eq!(j.as_array().unwrap().len(), 2);
     assert!(!dir.join("-").exists());
     let err = text(&o.stderr);
-    assert!(err.contains("| dr-hold-velocity | 30 | 1 |"), "{err}");
+    assert!(err.contains("medians over the outage windows") && err.lines().any(|l| l.starts_with("dr-hold-velocity ")), "{err}");
     assert!(err.contains("[1/2] sim:thesis:2 x ") && err.contains("[2/2] sim:thesis:2 x "), "{err}");
     assert!(err.contains("sim:thesis:2: reading and checking"), "{err}");
     std::fs::remove_dir_all(&dir).ok();

@@ -250,7 +250,8 @@ pub fn markdown(reports: &[BenchReport]) -> String {
     s
 }
 
-/// The terminal's compact table (the full one is [`markdown`]): per drive one row per estimator with the
+/// The compact table `cosim eval` prints on stdout, terminal or not (the full one is [`markdown`],
+/// written by `--md`): per drive one row per estimator with the
 /// medians over the windows of the vector-velocity RMSE (km/h) and the end position error (m) for each
 /// outage length, and the no-outage position RMSE (m), then what the columns mean and what a good number
 /// is. At most about 115 characters wide (three outage lengths).
@@ -286,7 +287,7 @@ pub fn terminal(reports: &[BenchReport]) -> String {
         "window (a 60 s outage at 50 km/h covers about 830 m). `/vehicle` rows use the per-vehicle filter file\n",
         "docs/fusion/configs/<drive>.toml; a drive without one (the simulated ones) gets the defaults, so\n",
         "its `/vehicle` rows equal the plain rows. Max values, speed, heading and distance: the full table\n",
-        "(--md FILE, or stdout redirected to a file).\n",
+        "(--md FILE; `--md -` writes it to stdout instead of this one).\n",
     );
     s
 }
