@@ -4,8 +4,9 @@
 //! The arithmetic is sans-IO and tested here: bit counts with stuffing ([`bits`]), bus load
 //! ([`busload`]), latency statistics and histograms ([`histogram`], [`svg`]), stimulus/response matching
 //! ([`matching`]), the injected frames ([`stimulus`]) and the drive folder format ([`drive`]). The binary
-//! (src/main.rs and src/cmd/) does the SocketCAN and UDP IO through navd's transports; it is tested on
-//! real vcan interfaces by hil/tests/vcan.rs (tests/vcan/suite.sh).
+//! (src/main.rs and src/cmd/) does the SocketCAN and UDP IO through the `transport` crate (the transports
+//! navd reads its buses with, without the service itself); it is tested on real vcan interfaces by
+//! hil/tests/vcan.rs (tests/vcan/suite.sh).
 
 pub mod bits;
 pub mod busload;

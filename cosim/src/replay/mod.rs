@@ -111,7 +111,7 @@ fn pipeline(p: &Prepared) -> Result<Pipeline> {
     Pipeline::with_databases(&p.cfg, p.dbs.clone(), p.output_hz).map_err(|e| CosimError::Invalid(format!("navd pipeline: {e}")))
 }
 
-fn bus_err(e: navd::Error) -> CosimError {
+fn bus_err(e: impl std::fmt::Display) -> CosimError {
     CosimError::Invalid(format!("bus: {e}"))
 }
 

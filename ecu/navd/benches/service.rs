@@ -32,8 +32,8 @@ use navd::config::Config;
 use navd::persist::{self, PersistedState};
 use navd::pipeline::{Epoch, Pipeline};
 use navd::service::{LiveStatus, Options, StateSaver, run};
-use navd::transport::Transport;
-use navd::transport::memory::MemoryBus;
+use transport::Transport;
+use transport::memory::MemoryBus;
 
 #[global_allocator]
 static GLOBAL: alloc_count::Counting = alloc_count::Counting;

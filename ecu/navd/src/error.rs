@@ -21,32 +21,10 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// The peer of a bus has gone away.
-    #[error("bus {bus} is closed")]
-    BusClosed {
-        /// The bus.
-        bus: String,
-    },
-    /// A frame that the transport cannot represent (for example an id out of range).
-    #[error("bus {bus}: frame 0x{id:X} cannot be sent")]
-    Unsendable {
-        /// The bus.
-        bus: String,
-        /// Its id.
-        id: u32,
-    },
-    /// A cannelloni datagram that does not decode.
-    #[error("cannelloni datagram (seq {seq:?}, frame {frame_index}, byte {offset}): {reason}")]
-    Cannelloni {
-        /// Sequence number from the header, when the header was complete.
-        seq: Option<u8>,
-        /// Index of the frame being decoded when the error was found.
-        frame_index: u16,
-        /// Byte offset into the datagram.
-        offset: usize,
-        /// What is wrong.
-        reason: &'static str,
-    },
+    /// A transport (SocketCAN, cannelloni UDP, in-memory bus, NMEA stream) failed; the error names the
+    /// interface, address or device.
+    #[error(transparent)]
+    Transport(#[from] transport::Error),
 }
 
 /// The frames layer's errors are configuration errors: they become [`Error::Config`] with the same key

@@ -1,14 +1,15 @@
 //! `navd`, the navigation ECU service, as a library its binary and tests share.
 //!
 //! The navigation core (`ecu`) and the frames layer (`frames`: frames to samples, estimates to frames)
-//! are sans-IO; this crate holds what touches the outside: transports behind one small trait per side,
-//! the wire formats they speak (each itself sans-IO: bytes in, frames out, so it can be tested and fuzzed
-//! without a socket), the live loop, persistence, the configuration file and sd_notify.
+//! are sans-IO; the transports (SocketCAN, cannelloni UDP, the in-memory bus, NMEA streams, the monotonic
+//! clock) are the `transport` crate, which `hil` uses without this one. This crate holds the rest of what
+//! touches the outside: the service loop over those transports, the live loop, persistence, the
+//! configuration file, the NMEA and VSS outputs and sd_notify.
 //!
 //! The frames layer's modules are re-exported under their old paths (`navd::inputs`, `navd::pipeline`,
-//! ...), so code written against them keeps compiling.
+//! ...), so code written against them keeps compiling; so is the `transport` crate (`navd::transport`), for
+//! the co-simulation's replay, which reaches the transports through navd.
 
-pub mod cannelloni;
 pub mod config;
 pub mod error;
 pub mod events;
@@ -16,9 +17,9 @@ pub mod nmea_out;
 pub mod notify;
 pub mod persist;
 pub mod service;
-pub mod transport;
 pub mod vss;
 
 pub use frames::{health, inputs, nmea, output, pipeline, rolling, units};
 
 pub use error::Error;
+pub use transport;

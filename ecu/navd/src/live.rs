@@ -1,7 +1,7 @@
 //! `navd run`: opens the configured transports and runs the service until a terminating signal.
 //!
 //! - Time: frames, NMEA bytes and the service's tick are stamped on the host's monotonic clock
-//!   (`navd::transport::clock`); the wall clock only labels the persisted state. A wall-clock step (NTP, a
+//!   (`transport::clock`); the wall clock only labels the persisted state. A wall-clock step (NTP, a
 //!   GNSS time correction) therefore never reaches the filter.
 //! - Signals: SIGHUP is ignored (logged: navd has no reload; restart it to apply a new configuration).
 //!   SIGTERM and SIGINT stop navd (exit 0); every other signal whose default action ends the process and
@@ -22,12 +22,12 @@ use navd::config::{Config, TransportConfig};
 use navd::persist::{self, PersistedState, Restored};
 use navd::pipeline::{Epoch, Pipeline};
 use navd::service::{LiveStatus, NMEA_SOURCE, Options, RunReport, StateSaver, run_with_nmea};
-use navd::transport::any::AnyTransport;
-use navd::transport::clock;
-use navd::transport::nmea::NmeaStream;
-use navd::transport::socketcan::SocketCan;
-use navd::transport::udp::Cannelloni;
 use tokio::signal::unix::{SignalKind, signal};
+use transport::any::AnyTransport;
+use transport::clock;
+use transport::nmea::NmeaStream;
+use transport::socketcan::SocketCan;
+use transport::udp::Cannelloni;
 
 async fn open(t: &TransportConfig) -> Result<AnyTransport> {
     Ok(match t {
@@ -138,9 +138,9 @@ pub async fn run(config: &Path) -> Result<u8> {
     }
     let nmea = match &cfg.inputs.nmea {
         Some(n) => {
-            let mut s = NmeaStream::open(&n.source).await.context("inputs.nmea.source")?;
+            let mut s = NmeaStream::open(&navd::service::nmea_endpoint(&n.source)).await.context("inputs.nmea.source")?;
             s.reconnect = true;
-            tracing::info!(source = ?n.source, trigger = ?n.trigger, "NMEA GNSS open");
+            tracing::info!(source = %s.endpoint(), trigger = ?n.trigger, "NMEA GNSS open");
             Some(s)
         }
         None => None,

@@ -18,13 +18,14 @@ use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
 use tokio::sync::mpsc;
+use transport::nmea::{Chunk, Endpoint, NmeaStream};
+use transport::{LinkCounters, LinkStats, Received, Transport};
 
 use crate::Error;
-use crate::pipeline::{Epoch, Pipeline};
+use crate::config::inputs::NmeaSource;
 use crate::output::ServiceStatus;
 use crate::persist::{self, PersistedState};
-use crate::transport::nmea::{Chunk, NmeaStream};
-use crate::transport::{LinkCounters, LinkStats, Received, Transport};
+use crate::pipeline::{Epoch, Pipeline};
 
 /// Why [`run`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -113,6 +114,14 @@ where
     S: Future<Output = ()>,
 {
     run_with_nmea(pipeline, inputs, None, output, shutdown, on_epoch, opts, on_error).await
+}
+
+/// The NMEA stream `[inputs.nmea] source` names, as the transport opens it.
+pub fn nmea_endpoint(source: &NmeaSource) -> Endpoint {
+    match source {
+        NmeaSource::Tcp { addr } => Endpoint::Tcp(*addr),
+        NmeaSource::Tty { path, baud } => Endpoint::Tty { path: path.clone(), baud: *baud },
+    }
 }
 
 /// The bus index [`run_with_nmea`] gives `on_error` for errors of the NMEA source.
@@ -279,7 +288,7 @@ impl<I: Transport> Direct<I> {
             }
             Err(e) => {
                 self.retry_at = Some(tokio::time::Instant::now() + self.retry);
-                Some(Err((bus, e)))
+                Some(Err((bus, e.into())))
             }
         }
     }
@@ -327,7 +336,7 @@ fn spawn_nmea(mut n: NmeaStream, retry: Duration) -> (mpsc::Receiver<Result<Chun
             let (msg, is_err) = match n.read().await {
                 Ok(Some(c)) => (Ok(c), false),
                 Ok(None) => break,
-                Err(e) => (Err(e), true),
+                Err(e) => (Err(e.into()), true),
             };
             if ntx.send(msg).await.is_err() {
                 break;
@@ -354,7 +363,7 @@ where
                     let (msg, is_err) = match t.recv().await {
                         Ok(Some(rcv)) => (Ok((bus, rcv)), false),
                         Ok(None) => break,
-                        Err(e) => (Err((bus, e)), true),
+                        Err(e) => (Err((bus, e.into())), true),
                     };
                     if tx.send(msg).await.is_err() {
                         break;

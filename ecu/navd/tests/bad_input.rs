@@ -14,8 +14,8 @@ use navd::config::Config;
 use navd::output::Health;
 use navd::pipeline::{Epoch, Pipeline};
 use navd::service::{Options, run};
-use navd::transport::Transport;
-use navd::transport::memory::MemoryBus;
+use transport::Transport;
+use transport::memory::MemoryBus;
 
 fn cfg() -> Config {
     Config::load(&here().join("config/demo.toml")).unwrap()

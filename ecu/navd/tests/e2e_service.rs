@@ -13,9 +13,9 @@ use dbc::Frame;
 use navd::config::Config;
 use navd::pipeline::Pipeline;
 use navd::service::{Options, Stopped, run};
-use navd::transport::memory::MemoryBus;
-use navd::transport::udp::Cannelloni;
-use navd::transport::{Received, Transport};
+use transport::memory::MemoryBus;
+use transport::udp::Cannelloni;
+use transport::{Received, Transport};
 
 fn demo() -> (Config, Vec<(i64, Frame)>) {
     (Config::load(&here().join("config/demo.toml")).unwrap(), demo_frames())
@@ -98,14 +98,14 @@ struct Tap<T> {
 }
 
 impl<T: Transport + Send> Transport for Tap<T> {
-    async fn recv(&mut self) -> Result<Option<Received>, navd::Error> {
+    async fn recv(&mut self) -> Result<Option<Received>, transport::Error> {
         let r = self.inner.recv().await?;
         if let Some(x) = &r {
             self.seen.lock().unwrap().push((x.t_ns, x.frame));
         }
         Ok(r)
     }
-    async fn send(&mut self, frame: &Frame) -> Result<(), navd::Error> {
+    async fn send(&mut self, frame: &Frame) -> Result<(), transport::Error> {
         self.inner.send(frame).await
     }
 }

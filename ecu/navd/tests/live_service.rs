@@ -101,7 +101,7 @@ impl Rig {
             while !stop.load(Ordering::Relaxed) {
                 let Ok(n) = s.recv(&mut buf) else { continue };
                 let t = Instant::now();
-                let _ = navd::cannelloni::decode(&buf[..n], |f| {
+                let _ = transport::cannelloni::decode(&buf[..n], |f| {
                     if f.id == 0x405 {
                         got.push((t, f));
                     }
@@ -114,7 +114,7 @@ impl Rig {
     /// Sends single frames as one-frame datagrams.
     fn send(&self, seq: &mut u8, frames: &[Frame]) {
         let mut buf = [0u8; 1472];
-        let (n, _) = navd::cannelloni::encode(*seq, frames, &mut buf);
+        let (n, _) = transport::cannelloni::encode(*seq, frames, &mut buf);
         *seq = seq.wrapping_add(1);
         self.sock.send_to(&buf[..n], ("127.0.0.1", self.navd_port)).unwrap();
     }
@@ -255,7 +255,7 @@ fn silence_and_other_traffic_keep_the_epochs_going_with_inputs_stopped() {
     // One well-formed datagram from another port of the peer's address: refused, counted.
     let intruder = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut buf = [0u8; 64];
-    let (n, _) = navd::cannelloni::encode(0, &[Frame::new(0x7AB, false, &[6; 8], false).unwrap()], &mut buf);
+    let (n, _) = transport::cannelloni::encode(0, &[Frame::new(0x7AB, false, &[6; 8], false).unwrap()], &mut buf);
     intruder.send_to(&buf[..n], ("127.0.0.1", rig.navd_port)).unwrap();
     std::thread::sleep(Duration::from_millis(300));
     let end = Instant::now();

@@ -10,9 +10,9 @@ use std::path::PathBuf;
 use navd::config::Config;
 use navd::nmea::{NmeaCounters, sentence};
 use navd::pipeline::{Epoch, Pipeline};
-use navd::service::{Options, Stopped, run_with_nmea};
-use navd::transport::memory::MemoryBus;
-use navd::transport::nmea::NmeaStream;
+use navd::service::{Options, Stopped, nmea_endpoint, run_with_nmea};
+use transport::memory::MemoryBus;
+use transport::nmea::NmeaStream;
 
 const EPOCHS: usize = 20;
 const LAT0_DEG: f64 = 56.95;
@@ -146,7 +146,7 @@ async fn nmea_over_tcp_reaches_the_filter_and_garbage_is_counted() {
         }
         // Dropping the socket ends the stream: the service sees the end and stops.
     });
-    let nmea = NmeaStream::open(&cfg.inputs.nmea.as_ref().unwrap().source).await.unwrap();
+    let nmea = NmeaStream::open(&nmea_endpoint(&cfg.inputs.nmea.as_ref().unwrap().source)).await.unwrap();
     run_and_check(&cfg, nmea).await;
     server.await.unwrap();
 }
@@ -161,7 +161,7 @@ async fn nmea_over_a_pseudo_terminal_reaches_the_filter_and_garbage_is_counted()
     let slave = ptsname_r(&master).unwrap();
     let cfg = config(&format!("{{ kind = \"tty\", path = {slave:?}, baud = 115200 }}"));
     // navd opens the slave in raw mode before the writer starts.
-    let nmea = NmeaStream::open(&cfg.inputs.nmea.as_ref().unwrap().source).await.unwrap();
+    let nmea = NmeaStream::open(&nmea_endpoint(&cfg.inputs.nmea.as_ref().unwrap().source)).await.unwrap();
     let writer = std::thread::spawn(move || {
         for k in 0..EPOCHS {
             master.write_all(&epoch(k)).unwrap();

@@ -45,13 +45,12 @@ use std::time::{Duration, Instant};
 
 use dbc::Frame;
 use dbc::codec::DecodeBuf;
-use navd::Error;
 use navd::config::Config;
 use navd::persist::{self, PersistedState, Restored};
 use navd::pipeline::{Counters, Epoch, Pipeline};
 use navd::service::{LiveStatus, Options, RunReport, StateSaver, run};
-use navd::transport::memory::MemoryBus;
-use navd::transport::{Received, Transport};
+use transport::memory::MemoryBus;
+use transport::{Error, Received, Transport};
 
 use drive::{CounterOracle, Injected, Injector, Rng, Source};
 

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use dbc::candump::{Reader, parse_line};
 use dbc::frame::{Frame, FrameKind};
-use navd::transport::Transport;
-use navd::transport::socketcan::SocketCan;
+use transport::Transport;
+use transport::socketcan::SocketCan;
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -60,7 +60,7 @@ async fn canplayer_replay_arrives_through_socketcan() {
         assert_eq!(g, e, "frame {i} differs");
     }
     // Kernel stamps are moved onto navd's monotonic clock (a wall-clock step never reaches the filter).
-    let now = navd::transport::clock::monotonic_ns();
+    let now = transport::clock::monotonic_ns();
     assert!(last_t <= now && now - last_t < 120_000_000_000, "receive timestamps are on the monotonic clock");
     eprintln!("vcan ({}): {} frames from canplayer received identically", std::env::var("VCAN_KERNEL").unwrap_or_default(), got.len());
 }

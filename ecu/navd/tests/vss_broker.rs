@@ -274,7 +274,7 @@ fn receive_frames(rig: &UdpSocket) -> Received {
         let mut buf = [0u8; 1500];
         while !st.load(Ordering::Relaxed) {
             if let Ok(n) = sock.recv(&mut buf) {
-                let _ = navd::cannelloni::decode(&buf[..n], |f| g.lock().unwrap().push(f));
+                let _ = transport::cannelloni::decode(&buf[..n], |f| g.lock().unwrap().push(f));
             }
         }
     });

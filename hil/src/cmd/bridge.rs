@@ -4,8 +4,8 @@
 //! transport carries the datagrams (one frame per datagram; only the peer's address is accepted).
 
 use anyhow::{Context, Result};
-use navd::transport::Transport;
-use navd::transport::udp::Cannelloni;
+use transport::Transport;
+use transport::udp::Cannelloni;
 
 use super::{open, stop_signal};
 

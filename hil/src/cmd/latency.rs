@@ -15,9 +15,9 @@ use anyhow::{Context, Result, bail};
 use hil::histogram::{Histogram, Stats};
 use hil::matching::{Event, match_events};
 use hil::stimulus::ImuStimulus;
-use navd::transport::Transport;
 use serde::Serialize;
 use tokio::sync::{mpsc, watch};
+use transport::Transport;
 
 use super::{default_dbc, listen, open, write_file};
 

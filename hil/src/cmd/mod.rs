@@ -9,10 +9,10 @@ pub mod record;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use navd::transport::socketcan::SocketCan;
-use navd::transport::{Received, Transport};
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
+use transport::socketcan::SocketCan;
+use transport::{Received, Transport};
 
 /// A DBC of the project: the installed copy (/usr/share/navd/dbc, the Debian package) when present, else
 /// the repository's dbc/data.

@@ -7,8 +7,8 @@ use std::time::Duration;
 use anyhow::{Context, Result, bail};
 use dbc::candump::Reader;
 use hil::drive::{DriveMeta, due_ns, log_path, read_meta, write_meta};
-use navd::transport::Transport;
 use tokio::sync::{mpsc, watch};
+use transport::Transport;
 
 use super::{default_dbc, listen, open, stop_signal};
 
@@ -46,7 +46,7 @@ struct Span {
 }
 
 impl Span {
-    fn put(&mut self, w: &mut impl Write, iface: &str, r: &navd::transport::Received) -> Result<()> {
+    fn put(&mut self, w: &mut impl Write, iface: &str, r: &transport::Received) -> Result<()> {
         dbc::candump::write_record(w, r.t_ns, iface, &r.frame)?;
         self.frames += 1;
         self.first.get_or_insert(r.t_ns);

@@ -3,7 +3,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use navd::cannelloni::{decode, encode};
+use transport::cannelloni::{decode, encode};
 
 fuzz_target!(|data: &[u8]| {
     let mut frames = Vec::new();

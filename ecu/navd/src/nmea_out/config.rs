@@ -249,7 +249,7 @@ impl NmeaOutConfig {
             if s.path.as_os_str().is_empty() {
                 return Err(err("serial.path", "must not be empty".into()));
             }
-            if crate::transport::nmea::baud_rate(s.baud).is_none() {
+            if transport::nmea::baud_rate(s.baud).is_none() {
                 return Err(err("serial.baud", "must be one of 4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600".into()));
             }
             // 10 bits per byte on the line (start, 8 data, stop).

@@ -239,7 +239,7 @@ impl SerialOut {
             .custom_flags((OFlag::O_NONBLOCK | OFlag::O_NOCTTY).bits())
             .open(&cfg.path)
             .map_err(io_err(what.clone()))?;
-        let speed = crate::transport::nmea::baud_rate(cfg.baud);
+        let speed = transport::nmea::baud_rate(cfg.baud);
         if speed.is_none() {
             return Err(Error::Config { key: "outputs.nmea.serial.baud".into(), reason: format!("{} is not a supported baud rate", cfg.baud) });
         }

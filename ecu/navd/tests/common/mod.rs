@@ -45,7 +45,7 @@ pub fn send_paced(rig: &UdpSocket, port: u16, frames: &[(i64, Frame)], speedup: 
             continue;
         }
         let batch: Vec<Frame> = frames[i..(i + 4).min(frames.len())].iter().map(|(_, f)| *f).collect();
-        let (n, k) = navd::cannelloni::encode(seq, &batch, &mut buf);
+        let (n, k) = transport::cannelloni::encode(seq, &batch, &mut buf);
         seq = seq.wrapping_add(1);
         let _ = rig.send_to(&buf[..n], ("127.0.0.1", port));
         i += k;

@@ -86,7 +86,7 @@ impl Rig {
             while !st.load(Ordering::Relaxed) {
                 // only navd's datagrams: it is the only peer that knows this port
                 if let Ok(n) = r.recv(&mut buf) {
-                    let _ = navd::cannelloni::decode(&buf[..n], |fr| f.lock().unwrap().push(fr));
+                    let _ = transport::cannelloni::decode(&buf[..n], |fr| f.lock().unwrap().push(fr));
                 }
             }
         });

@@ -8,7 +8,7 @@
 //!
 //! Time: the kernel's receive timestamp is on the wall clock (`CLOCK_REALTIME`), which steps; the stamps
 //! are moved onto the service's monotonic clock by one constant offset, taken again when the wall clock
-//! steps ([`super::clock::WallToMonotonic`], frames at most [`MAX_QUEUE_AGE_NS`] old), so their spacing
+//! steps ([`crate::clock::WallToMonotonic`], frames at most [`MAX_QUEUE_AGE_NS`] old), so their spacing
 //! is exactly what candump records and a wall-clock step never reaches the filter.
 
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -19,7 +19,7 @@ use socketcan::{
     Id, SocketOptions, StandardId,
 };
 
-use super::{Received, Transport};
+use crate::{Received, Transport};
 use crate::Error;
 use dbc::frame::{Frame, FrameKind};
 
@@ -35,7 +35,7 @@ pub struct SocketCan {
     iface: String,
     sock: CanFdSocket,
     reopen: bool,
-    clock: super::clock::WallToMonotonic,
+    clock: crate::clock::WallToMonotonic,
     /// Read errors seen (interface down, removed, bus errors at the socket).
     pub read_errors: u64,
 }
@@ -44,8 +44,8 @@ impl SocketCan {
     /// Opens `iface` (e.g. `vcan0`, `can0`) for classic and FD frames with kernel receive timestamps and
     /// error frames enabled.
     pub fn open(iface: &str) -> Result<Self, Error> {
-        let io = |source: std::io::Error| Error::Io { what: format!("SocketCAN interface {iface}"), source };
-        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, clock: super::clock::WallToMonotonic::new(MAX_QUEUE_AGE_NS), read_errors: 0 })
+        let io = |source| Error::SocketCan { action: "opening", iface: iface.to_owned(), source };
+        Ok(Self { iface: iface.to_owned(), sock: Self::socket(iface).map_err(io)?, reopen: false, clock: crate::clock::WallToMonotonic::new(MAX_QUEUE_AGE_NS), read_errors: 0 })
     }
 
     fn socket(iface: &str) -> std::io::Result<CanFdSocket> {
@@ -109,7 +109,7 @@ impl Transport for SocketCan {
         const ENODEV: i32 = 19;
         if self.reopen {
             let sock = Self::socket(&self.iface)
-                .map_err(|source| Error::Io { what: format!("reopening SocketCAN interface {}", self.iface), source })?;
+                .map_err(|source| Error::SocketCan { action: "reopening", iface: self.iface.clone(), source })?;
             self.sock = sock;
             self.reopen = false;
         }
@@ -119,7 +119,7 @@ impl Transport for SocketCan {
                 Err(source) => {
                     self.read_errors += 1;
                     self.reopen = source.raw_os_error() == Some(ENODEV);
-                    return Err(Error::Io { what: format!("reading SocketCAN interface {}", self.iface), source });
+                    return Err(Error::SocketCan { action: "reading", iface: self.iface.clone(), source });
                 }
             };
             // A frame the kernel delivers always converts; a None here would be a socketcan invariant broken,
@@ -135,6 +135,6 @@ impl Transport for SocketCan {
         self.sock
             .write_frame(&f)
             .await
-            .map_err(|source| Error::Io { what: format!("writing SocketCAN interface {}", self.iface), source })
+            .map_err(|source| Error::SocketCan { action: "writing", iface: self.iface.clone(), source })
     }
 }

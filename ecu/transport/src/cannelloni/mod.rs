@@ -23,7 +23,7 @@
 
 use dbc::frame::{FD_LENGTHS, Frame, FrameKind};
 
-use crate::error::Error;
+use crate::Error;
 
 /// The protocol version this module speaks.
 pub const VERSION: u8 = 2;

@@ -1,7 +1,9 @@
 //! NMEA 0183 byte streams: a TCP stream (a receiver's network port, `gpsd`'s raw NMEA relay, a rig), a
 //! serial device (`/dev/ttyUSB0`, `/dev/ttyACM0`) or a pseudo-terminal. Each read is one [`Chunk`] of bytes
-//! stamped with the host's monotonic clock on arrival ([`super::clock`]); the sans-IO [`crate::nmea::NmeaDecoder`] in the pipeline
-//! turns chunks into GNSS samples.
+//! stamped with the host's monotonic clock on arrival ([`crate::clock`]); the sans-IO NMEA decoder of the
+//! frames layer (`frames::nmea::NmeaDecoder`, in the service's pipeline) turns chunks into GNSS samples.
+//! The stream is named by an [`Endpoint`], this crate's own small type: the service's configuration
+//! (`[inputs.nmea] source`, checked there) is turned into one, so this crate knows nothing of it.
 //!
 //! A tty is opened non-blocking without becoming the controlling terminal, switched to raw mode (no line
 //! editing, no echo, no CR/LF translation, 8 data bits) at the configured baud rate, and read through the
@@ -9,7 +11,9 @@
 //! unplugged and plugged back, a TCP server restarted).
 
 use std::io::Read;
+use std::net::SocketAddr;
 use std::os::unix::fs::OpenOptionsExt;
+use std::path::PathBuf;
 use std::time::Duration;
 
 use nix::fcntl::OFlag;
@@ -19,7 +23,29 @@ use tokio::io::unix::AsyncFd;
 use tokio::net::TcpStream;
 
 use crate::Error;
-use crate::config::inputs::NmeaSource;
+
+/// Where an NMEA byte stream is read from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Endpoint {
+    /// A TCP server that sends NMEA (a receiver's network port, a relay).
+    Tcp(SocketAddr),
+    /// A serial device or pseudo-terminal, opened in raw mode at `baud` (one of [`baud_rate`]'s).
+    Tty {
+        /// Device path (`/dev/ttyUSB0`, `/dev/ttyACM0`, `/dev/pts/3`).
+        path: PathBuf,
+        /// Baud rate.
+        baud: u32,
+    },
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Tcp(addr) => write!(f, "TCP {addr}"),
+            Self::Tty { path, baud } => write!(f, "tty {} at {baud} baud", path.display()),
+        }
+    }
+}
 
 /// Bytes per chunk (a few sentences).
 pub const CHUNK: usize = 512;
@@ -27,7 +53,7 @@ pub const CHUNK: usize = 512;
 /// Bytes read at once, and when they arrived.
 #[derive(Debug, Clone, Copy)]
 pub struct Chunk {
-    /// Receive time, integer ns (the host's monotonic clock, [`super::clock`]).
+    /// Receive time, integer ns (the host's monotonic clock, [`crate::clock`]).
     pub t_ns: i64,
     /// How many of `bytes` are valid.
     pub len: usize,
@@ -51,7 +77,7 @@ enum Stream {
 /// One NMEA source.
 #[derive(Debug)]
 pub struct NmeaStream {
-    source: NmeaSource,
+    endpoint: Endpoint,
     stream: Option<Stream>,
     /// Reopen after an error or the end of the stream (live service); `false` ends at the first.
     pub reconnect: bool,
@@ -62,7 +88,7 @@ pub struct NmeaStream {
 }
 
 fn now_ns() -> i64 {
-    super::clock::monotonic_ns()
+    crate::clock::monotonic_ns()
 }
 
 /// The termios speed for a baud rate (the ones serial GNSS receivers use).
@@ -98,30 +124,28 @@ fn open_tty(path: &std::path::Path, baud: u32) -> std::io::Result<AsyncFd<std::f
 }
 
 impl NmeaStream {
-    /// Opens the source now (an error names it).
-    pub async fn open(source: &NmeaSource) -> Result<Self, Error> {
-        let mut s = Self { source: source.clone(), stream: None, reconnect: false, retry: Duration::from_millis(500), reopened: 0 };
+    /// Opens the stream now (an error names it).
+    pub async fn open(endpoint: &Endpoint) -> Result<Self, Error> {
+        let mut s = Self { endpoint: endpoint.clone(), stream: None, reconnect: false, retry: Duration::from_millis(500), reopened: 0 };
         s.stream = Some(s.connect().await?);
         Ok(s)
     }
 
     async fn connect(&self) -> Result<Stream, Error> {
-        match &self.source {
-            NmeaSource::Tcp { addr } => TcpStream::connect(addr)
-                .await
-                .map(Stream::Tcp)
-                .map_err(|source| Error::Io { what: format!("NMEA TCP {addr}"), source }),
-            NmeaSource::Tty { path, baud } => {
-                open_tty(path, *baud).map(Stream::Tty).map_err(|source| Error::Io { what: format!("NMEA tty {}", path.display()), source })
-            }
-        }
+        let opened = match &self.endpoint {
+            Endpoint::Tcp(addr) => TcpStream::connect(addr).await.map(Stream::Tcp),
+            Endpoint::Tty { path, baud } => open_tty(path, *baud).map(Stream::Tty),
+        };
+        opened.map_err(|source| self.error(source))
     }
 
-    fn what(&self) -> String {
-        match &self.source {
-            NmeaSource::Tcp { addr } => format!("NMEA TCP {addr}"),
-            NmeaSource::Tty { path, .. } => format!("NMEA tty {}", path.display()),
-        }
+    fn error(&self, source: std::io::Error) -> Error {
+        Error::Nmea { endpoint: self.endpoint.to_string(), source }
+    }
+
+    /// Where the stream is read from.
+    pub fn endpoint(&self) -> &Endpoint {
+        &self.endpoint
     }
 
     /// The next chunk; `Ok(None)` when the stream ended and `reconnect` is off. With `reconnect` on, an
@@ -171,7 +195,7 @@ impl NmeaStream {
                 }
                 Err(source) => {
                     self.stream = None;
-                    return Err(Error::Io { what: self.what(), source });
+                    return Err(self.error(source));
                 }
             }
         }

@@ -4,7 +4,7 @@
 //! It binds loopback unless configured otherwise (a non-loopback bind needs `allow_remote = true` in the
 //! configuration). Only datagrams from the configured peer, address *and* port, are read: anything else
 //! (another local process, another host) is counted as foreign and dropped unread, so nobody but the peer
-//! can inject frames. Frames are stamped with the host's monotonic clock ([`super::clock`]) when the
+//! can inject frames. Frames are stamped with the host's monotonic clock ([`crate::clock`]) when the
 //! datagram arrives (cannelloni carries no timestamps). A datagram that does not decode is counted and its
 //! good frames are still delivered; it never stops the transport. The counters ([`LinkCounters`]) are
 //! shared with the service, which logs them and sums them up in NAV_STATUS.
@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use tokio::net::UdpSocket;
 
-use super::{LinkCounters, LinkStats, Received, Transport};
+use crate::{LinkCounters, LinkStats, Received, Transport};
 use crate::Error;
 use crate::cannelloni;
 use dbc::Frame;
@@ -44,7 +44,7 @@ fn is_peer(from: SocketAddr, peer: SocketAddr) -> bool {
 impl Cannelloni {
     /// Binds `bind` and sends to `peer`; only datagrams from `peer` (address and port) are accepted.
     pub async fn bind(bind: SocketAddr, peer: SocketAddr) -> Result<Self, Error> {
-        let sock = UdpSocket::bind(bind).await.map_err(|source| Error::Io { what: format!("binding UDP {bind}"), source })?;
+        let sock = UdpSocket::bind(bind).await.map_err(|source| Error::Udp { action: "binding", addr: bind, source })?;
         Ok(Self { sock: Arc::new(sock), peer, buf: vec![0; MAX_DATAGRAM], pending: VecDeque::with_capacity(256), tx_seq: 0, rx_seq: None, stats: Arc::default() })
     }
 
@@ -61,7 +61,7 @@ impl Cannelloni {
 
     /// The bound address (useful with port 0).
     pub fn local_addr(&self) -> Result<SocketAddr, Error> {
-        self.sock.local_addr().map_err(|source| Error::Io { what: "UDP local address".into(), source })
+        self.sock.local_addr().map_err(|source| Error::Udp { action: "reading the local address of the socket talking to", addr: self.peer, source })
     }
 
     /// The counters now.
@@ -80,13 +80,13 @@ impl Transport for Cannelloni {
                 .sock
                 .recv_from(&mut self.buf)
                 .await
-                .map_err(|source| Error::Io { what: "receiving UDP".into(), source })?;
+                .map_err(|source| Error::Udp { action: "receiving from", addr: self.peer, source })?;
             if !is_peer(from, self.peer) {
                 self.stats.foreign();
                 continue;
             }
             self.stats.datagram();
-            let t_ns = super::clock::monotonic_ns();
+            let t_ns = crate::clock::monotonic_ns();
             let pending = &mut self.pending;
             match cannelloni::decode(&self.buf[..n], |frame| pending.push_back(Received { t_ns, frame })) {
                 Ok(h) => {
@@ -117,7 +117,7 @@ impl Transport for Cannelloni {
             .send_to(&out[..n], self.peer)
             .await
             .map(|_| ())
-            .map_err(|source| Error::Io { what: format!("sending UDP to {}", self.peer), source })
+            .map_err(|source| Error::Udp { action: "sending to", addr: self.peer, source })
     }
 }
 

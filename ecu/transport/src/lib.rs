@@ -1,11 +1,14 @@
-//! Transports: where frames come from and go to, behind one small trait.
+//! `transport`: where CAN frames and NMEA bytes come from and go to, behind one small trait; the IO half of
+//! the ECU, used by the `navd` service and by the `hil` tools (which do not depend on the service).
 //!
 //! Every transport delivers [`Received`] frames stamped with a receive time in integer nanoseconds on the
 //! host's monotonic clock ([`clock`]; for SocketCAN the kernel's receive timestamp, `SO_TIMESTAMPNS`, moved
 //! onto it), so the navigation core never reads a clock itself and a wall-clock step never reaches it. A transport carries one bus; the service runs one per configured bus.
 
 pub mod any;
+pub mod cannelloni;
 pub mod clock;
+pub mod error;
 pub mod memory;
 pub mod nmea;
 pub mod socketcan;
@@ -16,6 +19,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use dbc::Frame;
+
+pub use error::Error;
 
 /// One frame as a transport delivers it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -93,9 +98,9 @@ pub trait Transport: Send {
     /// Must be cancel-safe: the service loop polls it inside a `select!` and drops the future whenever
     /// another branch is ready first, so a frame may only leave the transport in the poll that returns it
     /// (every transport here waits at one socket or channel read and keeps what it decoded in itself).
-    fn recv(&mut self) -> impl Future<Output = Result<Option<Received>, crate::Error>> + Send;
+    fn recv(&mut self) -> impl Future<Output = Result<Option<Received>, Error>> + Send;
     /// Sends one frame.
-    fn send(&mut self, frame: &Frame) -> impl Future<Output = Result<(), crate::Error>> + Send;
+    fn send(&mut self, frame: &Frame) -> impl Future<Output = Result<(), Error>> + Send;
     /// Sends `frames` in order (the six frames of an output epoch); returns how many were sent and how many
     /// refused. A transport that can hand a run of frames over at once overrides it (the in-memory bus:
     /// one wake-up of its receiver instead of one per frame).

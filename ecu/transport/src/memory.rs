@@ -6,7 +6,7 @@
 
 use tokio::sync::mpsc;
 
-use super::{Received, Transport};
+use crate::{Received, Transport};
 use crate::Error;
 use dbc::Frame;
 

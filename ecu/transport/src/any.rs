@@ -1,9 +1,9 @@
 //! A configured transport of any kind, so the service can run a mix of buses.
 
-use super::memory::MemoryBus;
-use super::socketcan::SocketCan;
-use super::udp::Cannelloni;
-use super::{LinkStats, Received, Transport};
+use crate::memory::MemoryBus;
+use crate::socketcan::SocketCan;
+use crate::udp::Cannelloni;
+use crate::{LinkStats, Received, Transport};
 use crate::Error;
 use dbc::Frame;
 
