@@ -413,7 +413,10 @@ fn cannelloni_bridge_to_navd_and_back() {
         assert!(log.contains(&format!("frames={n_demo}")), "navd received every frame: {log}");
     }
     let frames = frames_of(&all);
-    let output_ids = 0x400..=0x405u32;
+    // navd's output ids (navecu_output.dbc): NAV_POS_LAT 0x400 .. NAV_STATUS 0x405, and the vehicle-event frames
+    // NAV_EVENT 0x406 and NAV_EVENT_DETAIL 0x407 (the demo drive has an event: with 0x405 as the end, its two
+    // frames were counted as input, 3142 instead of the drive's 3140).
+    let output_ids = 0x400..=0x407u32;
     let input: Vec<(i64, Frame)> = frames.iter().filter(|(_, _, f)| !output_ids.contains(&f.id)).map(|(t, _, f)| (*t, *f)).collect();
     let output: Vec<(i64, Frame)> = frames.iter().filter(|(_, _, f)| output_ids.contains(&f.id)).map(|(t, _, f)| (*t, *f)).collect();
     assert_eq!(input.len(), n_demo);
