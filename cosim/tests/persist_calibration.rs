@@ -92,8 +92,8 @@ fn score(f: &mut ecu::fusion::FusionEkf, d: &Drive, stream: &[Sample], odo_truth
             if out.pos_err_end_of_outage_m.is_nan() && t >= OUTAGE_S.1 {
                 let lla = e.lat_lon_alt.unwrap();
                 let r = 6_378_137.0;
-                let dn = (lla[0] - tr.lat_deg.to_radians()) * r;
-                let de = (lla[1] - tr.lon_deg.to_radians()) * r * tr.lat_deg.to_radians().cos();
+                let dn = (lla.lat_rad - tr.lat_deg.to_radians()) * r;
+                let de = (lla.lon_rad - tr.lon_deg.to_radians()) * r * tr.lat_deg.to_radians().cos();
                 out.pos_err_end_of_outage_m = dn.hypot(de);
             }
         }

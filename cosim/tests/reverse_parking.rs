@@ -74,7 +74,7 @@ fn run(profile: &Profile, outage: (f64, f64), signal: bool, infer: bool, seed: u
             if tr.t_ns >= w1 && d1.is_none() {
                 d1 = Some(est.distance_m);
             }
-            if let Some([la, lo, _]) = est.lat_lon_alt {
+            if let Some(ecu::geodesy::Geodetic { lat_rad: la, lon_rad: lo, .. }) = est.lat_lon_alt {
                 let (rm, rn) = cosim::geo::radii(tr.lat_deg.to_radians());
                 let dn = (la - tr.lat_deg.to_radians()) * rm;
                 let de = (lo - tr.lon_deg.to_radians()) * rn * tr.lat_deg.to_radians().cos();

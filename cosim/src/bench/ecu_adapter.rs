@@ -27,9 +27,9 @@ impl Nav for EcuNav {
     fn estimate(&self, t_ns: i64) -> Option<NavEstimate> {
         let e = self.inner.estimate();
         let pos = match (e.lat_lon_alt, e.pos_ned_m, e.ref_geodetic) {
-            (Some([la, lo, h]), _, _) => Lla { lat_rad: la, lon_rad: lo, alt_m: h },
-            (None, Some(p), Some([la, lo, h])) => {
-                geo::LocalLevel::new(&Lla { lat_rad: la, lon_rad: lo, alt_m: h }).lla(&Vector3::from(p))
+            (Some(g), _, _) => Lla { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m },
+            (None, Some(p), Some(r)) => {
+                geo::LocalLevel::new(&Lla { lat_rad: r.lat_rad, lon_rad: r.lon_rad, alt_m: r.alt_m }).lla(&Vector3::from(p))
             }
             _ => return None,
         };

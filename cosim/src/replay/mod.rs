@@ -258,7 +258,7 @@ pub fn summary(p: &Prepared, r: &ReplayResult, how: &str) -> String {
         let _ = writeln!(s, "\n| final estimate | value |\n|---|---|");
         let _ = writeln!(s, "| time | {:.3} s |\n| mode | {:?} |", ecu::time::ns_to_s(e.t_ns), e.mode);
         if let Some(p) = e.lat_lon_alt {
-            let _ = writeln!(s, "| position | {:.7} deg, {:.7} deg, {:.2} m |", p[0].to_degrees(), p[1].to_degrees(), p[2]);
+            let _ = writeln!(s, "| position | {:.7} deg, {:.7} deg, {:.2} m |", p.lat_rad.to_degrees(), p.lon_rad.to_degrees(), p.alt_m);
         }
         let _ = writeln!(s, "| speed | {:.3} m/s |\n| heading | {:.2} deg |\n| distance | {:.2} m |", e.speed_mps, e.heading_rad.to_degrees(), e.distance_m);
     }

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::geodesy::Geodetic;
+
 /// Operating mode of an estimator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case", tag = "mode")]
@@ -64,10 +66,10 @@ pub struct Estimate {
     pub mode: Mode,
     /// Position in the local NED frame at [`Estimate::ref_geodetic`], m.
     pub pos_ned_m: Option<[f64; 3]>,
-    /// The NED reference (lat rad, lon rad, height m): the first GNSS fix unless configured.
-    pub ref_geodetic: Option<[f64; 3]>,
-    /// Position as geodetic (lat rad, lon rad, height m).
-    pub lat_lon_alt: Option<[f64; 3]>,
+    /// The NED reference point on WGS-84: the first GNSS fix unless configured.
+    pub ref_geodetic: Option<Geodetic>,
+    /// Position on WGS-84 (latitude, longitude, ellipsoidal height).
+    pub lat_lon_alt: Option<Geodetic>,
     /// Velocity in NED, m/s.
     pub vel_ned_mps: [f64; 3],
     /// Ground speed, m/s.

@@ -4,6 +4,7 @@
 //! Angles in radians, heights ellipsoidal in metres.
 
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// WGS-84 semi-major axis, m.
 pub const WGS84_A: f64 = 6_378_137.0;
@@ -12,8 +13,8 @@ pub const WGS84_F: f64 = 1.0 / 298.257_223_563;
 /// First eccentricity squared, e^2 = f (2 - f).
 pub const WGS84_E2: f64 = WGS84_F * (2.0 - WGS84_F);
 
-/// Geodetic coordinates.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Geodetic coordinates on WGS-84 (serialised as `{ lat_rad, lon_rad, alt_m }`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Geodetic {
     /// Latitude, rad.
     pub lat_rad: f64,

@@ -38,8 +38,7 @@ fn run(o: &SynthOptions, cfg: FusionConfig) -> Run {
 
 fn horiz_err(tr: &SynthTruth, e: &ecu::Estimate) -> (f64, f64) {
     let ned = LocalNed::new(Geodetic { lat_rad: tr.lat_rad, lon_rad: tr.lon_rad, alt_m: 50.0 });
-    let [la, lo, h] = e.lat_lon_alt.unwrap();
-    let p = ned.geodetic_to_ned(&Geodetic { lat_rad: la, lon_rad: lo, alt_m: h });
+    let p = ned.geodetic_to_ned(&e.lat_lon_alt.unwrap());
     let dv = Vector3::from(e.vel_ned_mps) - tr.vel_ned;
     (p.xy().norm(), dv.xy().norm())
 }

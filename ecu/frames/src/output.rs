@@ -150,7 +150,7 @@ impl OutputEncoder {
     pub fn encode(&mut self, t_ns: i64, e: &Estimate, yaw_rate_radps: f64, total_distance_m: f64, status: &Status) -> [Frame; N] {
         let c = f64::from(self.counter);
         self.counter = (self.counter + 1) % 16;
-        let (lat, lon) = e.lat_lon_alt.map_or((None, None), |p| (Some(p[0].to_degrees()), Some(p[1].to_degrees())));
+        let (lat, lon) = e.lat_lon_alt.map_or((None, None), |p| (Some(p.lat_rad.to_degrees()), Some(p.lon_rad.to_degrees())));
         let pos_std = e.std.pos_ned_m;
         let since_gnss = match e.mode {
             Mode::GnssAided => Some(0.0),
@@ -227,7 +227,7 @@ mod tests {
     fn frames_carry_values_counter_and_crc() {
         let mut enc = OutputEncoder::new().unwrap();
         let mut e = Estimate::default();
-        e.lat_lon_alt = Some([56.9496f64.to_radians(), 24.1052f64.to_radians(), 10.0]);
+        e.lat_lon_alt = Some(ecu::geodesy::Geodetic::from_deg(56.9496, 24.1052, 10.0));
         e.speed_mps = 12.5;
         e.vel_ned_mps = [12.5, -0.25, 0.0];
         e.heading_rad = 359.999f64.to_radians();

@@ -241,7 +241,7 @@ fn replay(
             }
             if let Some(f) = csv_out.as_mut().filter(|_| replay_summary::has_state(e)) {
                 use std::io::Write;
-                let (lat, lon) = e.lat_lon_alt.map_or((f64::NAN, f64::NAN), |p| (p[0].to_degrees(), p[1].to_degrees()));
+                let (lat, lon) = e.lat_lon_alt.map_or((f64::NAN, f64::NAN), |p| (p.lat_rad.to_degrees(), p.lon_rad.to_degrees()));
                 let r = writeln!(
                     f,
                     "{:.6},{},{lat:.9},{lon:.9},{:.4},{:.4},{:.4},{:.3},{:.3},{:.4}",
@@ -328,7 +328,7 @@ fn replay(
         println!("| time | {:.3} s |", ecu::time::ns_to_s(e.t_ns));
         println!("| mode | {} |", e.mode.name());
         if let Some(p) = e.lat_lon_alt {
-            println!("| position | {:.7} deg, {:.7} deg, {:.2} m |", p[0].to_degrees(), p[1].to_degrees(), p[2]);
+            println!("| position | {:.7} deg, {:.7} deg, {:.2} m |", p.lat_rad.to_degrees(), p.lon_rad.to_degrees(), p.alt_m);
         }
         println!("| velocity N, E | {:.3}, {:.3} m/s |", e.vel_ned_mps[0], e.vel_ned_mps[1]);
         println!("| speed | {:.3} m/s ({:.2} km/h) +- {:.3} m/s |", e.speed_mps, e.speed_mps * 3.6, e.std.speed_mps);

@@ -99,7 +99,7 @@ fn check_epoch(e: &Epoch) {
         assert!(v.is_finite(), "non-finite output {est:?}");
     }
     if let Some(p) = est.lat_lon_alt {
-        assert!(p.iter().all(|x| x.is_finite()), "{p:?}");
+        assert!([p.lat_rad, p.lon_rad, p.alt_m].iter().all(|x| x.is_finite()), "{p:?}");
     }
     for f in &e.frames {
         assert!(navd::output::check_crc(f));
@@ -127,8 +127,8 @@ async fn run_and_check(cfg: &Config, nmea: NmeaStream) {
     // The filter follows the fixes: its position is the last fix's to within a metre.
     let e = pipe.estimator().estimate();
     let p = e.lat_lon_alt.expect("a position after 20 fixes");
-    let north_m = (p[0].to_degrees() - LAT0_DEG).to_radians() * 6_371_000.0;
-    let east_m = (p[1].to_degrees() - lon_deg(EPOCHS - 1)).to_radians() * 6_371_000.0 * LAT0_DEG.to_radians().cos();
+    let north_m = (p.lat_rad.to_degrees() - LAT0_DEG).to_radians() * 6_371_000.0;
+    let east_m = (p.lon_rad.to_degrees() - lon_deg(EPOCHS - 1)).to_radians() * 6_371_000.0 * LAT0_DEG.to_radians().cos();
     assert!(north_m.abs() < 1.0 && east_m.abs() < 3.0, "estimate {north_m:.2} m N, {east_m:.2} m E of the last fix");
 }
 

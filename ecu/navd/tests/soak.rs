@@ -146,7 +146,7 @@ impl Checks {
         let mut vals = vec![e.total_distance_m, e.yaw_rate_radps, est.speed_mps, est.heading_rad, est.distance_m];
         vals.extend(est.vel_ned_mps);
         vals.extend(est.pos_ned_m.into_iter().flatten());
-        vals.extend(est.lat_lon_alt.into_iter().flatten());
+        vals.extend(est.lat_lon_alt.into_iter().flat_map(|g| [g.lat_rad, g.lon_rad, g.alt_m]));
         if vals.iter().any(|v| !v.is_finite()) {
             self.non_finite += 1;
         }

@@ -15,7 +15,7 @@ fn estimate(t_ns: i64) -> Estimate {
     Estimate {
         t_ns,
         mode: Mode::GnssAided,
-        lat_lon_alt: Some([0.9, 0.4, 30.0]),
+        lat_lon_alt: Some(ecu::geodesy::Geodetic { lat_rad: 0.9, lon_rad: 0.4, alt_m: 30.0 }),
         speed_mps: 12.0,
         heading_rad: 1.0,
         std: EstimateStd { heading_rad: Some(0.01), pos_ned_m: Some([1.0, 1.0, 2.0]), ..EstimateStd::default() },

@@ -108,9 +108,11 @@ impl FilterSlave {
         };
         self.vals[POS_VALID as usize] = b(e.pos_ned_m.is_some());
         self.set3(POS_NED, e.pos_ned_m.unwrap_or_default());
-        self.set3(REF, e.ref_geodetic.unwrap_or_default());
+        // geodetic outputs: lat rad, lon rad, height m in three variables (0 when absent)
+        let lla = |g: Option<ecu::geodesy::Geodetic>| g.map_or([0.0; 3], |g| [g.lat_rad, g.lon_rad, g.alt_m]);
+        self.set3(REF, lla(e.ref_geodetic));
         self.vals[LLA_VALID as usize] = b(e.lat_lon_alt.is_some());
-        self.set3(LLA, e.lat_lon_alt.unwrap_or_default());
+        self.set3(LLA, lla(e.lat_lon_alt));
         self.set3(VEL_NED, e.vel_ned_mps);
         self.vals[SPEED as usize] = e.speed_mps;
         self.vals[HEADING as usize] = e.heading_rad;

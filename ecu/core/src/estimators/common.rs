@@ -159,18 +159,14 @@ impl PlanarTrack {
         }
     }
 
-    /// The tracked position as local NED and as geodetic (lat rad, lon rad, height m), once a GNSS fix has
-    /// set it; `ned` is the GNSS front end's reference frame.
-    pub fn position(&self, ned: Option<&LocalNed>) -> (Option<[f64; 3]>, Option<[f64; 3]>) {
+    /// The tracked position as local NED (m) and on WGS-84, once a GNSS fix has set it; `ned` is the GNSS
+    /// front end's reference frame.
+    pub fn position(&self, ned: Option<&LocalNed>) -> (Option<[f64; 3]>, Option<Geodetic>) {
         if !self.has_pos {
             return (None, None);
         }
         let p = self.pos_ned_m;
-        let lla = ned.map(|n| {
-            let g = n.ned_to_geodetic(&p);
-            [g.lat_rad, g.lon_rad, g.alt_m]
-        });
-        (Some([p.x, p.y, p.z]), lla)
+        (Some([p.x, p.y, p.z]), ned.map(|n| n.ned_to_geodetic(&p)))
     }
 }
 

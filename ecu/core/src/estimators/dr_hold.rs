@@ -96,17 +96,14 @@ impl Estimator for DrHold {
         let sp_pos = (self.cfg.gnss_pos_std_m.powi(2) + (self.cfg.gnss_vel_std_mps * dt).powi(2) + (0.5 * self.cfg.accel_std_mps2 * dt * dt).powi(2)).sqrt();
         let ned = self.gnss.ned();
         let lla = match (ned, pos) {
-            (Some(n), Some(p)) => {
-                let g = n.ned_to_geodetic(&p);
-                Some([g.lat_rad, g.lon_rad, g.alt_m])
-            }
+            (Some(n), Some(p)) => Some(n.ned_to_geodetic(&p)),
             _ => None,
         };
         Estimate {
             t_ns: self.now_ns,
             mode: mode_for(self.fix.is_some(), self.fix.map(|f| f.0), self.now_ns, self.common.gnss_outage_s, false),
             pos_ned_m: pos.map(|p| [p.x, p.y, p.z]),
-            ref_geodetic: ned.map(|n| [n.origin.lat_rad, n.origin.lon_rad, n.origin.alt_m]),
+            ref_geodetic: ned.map(|n| n.origin),
             lat_lon_alt: lla,
             vel_ned_mps: [vel.x, vel.y, vel.z],
             speed_mps: sp,

@@ -309,7 +309,7 @@ impl Estimator for Ekf {
             t_ns: self.now_ns,
             mode: mode_for(self.initialised, self.last_update_ns, self.now_ns, self.common.gnss_outage_s, self.degraded),
             pos_ned_m: pos,
-            ref_geodetic: ned.map(|n| [n.origin.lat_rad, n.origin.lon_rad, n.origin.alt_m]),
+            ref_geodetic: ned.map(|n| n.origin),
             lat_lon_alt: lla,
             vel_ned_mps: [v * cs, v * sn, 0.0],
             speed_mps: v.abs(),

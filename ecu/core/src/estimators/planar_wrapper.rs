@@ -199,10 +199,7 @@ impl<C: PlanarCore> Estimator for PlanarEstimator<C> {
         let v = planar_model::measure(self.core.model(), &x);
         let ned = self.gnss.ned();
         let lla = match (ned, self.has_pos) {
-            (Some(n), true) => {
-                let g = n.ned_to_geodetic(&self.pos_ned_m);
-                Some([g.lat_rad, g.lon_rad, g.alt_m])
-            }
+            (Some(n), true) => Some(n.ned_to_geodetic(&self.pos_ned_m)),
             _ => None,
         };
         // NED velocity std from the linearised measurement model
@@ -218,7 +215,7 @@ impl<C: PlanarCore> Estimator for PlanarEstimator<C> {
                 crate::estimate::Mode::Aligning
             },
             pos_ned_m: self.has_pos.then_some([self.pos_ned_m.x, self.pos_ned_m.y, self.pos_ned_m.z]),
-            ref_geodetic: ned.map(|n| [n.origin.lat_rad, n.origin.lon_rad, n.origin.alt_m]),
+            ref_geodetic: ned.map(|n| n.origin),
             lat_lon_alt: lla,
             vel_ned_mps: [v.x, v.y, 0.0],
             speed_mps: sp,

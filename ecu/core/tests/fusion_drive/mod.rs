@@ -248,10 +248,10 @@ pub fn replay(est: &mut dyn Estimator, d: &Drive, outage: Option<Window>, until_
 
 /// Horizontal NED of an estimate at a truth epoch (extrapolated with its velocity, at most 50 ms).
 pub fn est_pos_vel(e: &Estimate, t_ns: i64, frame: &LocalNed) -> (Vector3<f64>, Vector3<f64>) {
-    let [la, lo, h] = e.lat_lon_alt.unwrap_or([0.0; 3]);
+    let g = e.lat_lon_alt.unwrap_or(Geodetic { lat_rad: 0.0, lon_rad: 0.0, alt_m: 0.0 });
     let v = Vector3::from(e.vel_ned_mps);
     let dt = ((t_ns - e.t_ns) as f64 * 1e-9).clamp(0.0, 0.05);
-    let p = frame.geodetic_to_ned(&Geodetic { lat_rad: la, lon_rad: lo, alt_m: h }) + v * dt;
+    let p = frame.geodetic_to_ned(&g) + v * dt;
     (p, v)
 }
 
@@ -451,7 +451,7 @@ pub fn median_max(v: &[f64]) -> (f64, f64) {
 /// One line of a golden trace: the estimate rounded (t, mode, lat/lon deg, height, NED velocity,
 /// heading deg, distance, 1-sigma of north position, north velocity and heading deg).
 pub fn golden_line(e: &Estimate) -> String {
-    let [la, lo, h] = e.lat_lon_alt.unwrap_or([0.0; 3]);
+    let Geodetic { lat_rad: la, lon_rad: lo, alt_m: h } = e.lat_lon_alt.unwrap_or(Geodetic { lat_rad: 0.0, lon_rad: 0.0, alt_m: 0.0 });
     let sp = e.std.pos_ned_m.map_or(0.0, |p| p[0]);
     let sv = e.std.vel_ned_mps.map_or(0.0, |v| v[0]);
     let sh = e.std.heading_rad.unwrap_or(0.0).to_degrees();

@@ -47,6 +47,7 @@ pub mod framer;
 mod tests;
 
 use chrono::NaiveTime;
+use ecu::geodesy::Geodetic;
 use ecu::sample::{GnssFix, GnssSample};
 use nmea::ParseResult;
 use nmea::sentences::FixType;
@@ -130,8 +131,9 @@ impl NmeaCounters {
 struct Gga {
     time: Option<NaiveTime>,
     fix: Option<GnssFix>,
-    /// Latitude, longitude (rad) and ellipsoidal height (m), when the sentence has them.
-    pos: Option<[f64; 3]>,
+    /// Position with its ellipsoidal height (altitude above the geoid plus the geoid separation), when the
+    /// sentence has it.
+    pos: Option<Geodetic>,
     num_sats: Option<u8>,
     hdop: Option<f64>,
 }
@@ -262,7 +264,7 @@ impl NmeaDecoder {
                         if !(lat.is_finite() && lon.is_finite() && lat.abs() <= 90.0 && lon.abs() <= 180.0) {
                             return Err(());
                         }
-                        Some([lat.to_radians(), lon.to_radians(), a + sep])
+                        Some(Geodetic::from_deg(lat, lon, a + sep))
                     }
                     _ => None,
                 };
@@ -337,7 +339,7 @@ impl NmeaDecoder {
             self.counters_.invalid_fix += 1;
             return None;
         };
-        let Some([lat_rad, lon_rad, alt_m]) = g.pos else {
+        let Some(Geodetic { lat_rad, lon_rad, alt_m }) = g.pos else {
             self.counters_.incomplete += 1;
             return None;
         };

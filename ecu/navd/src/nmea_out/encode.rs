@@ -200,9 +200,9 @@ impl Encoder {
         match (st, e.lat_lon_alt) {
             (FixStatus::NoFix, _) | (_, None) => out.extend_from_slice(b",,,,,0,,,,,,,,"),
             (_, Some(p)) => {
-                lat_lon(out, p[0].to_degrees(), p[1].to_degrees())?;
+                lat_lon(out, p.lat_rad.to_degrees(), p.lon_rad.to_degrees())?;
                 let n = self.s.geoid_separation_m;
-                write!(out, ",{},,,{:.2},M,{:.2},M,,", st.quality(), p[2] - n, n)?;
+                write!(out, ",{},,,{:.2},M,{:.2},M,,", st.quality(), p.alt_m - n, n)?;
             }
         }
         Ok(true)
@@ -215,7 +215,7 @@ impl Encoder {
         match (st, e.lat_lon_alt) {
             (FixStatus::NoFix, _) | (_, None) => out.extend_from_slice(b",,,,,,"),
             (_, Some(p)) => {
-                lat_lon(out, p[0].to_degrees(), p[1].to_degrees())?;
+                lat_lon(out, p.lat_rad.to_degrees(), p.lon_rad.to_degrees())?;
                 write!(out, ",{:.3},", e.speed_mps.abs() / KNOT_MPS)?;
                 self.course(out, e)?;
             }

@@ -1,6 +1,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use ecu::estimate::{Estimate, EstimateStd, Mode};
+use ecu::geodesy::Geodetic;
 use proptest::prelude::*;
 
 use super::config::{NmeaOutConfig, SentenceKind};
@@ -27,7 +28,7 @@ fn estimate(mode: Mode) -> Estimate {
     Estimate {
         t_ns: 0,
         mode,
-        lat_lon_alt: Some([37.477_013_5_f64.to_radians(), (-122.227_041_2_f64).to_radians(), 12.34]),
+        lat_lon_alt: Some(Geodetic::from_deg(37.477_013_5, -122.227_041_2, 12.34)),
         // North-east at 15 m/s: course 45 deg.
         vel_ned_mps: [15.0 / 2f64.sqrt(), 15.0 / 2f64.sqrt(), 0.0],
         speed_mps: 15.0,
@@ -182,7 +183,7 @@ fn the_buffer_is_reused() {
     let cap = buf.capacity();
     for k in 0..10_000i64 {
         let mut e = estimate(if k % 3 == 0 { Mode::DeadReckoning { since_ns: 0 } } else { Mode::GnssAided });
-        e.lat_lon_alt = Some([-89.999_999_f64.to_radians(), -179.999_999_f64.to_radians(), if k % 2 == 0 { -1234.56 } else { 9999.99 }]);
+        e.lat_lon_alt = Some(Geodetic::from_deg(-89.999_999, -179.999_999, if k % 2 == 0 { -1234.56 } else { 9999.99 }));
         e.speed_mps = 299.9;
         e.std.pos_ned_m = Some([9999.0, 9999.0, 9999.0]);
         enc.encode(k, &e, Some(UTC + k * 1_000_000_000), &mut buf);
@@ -246,7 +247,7 @@ proptest! {
         c.course_min_speed_mps = 0.5;
         let mut enc = Encoder::new(EncoderSettings::from_config(&c));
         let mut e = estimate(Mode::GnssAided);
-        e.lat_lon_alt = Some([lat.to_radians(), lon.to_radians(), h]);
+        e.lat_lon_alt = Some(Geodetic::from_deg(lat, lon, h));
         e.speed_mps = v;
         e.vel_ned_mps = [v * cog.to_radians().cos(), v * cog.to_radians().sin(), 0.0];
         e.std.pos_ned_m = Some(sd);
@@ -282,7 +283,7 @@ proptest! {
     fn navds_input_refuses_dead_reckoning((lat, lon, h, v, cog, sd) in aided_sets()) {
         let mut enc = encoder();
         let mut e = estimate(Mode::DeadReckoning { since_ns: 0 });
-        e.lat_lon_alt = Some([lat.to_radians(), lon.to_radians(), h]);
+        e.lat_lon_alt = Some(Geodetic::from_deg(lat, lon, h));
         e.speed_mps = v;
         e.vel_ned_mps = [v * cog.to_radians().cos(), v * cog.to_radians().sin(), 0.0];
         e.std.pos_ned_m = Some(sd);

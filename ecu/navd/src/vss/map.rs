@@ -312,7 +312,7 @@ pub fn map(v: &EpochView<'_>, release: VssRelease, gnss_seen: bool) -> [Option<V
         out[Signal::Roll as usize] = Some(VssValue::Float(p.to_degrees() as f32));
         out[Signal::Pitch as usize] = Some(VssValue::Float((-q).to_degrees() as f32));
     }
-    if let Some([lat, lon, alt]) = e.lat_lon_alt {
+    if let Some(ecu::geodesy::Geodetic { lat_rad: lat, lon_rad: lon, alt_m: alt }) = e.lat_lon_alt {
         let (lat, lon) = (lat.to_degrees(), ecu::estimate::wrap_pi(lon).to_degrees());
         if lat.is_finite() && lat.abs() <= 90.0 && lon.is_finite() {
             out[Signal::Latitude as usize] = Some(VssValue::Double(lat));

@@ -12,7 +12,7 @@ fn estimate() -> Estimate {
     Estimate {
         t_ns: T,
         mode: Mode::GnssAided,
-        lat_lon_alt: Some([48.137_f64.to_radians(), 11.575_f64.to_radians(), 519.25]),
+        lat_lon_alt: Some(ecu::geodesy::Geodetic::from_deg(48.137, 11.575, 519.25)),
         speed_mps: 10.0,
         heading_rad: 270.0_f64.to_radians(),
         std: EstimateStd { heading_rad: Some(0.01), pos_ned_m: Some([3.0, 4.0, 2.5]), ..EstimateStd::default() },
