@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use cosim::drive::recorded::Recorded;
 use dbc::Frame;
+use ecu::sample::Stream;
 use ecu::{GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
 use frames::health::HealthMonitor;
 use frames::output::{Health, OutputEncoder, Status};
@@ -51,24 +52,29 @@ pub fn core_offline_replay(r: &Recorded, estimator: &str, output_hz: f64) -> Vec
         let db = r.dbs.get(1)?;
         db.message_by_name(name?).map(|m| m.cycle_time_ms.map_or(500_000_000, |c| (c as f64 * 5.0 * 1e6) as i64))
     };
-    let timeouts = match veh {
-        None => [
+    // (imu, gnss, wheels, yaw rate, vehicle speed, mag), put into a Stream-indexed array below
+    let (imu, gnss, wheels, yaw, speed, mag) = match veh {
+        None => (
             cyc("IMU_ACCEL"),
             cyc("GNSS_VEL_NED"),
             if present("WHEEL_SPEEDS") { cyc("WHEEL_SPEEDS") } else { None },
             if present("VEHICLE_MOTION") { cyc("VEHICLE_MOTION") } else { None },
             if present("VEHICLE_MOTION") && !present("WHEEL_SPEEDS") { cyc("VEHICLE_MOTION") } else { None },
             if present("MAGNETOMETER") { cyc("MAGNETOMETER") } else { None },
-        ],
-        Some(v) => [
+        ),
+        Some(v) => (
             cyc("IMU_ACCEL"),
             cyc("GNSS_VEL_NED"),
             vcyc(v.wheels.as_ref().map(|w| w.message.as_str())),
             vcyc(v.yaw_rate.as_ref().map(|w| w.message.as_str())),
             vcyc(v.speed.as_ref().map(|w| w.message.as_str())),
             if present("MAGNETOMETER") { cyc("MAGNETOMETER") } else { None },
-        ],
+        ),
     };
+    let mut timeouts = [None; Stream::COUNT];
+    for (s, t) in [(Stream::Imu, imu), (Stream::Gnss, gnss), (Stream::WheelSpeed, wheels), (Stream::YawRate, yaw), (Stream::VehicleSpeed, speed), (Stream::Mag, mag)] {
+        timeouts[s as usize] = t;
+    }
     let mut health = HealthMonitor::new(timeouts);
     let (deg, u_t) = (factor(Quantity::Angle, "deg"), factor(Quantity::MagneticField, "uT"));
     let period = (1e9 / output_hz).round() as i64;
@@ -186,7 +192,7 @@ pub fn core_offline_replay(r: &Recorded, estimator: &str, output_hz: f64) -> Vec
                 (None, None) => 0.0,
             };
             let (h, _) = health.update(f.t_ns);
-            if h[0] != Health::Ok && h[0] != Health::NotConfigured {
+            if h[Stream::Imu as usize] != Health::Ok && h[Stream::Imu as usize] != Health::NotConfigured {
                 e.mode = ecu::Mode::Degraded;
             }
             let frames = enc.encode(f.t_ns, &e, yaw, e.distance_m.max(0.0), &Status { health: h, rejected });

@@ -130,9 +130,10 @@ fn a_dropped_wheel_stream_is_reported_stopped_by_navd_health() {
     // 50 Hz wheels for 10 s (both ends inclusive).
     assert_eq!(p.faults.dropped, 501);
     assert_eq!(clean.counters.samples[1] - out.counters.samples[1], 501);
-    assert_eq!(out.health_transitions[2], 1, "wheels went bad once");
-    assert_eq!(clean.health_transitions[2], 0);
-    assert_eq!(out.health.unwrap()[2], Health::Ok, "and recovered");
+    let wheels = ecu::sample::Stream::WheelSpeed as usize;
+    assert_eq!(out.health_transitions[wheels], 1, "wheels went bad once");
+    assert_eq!(clean.health_transitions[wheels], 0);
+    assert_eq!(out.health.unwrap()[wheels], Health::Ok, "and recovered");
     // NAV_STATUS says so during the gap: HEALTH_WHEELS = 2 (stopped) from 100 ms after the last frame.
     let dec = OutputDecoder::new().unwrap();
     let rows = dec.decode(&out.outputs);

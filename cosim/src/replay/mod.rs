@@ -250,7 +250,7 @@ pub fn summary(p: &Prepared, r: &ReplayResult, how: &str) -> String {
     }
     if let Some(h) = r.health {
         let _ = writeln!(s, "\n| input health at the end | state | went bad |\n|---|---|---|");
-        for ((name, state), went_bad) in frames::health::INPUT_NAMES.iter().zip(h).zip(r.health_transitions) {
+        for ((name, state), went_bad) in ecu::sample::Stream::NAMES.iter().zip(h).zip(r.health_transitions) {
             let _ = writeln!(s, "| {name} | {state:?} | {went_bad} times |");
         }
     }

@@ -216,6 +216,20 @@ impl Stream {
     /// Every stream, in index order (`Stream::ALL[k] as usize == k`).
     pub const ALL: [Stream; Stream::COUNT] =
         [Stream::Imu, Stream::WheelSpeed, Stream::VehicleSpeed, Stream::Gnss, Stream::Mag, Stream::YawRate];
+    /// Every stream's name, in index order: its input's key in navd's `[inputs]` table, the word logs,
+    /// summaries and tests use (`Stream::NAMES[s as usize] == s.name()`).
+    pub const NAMES: [&'static str; Stream::COUNT] = ["imu", "wheels", "vehicle_speed", "gnss", "mag", "yaw_rate"];
+
+    /// The stream's name ([`Stream::NAMES`]).
+    pub const fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+}
+
+impl core::fmt::Display for Stream {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 fn all_finite(v: &[f64]) -> bool {

@@ -17,23 +17,7 @@ use ecu::sample::{Sample, Stream};
 
 use crate::output::{Health, HealthBits};
 
-/// Order of inputs in [`HealthBits`] (the output frame's order, not [`Stream`]'s; one per stream): IMU,
-/// GNSS, wheels, yaw rate, vehicle speed, magnetometer.
-pub const INPUT_NAMES: [&str; Stream::COUNT] = ["imu", "gnss", "wheels", "yaw_rate", "vehicle_speed", "mag"];
-
 const FROZEN_REPEATS: u32 = 50;
-
-/// Index of a sample's input in [`HealthBits`].
-pub fn input_index(s: &Sample) -> usize {
-    match s {
-        Sample::Imu(_) => 0,
-        Sample::Gnss(_) => 1,
-        Sample::WheelSpeed(_) => 2,
-        Sample::YawRate(_) => 3,
-        Sample::VehicleSpeed(_) => 4,
-        Sample::Mag(_) => 5,
-    }
-}
 
 #[derive(Debug, Clone, Copy, Default)]
 struct Input {
@@ -45,7 +29,7 @@ struct Input {
     implausible: bool,
 }
 
-/// Health of all inputs.
+/// Health of all inputs; every array is indexed by [`Stream`] (`s as usize`), as [`HealthBits`] is.
 #[derive(Debug, Clone, Default)]
 pub struct HealthMonitor {
     inputs: [Input; Stream::COUNT],
@@ -102,7 +86,7 @@ fn frozen_values(s: &Sample) -> Option<[f64; 6]> {
 }
 
 impl HealthMonitor {
-    /// A monitor for the inputs with `Some(timeout_ns)`; `None` means not configured.
+    /// A monitor for the inputs with `Some(timeout_ns)` (indexed by [`Stream`]); `None` means not configured.
     pub fn new(timeouts_ns: [Option<i64>; Stream::COUNT]) -> Self {
         let mut m = Self::default();
         for (inp, t) in m.inputs.iter_mut().zip(timeouts_ns) {
@@ -115,9 +99,8 @@ impl HealthMonitor {
 
     /// One mapped sample.
     pub fn on_sample(&mut self, s: &Sample) {
-        let k = input_index(s);
-        let inp = &mut self.inputs[k];
-        inp.last_t = Some(s_time(s));
+        let inp = &mut self.inputs[s.stream() as usize];
+        inp.last_t = Some(s.t_ns());
         inp.implausible = !plausible(s);
         if let Some(v) = frozen_values(s) {
             let f = fingerprint(&v);
@@ -133,7 +116,7 @@ impl HealthMonitor {
     /// The sample just seen came in a message whose rolling counter repeated (stale data sent again): the
     /// input is implausible until its next good sample.
     pub fn mark_stale(&mut self, s: &Sample) {
-        self.inputs[input_index(s)].implausible = true;
+        self.inputs[s.stream() as usize].implausible = true;
     }
 
     /// Health of every input at `now_ns`.
@@ -166,17 +149,6 @@ impl HealthMonitor {
     }
 }
 
-fn s_time(s: &Sample) -> i64 {
-    match s {
-        Sample::Imu(x) => x.t_ns,
-        Sample::Gnss(x) => x.t_ns,
-        Sample::WheelSpeed(x) => x.t_ns,
-        Sample::YawRate(x) => x.t_ns,
-        Sample::VehicleSpeed(x) => x.t_ns,
-        Sample::Mag(x) => x.t_ns,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,31 +160,35 @@ mod tests {
 
     #[test]
     fn stops_goes_implausible_freezes_and_recovers() {
-        let mut h = HealthMonitor::new([Some(100_000_000), None, None, Some(500_000_000), None, None]);
-        assert_eq!(h.status(0)[0], Health::Stopped, "nothing received yet");
-        assert_eq!(h.status(0)[1], Health::NotConfigured);
+        let (i_imu, i_gnss, i_yaw) = (Stream::Imu as usize, Stream::Gnss as usize, Stream::YawRate as usize);
+        let mut timeouts = [None; Stream::COUNT];
+        timeouts[i_imu] = Some(100_000_000);
+        timeouts[i_yaw] = Some(500_000_000);
+        let mut h = HealthMonitor::new(timeouts);
+        assert_eq!(h.status(0)[i_imu], Health::Stopped, "nothing received yet");
+        assert_eq!(h.status(0)[i_gnss], Health::NotConfigured);
         h.on_sample(&imu(0, 0.01));
-        assert_eq!(h.status(50_000_000)[0], Health::Ok);
-        assert_eq!(h.status(150_000_000)[0], Health::Stopped, "timeout passed");
+        assert_eq!(h.status(50_000_000)[i_imu], Health::Ok);
+        assert_eq!(h.status(150_000_000)[i_imu], Health::Stopped, "timeout passed");
         h.on_sample(&imu(200_000_000, 1e6));
-        assert_eq!(h.status(200_000_000)[0], Health::Implausible);
+        assert_eq!(h.status(200_000_000)[i_imu], Health::Implausible);
         h.on_sample(&imu(210_000_000, f64::NAN));
-        assert_eq!(h.status(210_000_000)[0], Health::Implausible);
+        assert_eq!(h.status(210_000_000)[i_imu], Health::Implausible);
         h.on_sample(&imu(220_000_000, 0.02));
-        assert_eq!(h.status(220_000_000)[0], Health::Ok);
+        assert_eq!(h.status(220_000_000)[i_imu], Health::Ok);
         for k in 0..=FROZEN_REPEATS {
             h.on_sample(&imu(230_000_000 + i64::from(k), 0.5));
         }
-        assert_eq!(h.status(230_000_100)[0], Health::Implausible, "frozen");
+        assert_eq!(h.status(230_000_100)[i_imu], Health::Implausible, "frozen");
         h.on_sample(&imu(240_000_000, 0.51));
-        assert_eq!(h.status(240_000_000)[0], Health::Ok);
+        assert_eq!(h.status(240_000_000)[i_imu], Health::Ok);
         // Yaw rate at zero for a long time is a parked car, not a fault.
         for k in 0..200 {
             h.on_sample(&Sample::YawRate(YawRateSample { t_ns: 240_000_000 + k, yaw_rate_radps: 0.0 }));
         }
-        assert_eq!(h.status(240_000_200)[3], Health::Ok);
+        assert_eq!(h.status(240_000_200)[i_yaw], Health::Ok);
         let (_, changed) = h.update(240_000_200);
-        assert!(changed[0] && changed[3] && !changed[1]);
-        assert_eq!(h.transitions[0], 0, "first report after start is not a transition from ok");
+        assert!(changed[i_imu] && changed[i_yaw] && !changed[i_gnss]);
+        assert_eq!(h.transitions[i_imu], 0, "first report after start is not a transition from ok");
     }
 }

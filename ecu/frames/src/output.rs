@@ -59,8 +59,24 @@ pub enum Health {
     Implausible = 3,
 }
 
-/// Health of every input, in NAV_STATUS order: IMU, GNSS, wheels, yaw rate, vehicle speed, magnetometer.
+/// Health of every input, indexed by [`Stream`] (`health[Stream::Gnss as usize]`), like every other
+/// per-input array; NAV_STATUS sends them in its own order, [`HEALTH_ORDER`].
 pub type HealthBits = [Health; Stream::COUNT];
+
+/// NAV_STATUS's health signals in their wire order (signals 4 to 9 of the message), each with the stream it
+/// reports. The wire format is fixed (docs/output-frames.md); this table is the only place that order
+/// exists, and [`OutputEncoder::new`] checks it against the embedded DBC's signal names.
+pub const HEALTH_ORDER: [(Stream, &str); Stream::COUNT] = [
+    (Stream::Imu, "HEALTH_IMU"),
+    (Stream::Gnss, "HEALTH_GNSS"),
+    (Stream::WheelSpeed, "HEALTH_WHEELS"),
+    (Stream::YawRate, "HEALTH_YAW_RATE"),
+    (Stream::VehicleSpeed, "HEALTH_SPEED"),
+    (Stream::Mag, "HEALTH_MAG"),
+];
+
+/// Index of NAV_STATUS's first health signal in its message (after CRC, COUNTER, MODE, SINCE_GNSS).
+const FIRST_HEALTH_SIGNAL: usize = 4;
 
 /// What NAV_STATUS says besides the estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -132,6 +148,13 @@ impl OutputEncoder {
                 .message_index(name)
                 .ok_or_else(|| Error::Config { key: "output dbc".into(), reason: format!("has no message {name}") })?;
         }
+        let status = &db.messages[msgs[N - 1]];
+        for (k, (_, name)) in HEALTH_ORDER.iter().enumerate() {
+            if status.signal_index(name) != Some(FIRST_HEALTH_SIGNAL + k) {
+                let reason = format!("NAV_STATUS signal {} is not {name}", FIRST_HEALTH_SIGNAL + k);
+                return Err(Error::Config { key: "output dbc".into(), reason });
+            }
+        }
         Ok(Self { db, msgs, counter: 0, service: ServiceStatus::default() })
     }
 
@@ -157,7 +180,7 @@ impl OutputEncoder {
             Mode::DeadReckoning { since_ns } => Some((t_ns - since_ns) as f64 * 1e-9),
             Mode::Aligning | Mode::Degraded => None,
         };
-        let h = status.health.map(|h| h as u8 as f64);
+        let h = HEALTH_ORDER.map(|(s, _)| status.health[s as usize] as u8 as f64);
         let values: [&[Option<f64>]; N] = [
             &[None, Some(c), Some(or(lat, 0.0)), Some(or(pos_std.map(|p| p[0]), 655.35))],
             &[None, Some(c), Some(or(lon, 0.0)), Some(or(pos_std.map(|p| p[1]), 655.35))],
@@ -234,7 +257,12 @@ mod tests {
         e.distance_m = 1234.5;
         e.mode = Mode::DeadReckoning { since_ns: 1_000_000_000 };
         e.std.speed_mps = f64::NAN;
-        let st = Status { health: [Health::Ok, Health::Stopped, Health::Ok, Health::NotConfigured, Health::Implausible, Health::NotConfigured], rejected: 300 };
+        let mut health = [Health::Ok; Stream::COUNT];
+        health[Stream::Gnss as usize] = Health::Stopped;
+        health[Stream::YawRate as usize] = Health::NotConfigured;
+        health[Stream::VehicleSpeed as usize] = Health::Implausible;
+        health[Stream::Mag as usize] = Health::NotConfigured;
+        let st = Status { health, rejected: 300 };
         let f = enc.encode(31_000_000_000, &e, -0.1, 98_765_432.0, &st);
         let g = enc.encode(31_100_000_000, &e, 0.0, 0.0, &st);
         let db = enc.database();
@@ -261,6 +289,9 @@ mod tests {
         assert_eq!(val(&f[5], &mut buf, "SINCE_GNSS"), 30.0);
         assert_eq!(val(&f[5], &mut buf, "HEALTH_GNSS"), 2.0);
         assert_eq!(val(&f[5], &mut buf, "HEALTH_SPEED"), 3.0);
+        for (s, name) in HEALTH_ORDER {
+            assert_eq!(val(&f[5], &mut buf, name), f64::from(health[s as usize] as u8), "{name} reports {s}");
+        }
         assert_eq!(val(&f[5], &mut buf, "REJECTED"), 44.0);
         assert_eq!((val(&f[5], &mut buf, "SAVE_FAILING"), val(&f[5], &mut buf, "INPUT_FAULTS")), (0.0, 0.0), "replays send 0");
         // The live service's summary: set, it shows; the bytes of every other signal stay as they were.
@@ -278,5 +309,14 @@ mod tests {
         let mut bad = g[2].data().to_vec();
         bad[5] ^= 0x10;
         assert!(!check_crc(&Frame::new(g[2].id, false, &bad, false).unwrap()));
+    }
+
+    #[test]
+    fn health_order_names_every_stream_once() {
+        let mut seen = [0; Stream::COUNT];
+        for (s, _) in HEALTH_ORDER {
+            seen[s as usize] += 1;
+        }
+        assert_eq!(seen, [1; Stream::COUNT], "HEALTH_ORDER is a permutation of Stream::ALL");
     }
 }

@@ -82,7 +82,7 @@ pub struct Epoch {
     pub events: EpochEvents,
 }
 
-/// Timeouts per input in [`HealthBits`] order: configured override, else 5 x `GenMsgCycleTime`, else a
+/// Timeouts per input, indexed by [`Stream`]: configured override, else 5 x `GenMsgCycleTime`, else a
 /// default (IMU 0.1 s, GNSS 3 s, others 0.5 s). `None` for inputs that are not configured.
 fn timeouts_ns(cfg: &impl PipelineConfig, dbs: &[Database]) -> [Option<i64>; Stream::COUNT] {
     let buses = cfg.buses();
@@ -95,18 +95,19 @@ fn timeouts_ns(cfg: &impl PipelineConfig, dbs: &[Database]) -> [Option<i64>; Str
         (over.or_else(|| cycle(bus, msg)).unwrap_or(default_ms) * 1e6) as i64
     };
     let i = cfg.inputs();
-    [
-        i.imu.as_ref().map(|c| pick(c.accel.timeout_ms, &c.bus, &c.accel.message, 100.0)),
-        match (&i.gnss, &i.nmea) {
-            (Some(c), _) => Some(pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
-            (None, Some(n)) => Some((n.timeout_ms.unwrap_or(3000.0) * 1e6) as i64),
-            (None, None) => None,
-        },
-        i.wheels.as_ref().map(|c| pick(c.timeout_ms, &c.bus, &c.message, 500.0)),
-        i.yaw_rate.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
-        i.vehicle_speed.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0)),
-        i.mag.as_ref().map(|c| pick(c.field.timeout_ms, &c.bus, &c.field.message, 500.0)),
-    ]
+    let mut t = [None; Stream::COUNT];
+    t[Stream::Imu as usize] = i.imu.as_ref().map(|c| pick(c.accel.timeout_ms, &c.bus, &c.accel.message, 100.0));
+    t[Stream::Gnss as usize] = match (&i.gnss, &i.nmea) {
+        (Some(c), _) => Some(pick(c.lat.timeout_ms, &c.bus, &c.trigger, 3000.0)),
+        (None, Some(n)) => Some((n.timeout_ms.unwrap_or(3000.0) * 1e6) as i64),
+        (None, None) => None,
+    };
+    t[Stream::WheelSpeed as usize] = i.wheels.as_ref().map(|c| pick(c.timeout_ms, &c.bus, &c.message, 500.0));
+    t[Stream::YawRate as usize] = i.yaw_rate.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0));
+    t[Stream::VehicleSpeed as usize] =
+        i.vehicle_speed.as_ref().map(|c| pick(c.signal.timeout_ms, &c.bus, &c.signal.message, 500.0));
+    t[Stream::Mag as usize] = i.mag.as_ref().map(|c| pick(c.field.timeout_ms, &c.bus, &c.field.message, 500.0));
+    t
 }
 
 /// What happened to every frame and sample, by reason.
@@ -146,8 +147,8 @@ pub fn sample_index(s: &Sample) -> usize {
     s.stream() as usize
 }
 
-/// Names for [`Counters::samples`].
-pub const SAMPLE_NAMES: [&str; Stream::COUNT] = ["imu", "wheels", "vehicle_speed", "gnss", "mag", "yaw_rate"];
+/// Names for [`Counters::samples`] and every other per-input array: [`Stream::NAMES`].
+pub const SAMPLE_NAMES: [&str; Stream::COUNT] = Stream::NAMES;
 
 /// A [`Feeder`] borrowing the pipeline's fields (a macro, so the other fields stay free to borrow).
 macro_rules! feeder {
@@ -410,7 +411,8 @@ impl Pipeline {
             let status = Status { health, rejected: self.counters.rejected.iter().sum() };
             // Without a live IMU the estimate is not being propagated: say so in the mode.
             let mut e = e;
-            if health[0] != crate::output::Health::Ok && health[0] != crate::output::Health::NotConfigured {
+            let imu = health[Stream::Imu as usize];
+            if imu != crate::output::Health::Ok && imu != crate::output::Health::NotConfigured {
                 e.mode = ecu::estimate::Mode::Degraded;
             }
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);

@@ -186,7 +186,7 @@ pub async fn run(config: &Path) -> Result<u8> {
         last_state = Some(state);
         for (k, changed) in e.health_changed.iter().enumerate() {
             if *changed {
-                tracing::warn!(input = navd::health::INPUT_NAMES[k], health = ?e.health[k], t_ns = e.t_ns, "input health changed");
+                tracing::warn!(input = ecu::sample::Stream::NAMES[k], health = ?e.health[k], t_ns = e.t_ns, "input health changed");
             }
         }
         let mode = std::mem::discriminant(&e.estimate.mode);

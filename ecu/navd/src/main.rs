@@ -300,8 +300,9 @@ fn replay(
         println!("| input health at the end | state | went bad |");
         println!("|---|---|---|");
         let tr = pipe.health_transitions();
-        for k in 0..navd::health::INPUT_NAMES.len() {
-            println!("| {} | {} | {} times |", navd::health::INPUT_NAMES[k], navd::output::health_word(h[k]), tr[k]);
+        for s in ecu::sample::Stream::ALL {
+            let k = s as usize;
+            println!("| {s} | {} | {} times |", navd::output::health_word(h[k]), tr[k]);
         }
     }
     if modes.total_s() > 0.0 {

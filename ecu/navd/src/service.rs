@@ -394,7 +394,7 @@ fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &Run
     let r = &c.rejected;
     let (m, n) = (p.map_counters(), p.nmea_counters());
     let health = p.health(now_ns);
-    let h = |k: usize| crate::output::health_word(health[k]);
+    let h = |s: ecu::sample::Stream| crate::output::health_word(health[s as usize]);
     tracing::info!(
         frames = c.frames,
         unknown_id = c.unknown_id,
@@ -427,12 +427,12 @@ fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &Run
         save_failing = live.save_failing.load(Ordering::Relaxed),
         save_failures = live.save_failures.load(Ordering::Relaxed),
         estimates = c.estimates,
-        imu = h(0),
-        gnss = h(1),
-        wheels = h(2),
-        yaw_rate = h(3),
-        vehicle_speed = h(4),
-        mag = h(5),
+        imu = h(ecu::sample::Stream::Imu),
+        gnss = h(ecu::sample::Stream::Gnss),
+        wheels = h(ecu::sample::Stream::WheelSpeed),
+        yaw_rate = h(ecu::sample::Stream::YawRate),
+        vehicle_speed = h(ecu::sample::Stream::VehicleSpeed),
+        mag = h(ecu::sample::Stream::Mag),
         "health"
     );
     if n.framer.bytes > 0 {

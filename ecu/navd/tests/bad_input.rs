@@ -10,6 +10,7 @@ use common::{demo_frames, here};
 use dbc::codec::{EncodeOptions, OutOfRange};
 use dbc::{Frame, FrameKind};
 use ecu::estimator::Rejection;
+use ecu::sample::Stream;
 use navd::config::Config;
 use navd::output::Health;
 use navd::pipeline::{Epoch, Pipeline};
@@ -180,7 +181,8 @@ fn rolling_counters_that_jump_or_repeat_are_counted_and_reported() {
             pipe.on_frame(0, t + 1_000_000, f, &mut check_epoch);
             repeated += 1;
             let h = pipe.health(t + 1_000_000);
-            assert_eq!((h[3], h[4]), (Health::Implausible, Health::Implausible), "yaw rate and speed reported stale");
+            let (yaw, speed) = (h[Stream::YawRate as usize], h[Stream::VehicleSpeed as usize]);
+            assert_eq!((yaw, speed), (Health::Implausible, Health::Implausible), "yaw rate and speed reported stale");
         }
     }
     let c = pipe.counters;
@@ -190,7 +192,7 @@ fn rolling_counters_that_jump_or_repeat_are_counted_and_reported() {
     assert_eq!(c.counter_repeats, repeated);
     assert_eq!(c.stale_samples, 2 * repeated, "speed and yaw rate of each repeated frame, kept from the filter");
     let end = frames.last().unwrap().0;
-    assert_eq!(pipe.health(end)[3], Health::Ok, "recovered with the next good frame");
+    assert_eq!(pipe.health(end)[Stream::YawRate as usize], Health::Ok, "recovered with the next good frame");
 }
 
 /// NaN and infinity in IEEE-float signals (a DBC with `SIG_VALTYPE_`): the input goes implausible, the
@@ -222,7 +224,7 @@ fn nan_and_infinite_float_signals_are_counted_and_never_reach_the_output() {
         let t = t0 + k * 20_000_000;
         pipe.on_frame(0, t, &Frame::new(512, false, &d, false).unwrap(), &mut out);
         if k % 10 == 3 {
-            assert_eq!(pipe.health(t)[4], Health::Implausible, "speed NaN/Inf reported");
+            assert_eq!(pipe.health(t)[Stream::VehicleSpeed as usize], Health::Implausible, "speed NaN/Inf reported");
         }
     }
     let c = pipe.counters;

@@ -30,6 +30,7 @@
 //! aligned: its NED acceleration rotated into the vehicle frame); an estimator without one publishes none.
 
 use ecu::estimate::{Estimate, Mode};
+use ecu::sample::Stream;
 
 use crate::output::Health;
 use crate::pipeline::Epoch;
@@ -244,10 +245,10 @@ impl<'a> From<&'a Epoch> for EpochView<'a> {
     fn from(e: &'a Epoch) -> Self {
         // The pipeline's yaw rate is the IMU's (bias-corrected) while it is live, the vehicle's yaw-rate
         // signal when there is no IMU, and 0 when neither exists: only a live source counts as known.
-        let (imu, yaw) = (e.health[0], e.health[3]);
+        let (imu, yaw) = (e.health[Stream::Imu as usize], e.health[Stream::YawRate as usize]);
         let known = imu == Health::Ok || (imu == Health::NotConfigured && yaw == Health::Ok);
         let rate_frd_radps = e.rate_frd_radps.filter(|_| imu == Health::Ok);
-        let gnss_fix = e.gnss_fix.map(|f| if e.health[1] == Health::Ok { f } else { ecu::sample::GnssFix::None });
+        let gnss_fix = e.gnss_fix.map(|f| if e.health[Stream::Gnss as usize] == Health::Ok { f } else { ecu::sample::GnssFix::None });
         Self { t_ns: e.t_ns, utc_ns: e.utc_ns.unwrap_or(e.t_ns), estimate: &e.estimate, yaw_rate_radps: known.then_some(e.yaw_rate_radps), rate_frd_radps, gnss_fix, total_distance_m: e.total_distance_m }
     }
 }
