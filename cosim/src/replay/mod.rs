@@ -23,8 +23,8 @@ use std::time::Instant;
 use dbc::Frame;
 use frames::pipeline::{Counters, Epoch, Pipeline};
 use navd::config::Config;
-use navd::transport::Transport;
-use navd::transport::memory::MemoryBus;
+use transport::Transport;
+use transport::memory::MemoryBus;
 
 use crate::drive::frames::FrameLog;
 use crate::drive::recorded::Recorded;
@@ -204,7 +204,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
     });
     let mut pipe = pipeline(p)?;
     let mut sink = EpochSink::default();
-    let mut heads: Vec<Option<navd::transport::Received>> = vec![None; nb];
+    let mut heads: Vec<Option<transport::Received>> = vec![None; nb];
     let mut open = vec![true; nb];
     let mut epochs: Vec<Epoch> = Vec::with_capacity(4);
     loop {

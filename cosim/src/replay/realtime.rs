@@ -17,9 +17,9 @@ use std::time::{Duration, Instant};
 use dbc::Frame;
 use frames::pipeline::Epoch;
 use navd::service::{Options, run};
-use navd::transport::Transport;
-use navd::transport::socketcan::SocketCan;
-use navd::transport::udp::Cannelloni;
+use transport::Transport;
+use transport::socketcan::SocketCan;
+use transport::udp::Cannelloni;
 
 use super::output::OutputDecoder;
 use super::{EpochSink, Prepared, ReplayResult, bus_err, pipeline, result};

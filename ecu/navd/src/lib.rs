@@ -7,8 +7,8 @@
 //! configuration file, the NMEA and VSS outputs and sd_notify.
 //!
 //! The frames layer's modules are re-exported under their old paths (`navd::inputs`, `navd::pipeline`,
-//! ...), so code written against them keeps compiling; so is the `transport` crate (`navd::transport`), for
-//! the co-simulation's replay, which reaches the transports through navd.
+//! ...), so code written against them keeps compiling. The transports are not re-exported: their users
+//! (this crate, hil, the co-simulation's replay) depend on the `transport` crate itself.
 
 pub mod config;
 pub mod error;
@@ -22,4 +22,3 @@ pub mod vss;
 pub use frames::{health, inputs, nmea, output, pipeline, rolling, units};
 
 pub use error::Error;
-pub use transport;

@@ -8,6 +8,7 @@
 //! too (cosim/tests/fusion_vehicle_rtk_window.rs).
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
+use ecu::geodesy::Geodetic;
 use ecu::{Estimate, Estimator, GnssFix, GnssSample, ImuSample, MagSample, Sample, VehicleSpeedSample, WheelSpeedSample, YawRateSample};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
