@@ -34,6 +34,12 @@ pub fn s_to_ns_trunc(s: f64) -> i64 {
     (s * 1e9) as i64
 }
 
+/// The period of a rate, ns, rounded to the nearest ns: `(1e9 / hz).round() as i64` (10 Hz -> 100 000 000).
+#[inline]
+pub fn period_ns(hz: f64) -> i64 {
+    (1e9 / hz).round() as i64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -48,6 +54,8 @@ mod tests {
         assert_eq!(s_to_ns(-2.5e-9), -3, "halves away from zero");
         assert_eq!(s_to_ns_trunc(-2.5e-9), -2, "toward zero");
         assert_eq!(s_to_ns(f64::NAN), 0);
+        assert_eq!(period_ns(10.0), 100_000_000);
+        assert_eq!(period_ns(3.0), 333_333_333);
         assert_eq!(s_to_ns(1e300), i64::MAX);
         // a round trip of whole microseconds is exact
         for us in [-7_i64, 0, 1, 123_456_789] {

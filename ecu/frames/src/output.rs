@@ -177,7 +177,7 @@ impl OutputEncoder {
         let pos_std = e.std.pos_ned_m;
         let since_gnss = match e.mode {
             Mode::GnssAided => Some(0.0),
-            Mode::DeadReckoning { since_ns } => Some((t_ns - since_ns) as f64 * 1e-9),
+            Mode::DeadReckoning { since_ns } => Some(ecu::time::ns_to_s(t_ns - since_ns)),
             Mode::Aligning | Mode::Degraded => None,
         };
         let h = HEALTH_ORDER.map(|(s, _)| status.health[s as usize] as u8 as f64);

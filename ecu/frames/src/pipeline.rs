@@ -279,7 +279,7 @@ impl Pipeline {
             total_distance_base_m: 0.0,
             stage,
             estimator,
-            output_period_ns: (1e9 / output_hz).round() as i64,
+            output_period_ns: ecu::time::period_ns(output_hz),
             next_output_ns: None,
             counters: Counters::default(),
         })

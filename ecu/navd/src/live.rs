@@ -165,7 +165,7 @@ pub async fn run(config: &Path) -> Result<u8> {
     let mut last_mode = None;
     let live = LiveStatus::default();
     let saver = cfg.persist.as_ref().map(|p| StateSaver::start(p.path.clone(), live.clone())).transpose()?;
-    let interval_ns = cfg.persist.as_ref().map_or(i64::MAX, |p| (p.interval_s * 1e9) as i64);
+    let interval_ns = cfg.persist.as_ref().map_or(i64::MAX, |p| ecu::time::s_to_ns_trunc(p.interval_s));
     let mut last_save_ns: Option<i64> = None;
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {

@@ -248,7 +248,7 @@ pub fn restore_at(path: &Path, pipe: &mut crate::pipeline::Pipeline, now_ns: Opt
         Ok(None) => Restored::Fresh,
         Ok(Some(state)) => {
             pipe.total_distance_base_m = state.total_distance_m;
-            let age_s = now_ns.map_or(0.0, |n| n.saturating_sub(state.saved_at_ns) as f64 * 1e-9);
+            let age_s = now_ns.map_or(0.0, |n| ecu::time::ns_to_s(n.saturating_sub(state.saved_at_ns)));
             let calibration_taken = state.calibration.is_some_and(|c| pipe.restore_calibration(&c.aged(age_s)));
             Restored::State { state, calibration_taken }
         }

@@ -76,7 +76,7 @@ impl MisfitMonitor {
         let start = *self.window_start_ns.get_or_insert(t_ns);
         self.nis_sum += nis;
         self.dof += m as u32;
-        if ((t_ns - start) as f64) * 1e-9 < WINDOW_S {
+        if crate::time::ns_to_s(t_ns - start) < WINDOW_S {
             return false;
         }
         self.windows += 1;

@@ -96,7 +96,7 @@ impl EncoderSettings {
             talker: [t.first().copied().unwrap_or(b'G'), t.get(1).copied().unwrap_or(b'N')],
             sentences: c.sentences.clone(),
             max_h_sigma_m: c.max_h_sigma_m,
-            max_dead_reckoning_ns: (c.max_dead_reckoning_s * 1e9) as i64,
+            max_dead_reckoning_ns: ecu::time::s_to_ns_trunc(c.max_dead_reckoning_s),
             course_min_speed_mps: c.course_min_speed_mps,
             geoid_separation_m: c.geoid_separation_m,
         }

@@ -53,7 +53,7 @@ pub struct Schedule {
 impl Schedule {
     /// One set per `1 / rate_hz` on the epoch clock, at whole multiples of the period.
     pub fn new(rate_hz: f64) -> Self {
-        Self { period_ns: ((1e9 / rate_hz).round() as i64).max(1), next_ns: None, gnss_seen: false }
+        Self { period_ns: ecu::time::period_ns(rate_hz).max(1), next_ns: None, gnss_seen: false }
     }
 
     /// `Some(utc)` if a set is due at `t_ns` (the inner option: the UTC to send, when known), when the

@@ -354,7 +354,7 @@ pub struct Limiter {
 impl Limiter {
     /// Periods from rates, Hz (`rates[k]` for `Signal::ALL[k]`).
     pub fn new(rates_hz: [f64; N]) -> Self {
-        Self { period_ns: rates_hz.map(|r| ((1e9 / r).round() as i64).max(1)), next_ns: [None; N] }
+        Self { period_ns: rates_hz.map(|r| ecu::time::period_ns(r).max(1)), next_ns: [None; N] }
     }
 
     /// Keeps the values that are due at `t_ns` (and advances their schedule); drops the rest.
