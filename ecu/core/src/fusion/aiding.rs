@@ -5,7 +5,9 @@
 //! - GNSS position of the antenna `p + C_nb l_b`: `H_pos = I`, `H_phi = -[(C_nb l_b) x]`;
 //! - GNSS velocity `v + C_nb (w x l_b) + a dt` at the fix's time of validity
 //!   (`dt` = validity minus filter time, `gnss.latency_s` included): `H_vel = I` (N, E rows, and the D row
-//!   with `gnss.use_vertical_velocity`);
+//!   with `gnss.use_vertical_velocity`); R of both adds the uncompensated latency through the velocity
+//!   and acceleration, `E[(L - L_u)^2] v_h v_h^T` and `E[(L - L_u)^2] a a^T` (`gnss.latency_prior_max_s`,
+//!   [`super::latency`]);
 //! - NHC at the rear axle: `z = (v_v - w_v x l)_{y,z} = 0` with `l` = `nhc.imu_from_axle_m` and the
 //!   bias-corrected rate `w_v` taken as known (same H as `v_v`);
 //! - vehicle-frame velocity `v_v = C_vb C_nb^T v` (wheels, NHC, ZUPT): `H_vel = C_vb C_nb^T`,
@@ -112,9 +114,20 @@ impl FusionEkf {
         h: SMatrix<f64, M, N>,
         r_diag: SVector<f64, M>,
     ) -> bool {
+        self.update_full(kind, y, h, SMatrix::<f64, M, M>::from_diagonal(&r_diag))
+    }
+
+    /// [`Self::update`] with a full measurement covariance `r0` (before the adaptive scale).
+    pub(super) fn update_full<const M: usize>(
+        &mut self,
+        kind: MeasKind,
+        y: SVector<f64, M>,
+        h: SMatrix<f64, M, N>,
+        r0: SMatrix<f64, M, M>,
+    ) -> bool {
         let k_ix = kind as usize;
         let scale = if self.cfg.integrity.adaptive_r { self.adapt[k_ix] } else { 1.0 };
-        let r = SMatrix::<f64, M, M>::from_diagonal(&(r_diag * scale));
+        let r = r0 * scale;
         let pht = self.p * h.transpose();
         let s = h * pht + r;
         let st = &mut self.stats.meas[k_ix];
@@ -196,8 +209,11 @@ impl FusionEkf {
         h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&(-skew(&lever_n)));
         let sh = self.gnss_pos_std(g);
         let sv = sh * self.cfg.gnss.vertical_factor;
-        let r = Vector3::new(sh * sh, sh * sh, sv * sv);
-        let pos_ok = self.update(MeasKind::GnssPos, y, h, r);
+        // the latency not compensated, mapped through the velocity (fusion::latency, module docs)
+        let lat_ms = self.uncompensated_latency_ms_s2();
+        let v_h = Vector3::new(self.nom.vel_ned.x, self.nom.vel_ned.y, 0.0);
+        let r = Matrix3::from_diagonal(&Vector3::new(sh * sh, sh * sh, sv * sv)) + v_h * v_h.transpose() * lat_ms;
+        let pos_ok = self.update_full(MeasKind::GnssPos, y, h, r);
         self.learn_floor_pos();
         if pos_ok {
             self.gnss_gated_run = 0;
@@ -218,7 +234,9 @@ impl FusionEkf {
                     let mut hv = SMatrix::<f64, 3, N>::zeros();
                     hv.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
                     let sz = s * self.cfg.gnss.vertical_velocity_factor;
-                    let ok = self.update(MeasKind::GnssVel, yv, hv, Vector3::new(s * s, s * s, sz * sz));
+                    let a = self.acc_ned;
+                    let rv = Matrix3::from_diagonal(&Vector3::new(s * s, s * s, sz * sz)) + a * a.transpose() * lat_ms;
+                    let ok = self.update_full(MeasKind::GnssVel, yv, hv, rv);
                     self.learn_floor_vel(3);
                     ok
                 }
@@ -227,7 +245,9 @@ impl FusionEkf {
                     let mut hv = SMatrix::<f64, 2, N>::zeros();
                     hv[(0, VEL)] = 1.0;
                     hv[(1, VEL + 1)] = 1.0;
-                    let ok = self.update(MeasKind::GnssVel, yv, hv, SVector::<f64, 2>::repeat(s * s));
+                    let a = SVector::<f64, 2>::new(self.acc_ned.x, self.acc_ned.y);
+                    let rv = SMatrix::<f64, 2, 2>::from_diagonal_element(s * s) + a * a.transpose() * lat_ms;
+                    let ok = self.update_full(MeasKind::GnssVel, yv, hv, rv);
                     self.learn_floor_vel(2);
                     ok
                 }

@@ -127,6 +127,12 @@ pub struct GnssConfig {
     /// When `latency_s` is 0 (not measured): learn it online from the GNSS speed against the wheel speeds
     /// (`fusion::latency`, docs/fusion.md "Self-calibration") and use it once its 1-sigma is <= 0.02 s.
     pub learn_latency: bool,
+    /// Prior of a latency nobody measured: uniform on 0..this, s (consumer receivers stamp a fix 0 to
+    /// ~0.2 s after its time of validity, docs/fusion.md "Integrity of the reported sigmas"). While
+    /// `latency_s` is 0, the latency not compensated (prior, narrowed by the online estimate) goes into
+    /// the GNSS noise through the velocity (`fusion::latency`); 0 (default: not adopted, see docs/fusion.md)
+    /// = no latency term, the stamps taken as the time of validity.
+    pub latency_prior_max_s: f64,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
     /// This many consecutive gated GNSS positions (or twice as many velocities) = glitch or divergence:
@@ -147,6 +153,7 @@ impl Default for GnssConfig {
             vel_std_mps: 0.15,
             latency_s: 0.0,
             learn_latency: true,
+            latency_prior_max_s: 0.0,
             outage_s: 1.5,
             glitch_reset_count: 5,
         }
@@ -474,6 +481,11 @@ impl FusionConfig {
         ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
         ensure(pos(g.vertical_factor) && pos(g.vertical_velocity_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
         ensure(g.latency_s.is_finite() && (0.0..=1.0).contains(&g.latency_s), "fusion.gnss.latency_s", "must be within 0..1 s")?;
+        ensure(
+            g.latency_prior_max_s.is_finite() && (0.0..=1.0).contains(&g.latency_prior_max_s),
+            "fusion.gnss.latency_prior_max_s",
+            "must be within 0..1 s",
+        )?;
         ensure(g.glitch_reset_count >= 1, "fusion.gnss.glitch_reset_count", "must be >= 1")?;
         let w = &self.wheels;
         ensure(pos(w.speed_std_mps) && pos(w.scale_initial_std) && pos(w.update_period_s) && pos(w.still_speed_mps), "fusion.wheels.*", "must be > 0")?;

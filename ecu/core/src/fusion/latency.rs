@@ -20,6 +20,15 @@
 //! and at least `MIN_EPOCHS` epochs are in. Memory: once `sum a^2` exceeds `MEMORY` times the gate the
 //! sums are scaled down, so the estimate follows a receiver change.
 //! A configured non-zero `gnss.latency_s` is a measured fact and wins; without wheels nothing is learned.
+//!
+//! Uncompensated latency (issue #19 item 6): a fix valid `L` before its stamp, compared with the state
+//! moved back by the latency in use `L_u`, is off by `v (L - L_u)` in position and `a (L - L_u)` in
+//! velocity (v, a = the NED velocity and acceleration). With `L` uncertain (mean `m`, variance `s^2`) the
+//! GNSS update adds `E[(L - L_u)^2] v v^T = ((m - L_u)^2 + s^2) v v^T` to the position R (along track
+//! only) and the same times `a a^T` to the velocity R. `m, s` are the prior `gnss.latency_prior_max_s`
+//! (uniform on 0..max: `m = max / 2`, `s^2 = max^2 / 12`), combined by inverse variance with the online
+//! estimate (whatever its 1-sigma; once it is applied, `L_u` is it and what remains is about its
+//! sigma). A configured latency is taken as measured: nothing is added.
 
 /// Lag step of the search, s.
 pub const LAG_STEP_S: f64 = 0.02;
@@ -208,6 +217,26 @@ impl super::FusionEkf {
             }
     }
 
+    /// Mean square of the latency the GNSS update does not compensate, `E[(L - L_used)^2]`, s^2 (see
+    /// the module docs, "Uncompensated latency"). 0 for a configured (measured) latency.
+    pub(super) fn uncompensated_latency_ms_s2(&self) -> f64 {
+        let max = self.cfg.gnss.latency_prior_max_s;
+        if self.configured_latency_s != 0.0 || max == 0.0 {
+            return 0.0;
+        }
+        // uniform prior on 0..max as a Gaussian of its mean and variance
+        let (mut mean, mut var) = (0.5 * max, max * max / 12.0);
+        if self.latency_usable()
+            && let Some(l) = self.latency.learned(self.latency_sigma_g(), true)
+        {
+            let (wp, wl) = (1.0 / var, 1.0 / (l.std_s * l.std_s).max(1e-12));
+            mean = (wp * mean + wl * l.latency_s) / (wp + wl);
+            var = 1.0 / (wp + wl);
+        }
+        let bias = mean - self.cfg.gnss.latency_s;
+        bias * bias + var
+    }
+
     /// The GNSS latency in use, s (the configured one, or the learned one once applied).
     pub fn gnss_latency_in_use_s(&self) -> f64 {
         self.cfg.gnss.latency_s
@@ -299,6 +328,23 @@ mod tests {
             }
         }
         assert!(checked > 5000, "{checked}");
+    }
+
+    /// The mean square of the uncompensated latency: 0 by default and for a configured latency; the
+    /// uniform prior's `max^2 / 4 + max^2 / 12 = max^2 / 3` before any online estimate.
+    #[test]
+    fn uncompensated_latency_from_the_prior() {
+        use crate::estimators::CommonConfig;
+        use crate::fusion::{FusionConfig, FusionEkf};
+        let ms = |prior: f64, configured: f64| {
+            let mut cfg = FusionConfig::default();
+            cfg.gnss.latency_prior_max_s = prior;
+            cfg.gnss.latency_s = configured;
+            FusionEkf::new(cfg, CommonConfig::default()).uncompensated_latency_ms_s2()
+        };
+        assert_eq!(ms(FusionConfig::default().gnss.latency_prior_max_s, 0.0), 0.0);
+        assert!((ms(0.2, 0.0) - 0.04 / 3.0).abs() < 1e-15, "{}", ms(0.2, 0.0));
+        assert_eq!(ms(0.2, 0.16), 0.0);
     }
 
     #[test]
