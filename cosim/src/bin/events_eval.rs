@@ -43,6 +43,10 @@ struct Args {
     /// default), to see what another level does on the simulated drives.
     #[arg(long)]
     cabin_threshold_mps2: Option<f64>,
+    /// Turn the cabin detector's attitude-step rule off (`[events.cabin] step_rule = false`: the
+    /// transient rule alone), to compare with and without it on the same drives.
+    #[arg(long)]
+    no_cabin_step: bool,
 }
 
 fn main() -> Result<()> {
@@ -51,8 +55,12 @@ fn main() -> Result<()> {
         args.scale.is_finite() && args.scale > 0.0,
         "--scale must be > 0"
     );
+    let step = |mut c: ecu::events::EventsConfig| {
+        c.cabin.step_rule = !args.no_cabin_step;
+        c
+    };
     if !args.sim.is_empty() {
-        let mut cfg = ecu::events::EventsConfig::default();
+        let mut cfg = step(ecu::events::EventsConfig::default());
         if let Some(t) = args.cabin_threshold_mps2 {
             cfg.cabin.threshold_mps2 = t;
         }
@@ -75,7 +83,7 @@ fn main() -> Result<()> {
         let d = read_drive(dir).with_context(|| format!("reading the drive {}", dir.display()))?;
         let samples = drive_samples(&d);
         if args.list {
-            let run = run_detector(&samples, scaled(1.0))?;
+            let run = run_detector(&samples, step(scaled(1.0)))?;
             for e in &run.events {
                 eprintln!("{}: {}", d.meta.name, navd::events::describe(e));
             }
@@ -88,7 +96,7 @@ fn main() -> Result<()> {
         }
         let mut engine_off = 0;
         for s in [1.0, args.scale] {
-            let cfg = scaled(s);
+            let cfg = step(scaled(s));
             let (det, off) = detect(&samples, cfg)?;
             engine_off = engine_off.max(off);
             let lab = label(&d.truth, cfg)?;

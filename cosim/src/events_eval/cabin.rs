@@ -6,7 +6,7 @@
 //! (start to the last loud sample), peak, measured attitude step (None: no quiet window before it) and
 //! the window after it.
 
-use ecu::events::{CabinDecision, EventKind, EventsConfig};
+use ecu::events::{CabinDecision, Event, EventKind, EventsConfig};
 
 use super::run_detector_with;
 use super::sim::{simulate, slack_s};
@@ -33,6 +33,9 @@ pub struct CabinRow {
     pub judged_s: f64,
     /// The transients judged that overlap the label (widened by the slack).
     pub decisions: Vec<CabinDecision>,
+    /// The attitude-step rule's records (occupants moving without a transient) that overlap the label
+    /// (widened by the slack): start, end, and the step as peak.
+    pub steps: Vec<Event>,
 }
 
 impl CabinRow {
@@ -41,6 +44,7 @@ impl CabinRow {
     pub fn found(&self) -> bool {
         let want = self.label.kind.expected();
         self.decisions.iter().any(|d| Some(d.kind) == want)
+            || (want == Some(EventKind::OccupantsMoving) && !self.steps.is_empty())
     }
 }
 
@@ -61,7 +65,7 @@ pub fn cabin_features(seeds: &[u64], cfg: EventsConfig) -> Result<Vec<CabinRow>>
         let mut residual: Vec<(i64, Option<f64>)> = Vec::new();
         let mut decisions: Vec<CabinDecision> = Vec::new();
         let mut seen = 0u64;
-        run_detector_with(&super::drive_samples(&d), cfg, |t, det| {
+        let run = run_detector_with(&super::drive_samples(&d), cfg, |t, det| {
             residual.push((t, det.cabin_residual()));
             let (n, last) = det.cabin_decision();
             if n > seen {
@@ -69,6 +73,13 @@ pub fn cabin_features(seeds: &[u64], cfg: EventsConfig) -> Result<Vec<CabinRow>>
                 decisions.extend(last);
             }
         })?;
+        // the step rule's records: occupants moving that no judged transient started
+        let steps: Vec<Event> = run
+            .events
+            .iter()
+            .filter(|e| e.kind == EventKind::OccupantsMoving && !decisions.iter().any(|c| c.start_ns == e.start_ns))
+            .copied()
+            .collect();
         let slack = ecu::time::s_to_ns(slack_s(EventKind::DoorClosed));
         for (item, label) in script.items.iter().zip(script.labels()) {
             if !is_cabin(label.kind) {
@@ -93,6 +104,7 @@ pub fn cabin_features(seeds: &[u64], cfg: EventsConfig) -> Result<Vec<CabinRow>>
                 max_residual_mps2: judged.iter().copied().reduce(f64::max),
                 judged_s: judged.len() as f64 * 0.01,
                 decisions: decisions.iter().filter(|c| c.start_ns <= to && from <= c.last_loud_ns).copied().collect(),
+                steps: steps.iter().filter(|e| e.start_ns <= to && from <= e.end_ns.unwrap_or(e.start_ns)).copied().collect(),
             });
         }
     }
@@ -120,8 +132,17 @@ pub fn cabin_markdown(rows: &[CabinRow], cfg: &EventsConfig) -> String {
             r.max_residual_mps2.map_or("-".into(), |m| format!("{m:.3} m/s^2")),
         );
         let found = if r.found() { "yes" } else { "NO" };
-        if r.decisions.is_empty() {
+        if r.decisions.is_empty() && r.steps.is_empty() {
             s += &format!("{head} - | - | - | - | - | - | {found} |\n");
+        }
+        for e in &r.steps {
+            s += &format!(
+                "{head} step rule {:.2} s | {:.2} s | - | {:.4} m/s^2 | - | {} | {found} |\n",
+                ecu::time::ns_to_s(e.start_ns),
+                e.duration_s(),
+                e.peak_mps2.unwrap_or(0.0),
+                e.kind.name(),
+            );
         }
         for d in &r.decisions {
             s += &format!(

@@ -424,8 +424,83 @@ fn a_short_bump_is_occupants_moving_when_it_leaves_a_lean() {
         assert_eq!(r.det.stats().cabin_without_lean, 0);
     }
     let mut bad = EventsConfig::default();
-    bad.cabin.lean_lookback_s = 9.0; // with the 1 s window, more than the 9.75 s kept
+    bad.cabin.lean_lookback_s = 11.0; // with the 1 s window, more than the 11.75 s kept
     let e = EventDetector::new(bad).unwrap_err().to_string();
     assert!(e.contains("events.cabin.lean_lookback_s"), "{e}");
     assert!(toml::from_str::<EventsConfig>("[cabin]\nlean_step = 0.02\n").is_err());
+}
+
+/// The simulated MotionNode's white noise, 0.001 m/s^2/sqrt(Hz), per 100 Hz sample and axis (a 1 s
+/// mean then carries 0.001 m/s^2, as docs/events.md counts it).
+const NOISE_MPS2: f64 = 0.01;
+
+/// 10 s at rest, then `lean(s)` m/s^2 across (s: seconds from then) with a vertical half-sine bump of
+/// `bump_mps2` over 0.25 s ending at 2 s, for `secs` more; white noise on every axis.
+fn leaning(cfg: EventsConfig, lean: &dyn Fn(f64) -> f64, bump_mps2: f64, secs: f64) -> Rig {
+    let mut r = Rig::with(cfg, 100);
+    let mut n = Xoshiro256pp::seed(16);
+    let mut noise = move || [NOISE_MPS2 * n.normal(), NOISE_MPS2 * n.normal(), NOISE_MPS2 * n.normal()];
+    r.still(10.0, &mut |_| {
+        let e = noise();
+        [e[0], e[1], -G + e[2]]
+    });
+    let t0 = r.t();
+    r.still(secs, &mut |t| {
+        let s = t - t0;
+        let bump = if (1.75..2.0).contains(&s) { bump_mps2 * (std::f64::consts::PI * (s - 1.75) / 0.25).sin() } else { 0.0 };
+        let e = noise();
+        [e[0], lean(s) + e[1], -G - bump + e[2]]
+    });
+    r
+}
+
+/// A 56 kg occupant's weight coming on over 2 s (smooth step) on the simulated body: 0.029 m/s^2 across
+/// (0.17 deg of roll, docs/events.md), with a sitting bump of 0.1 m/s^2, under the 0.15 threshold.
+fn soft_sitting(s: f64) -> f64 {
+    0.029 * 0.5 * (1.0 - (std::f64::consts::PI * (s / 2.0).clamp(0.0, 1.0)).cos())
+}
+
+#[test]
+fn a_sitting_without_a_transient_is_found_by_its_lasting_lean() {
+    let r = leaning(EventsConfig::default(), &soft_sitting, 0.1, 15.0);
+    let (judged, _) = r.det.cabin_decision();
+    assert_eq!(judged, 0, "no transient reached the threshold: {:?}", r.events);
+    let o = r.of(EventKind::OccupantsMoving);
+    assert_eq!((o.len(), r.of(EventKind::DoorClosed).len()), (1, 0), "{:?}", r.events);
+    assert_eq!(r.det.stats().cabin_lean_steps, 1);
+    // timed on the weight coming on (11 s to 13 s): a quarter of it at 11.67 s, three quarters at 12.33 s
+    let (start, end) = (secs(o[0].start_ns), secs(o[0].end_ns.unwrap()));
+    assert!((11.0..12.0).contains(&start) && (12.0..13.0).contains(&end), "{:?}", o[0]);
+    // the step when the rule first held: A may still hold the end of the loading, so between half the
+    // lean (the lasting test) and all of it
+    let peak = o[0].peak_mps2.unwrap();
+    assert!((0.0145..0.033).contains(&peak), "the step, {peak} m/s^2");
+    // deterministic: the same input gives the same records
+    let again = leaning(EventsConfig::default(), &soft_sitting, 0.1, 15.0);
+    assert_eq!(again.events, r.events);
+    // without the step rule this sitting is missed (the rule on transients alone)
+    let mut off = EventsConfig::default();
+    off.cabin.step_rule = false;
+    let r = leaning(off, &soft_sitting, 0.1, 15.0);
+    assert!(r.of(EventKind::OccupantsMoving).is_empty(), "{:?}", r.events);
+}
+
+#[test]
+fn a_slow_drift_like_wind_or_a_passing_lean_is_no_step() {
+    // a side wind leaning the body on: 0.06 m/s^2 (0.35 deg) at 0.003 and 0.005 m/s^2 per second: over
+    // the 4 s from the window before to the window after that is 0.012 and 0.020 m/s^2, over the
+    // 0.01 level, but it changes on by 0.009 and 0.015 in the 3 s hold (more than half the step)
+    for rate in [0.003, 0.005] {
+        let r = leaning(EventsConfig::default(), &|s| (rate * s).min(0.06), 0.0, 30.0);
+        assert!(r.events.iter().all(|e| e.kind != EventKind::OccupantsMoving), "{rate}: {:?}", r.events);
+        assert_eq!(r.det.stats().cabin_lean_steps, 0);
+    }
+    // a gust: the same lean as the sitting's, on in 2 s and off in the next 2 (a lean that does not last)
+    let gust = |s: f64| if s < 2.0 { soft_sitting(s) } else { soft_sitting(4.0 - s) };
+    let r = leaning(EventsConfig::default(), &gust, 0.0, 20.0);
+    assert!(r.events.iter().all(|e| e.kind != EventKind::OccupantsMoving), "{:?}", r.events);
+    let mut bad = EventsConfig::default();
+    bad.cabin.step_hold_s = 4.0; // twice (4 s + 1 s) and 3 s of transition: 13 s, over the 11.75 s kept
+    let e = EventDetector::new(bad).unwrap_err().to_string();
+    assert!(e.contains("events.cabin.step_hold_s"), "{e}");
 }

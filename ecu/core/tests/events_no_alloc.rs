@@ -1,7 +1,7 @@
-//! No heap allocation per step of the event detector: 60 s of a stopped car at 100 Hz with door-slam
-//! jolts, sitting-down bumps and lasting leans (the cabin detector's transients, windows and attitude
-//! history), each sample through `on_sample` and an estimate through `on_estimate`, records popped,
-//! allocate nothing (the shared counting allocator, tests/alloc-count).
+//! No heap allocation per step of the event detector: 70 s of a stopped car at 100 Hz with door-slam
+//! jolts, sitting-down bumps, lasting leans and soft lean steps (the cabin detector's transients,
+//! windows, attitude history and step rule), each sample through `on_sample` and an estimate through
+//! `on_estimate`, records popped, allocate nothing (the shared counting allocator, tests/alloc-count).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use ecu::events::{EventDetector, EventsConfig};
@@ -12,13 +12,19 @@ static GLOBAL: alloc_count::Counting = alloc_count::Counting;
 
 const G: f64 = ecu::sample::STANDARD_GRAVITY_MPS2;
 
-/// The raw specific force at `t` s: every 6 s a 0.1 s jolt, then 3 s later a 0.25 s bump and a lean
-/// that stays until the next jolt.
+/// The raw specific force at `t` s: every 20 s a 0.1 s jolt, 3 s later a 0.25 s bump and a lean that
+/// stays for 7 s, then goes away over 2 s without a bump (the attitude-step rule's record).
 fn force(t: f64) -> [f64; 3] {
-    let s = t % 6.0;
+    let s = t % 20.0;
     let jolt = if s < 0.1 { 1.5 } else { 0.0 };
     let bump = if (3.0..3.25).contains(&s) { 0.4 } else { 0.0 };
-    let lean = if s >= 3.0 { 0.04 } else { 0.0 };
+    let lean = if (3.0..10.0).contains(&s) {
+        0.04
+    } else if (10.0..12.0).contains(&s) {
+        0.04 * (12.0 - s) / 2.0
+    } else {
+        0.0
+    };
     [0.0, jolt + lean, -G - bump]
 }
 
@@ -47,5 +53,6 @@ fn event_detector_step_allocates_nothing() {
     assert!(alloc_count::allocations() > probe, "the counting allocator is not installed");
     eprintln!("event detector: {allocs} allocations in {measured} steps of 10 ms, {records} records");
     assert!(records >= 5, "the cabin detector ran ({records} records; the rate limit allows 6 per kind a minute)");
+    assert!(det.stats().cabin_lean_steps >= 2, "the step rule reported: {:?}", det.stats());
     assert_eq!(allocs, 0, "the event detector allocated during its steps");
 }

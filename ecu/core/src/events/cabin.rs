@@ -15,9 +15,15 @@
 //! counted (`EventStats::cabin_without_lean`). Peak: the largest residual. Only while stopped, from
 //! `settle_s` after the stop (the end of the last braking and the body's pitch back on its suspension
 //! are not occupants); on the move the resting value follows the signal and the history is dropped.
+//!
+//! With `step_rule`, a lasting attitude step found from the level change alone ([`super::lean_step`])
+//! is occupants moving too (peak: the step), unless an occupants-moving transient lies in its windows
+//! (then it is that record's lean, reported already; a transient not yet judged there is waited for);
+//! counted in `EventStats::cabin_lean_steps`.
 
 use super::config::CabinConfig;
 use super::lean::LeanHistory;
+use super::lean_step;
 use super::outbox::Outbox;
 use super::{Event, EventKind, EventStats, lp_gain, step_s, tau_of_hz};
 
@@ -78,6 +84,12 @@ pub(super) struct Cabin {
     last: Option<CabinDecision>,
     /// The residual magnitude of the latest sample, while the detector judges (stopped and settled).
     residual: Option<f64>,
+    /// The step rule's window before starts at or after this, ns (the end of the last step's windows).
+    step_after_ns: i64,
+    /// The latest occupants-moving record of a transient: start and end, ns.
+    last_moving: Option<(i64, i64)>,
+    /// Occupants moving reported by the step rule alone.
+    lean_steps: u64,
 }
 
 impl Cabin {
@@ -95,6 +107,9 @@ impl Cabin {
             decisions: 0,
             last: None,
             residual: None,
+            step_after_ns: i64::MIN,
+            last_moving: None,
+            lean_steps: 0,
         }
     }
 
@@ -110,6 +125,7 @@ impl Cabin {
 
     pub(super) fn count_into(&self, s: &mut EventStats) {
         s.cabin_without_lean = self.without_lean;
+        s.cabin_lean_steps = self.lean_steps;
     }
 
     pub(super) fn on_imu(&mut self, t_ns: i64, f: &[f64; 3], stopped: bool, out: &mut Outbox) {
@@ -151,7 +167,39 @@ impl Cabin {
         self.residual = Some(m);
         self.transient(t_ns, m, &lp, out);
         let loud = self.tr.is_some() || m >= 0.5 * self.cfg.threshold_mps2;
-        self.history.push(t_ns, &lp, loud);
+        let opened = self.history.push(t_ns, &lp, loud);
+        if opened && self.cfg.step_rule {
+            let judged_from = since.map_or(t_ns, |s| s + crate::time::s_to_ns(self.cfg.settle_s));
+            self.lean_step(t_ns, judged_from, out);
+        }
+    }
+
+    /// The step rule at a completed block (a step whose windows hold the start of a transient not yet
+    /// judged waits for that judgement).
+    fn lean_step(&mut self, t_ns: i64, judged_from_ns: i64, out: &mut Outbox) {
+        let earliest = judged_from_ns.max(self.step_after_ns);
+        let Some(st) = lean_step::find(&self.history, &self.cfg, t_ns, earliest) else {
+            return;
+        };
+        let (from, to) = st.span_ns;
+        let open = self.tr.map(|t| t.start_ns).or(self.pending.map(|p| p.tr.start_ns));
+        if open.is_some_and(|s| s <= to) {
+            return;
+        }
+        self.step_after_ns = to;
+        if self.last_moving.is_some_and(|(s, e)| s <= to && from <= e) {
+            // the lean of an occupants-moving transient, reported already
+            return;
+        }
+        self.lean_steps += 1;
+        out.push(Event {
+            kind: EventKind::OccupantsMoving,
+            start_ns: st.start_ns,
+            end_ns: Some(st.end_ns),
+            peak_mps2: Some(st.step_mps2),
+            direction_rad: None,
+            speed_at_start_mps: 0.0,
+        });
     }
 
     /// Starts, extends and ends transients; fills and closes the window after one.
@@ -217,6 +265,7 @@ impl Cabin {
         }
         let lean = step.is_some_and(|s| s >= c.lean_step_mps2);
         let kind = if long || lean {
+            self.last_moving = Some((d.start_ns, d.last_loud_ns));
             EventKind::OccupantsMoving
         } else {
             EventKind::DoorClosed

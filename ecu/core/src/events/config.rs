@@ -153,8 +153,21 @@ pub struct CabinConfig {
     /// suspension for seconds before the bump of sitting down).
     pub lean_lookback_s: f64,
     /// Change of the mean specific force (the body's attitude) that makes a transient occupants
-    /// moving, m/s^2 (0.01 m/s^2 is a roll of 0.06 deg).
+    /// moving, m/s^2 (0.01 m/s^2 is a roll of 0.06 deg); also the smallest step of the step rule.
     pub lean_step_mps2: f64,
+    /// Also report a lasting attitude step found from the level change alone, without a transient.
+    pub step_rule: bool,
+    /// Step rule: the time the weight takes to come on, between the window before and the window
+    /// after, s.
+    pub step_transition_s: f64,
+    /// Step rule: how long after the window after a second window must still show the new level, s.
+    pub step_hold_s: f64,
+    /// Step rule: the largest change from the window after to the one `step_hold_s` later, as a
+    /// fraction of the step (a drift changes on; a step stays).
+    pub step_lasting_fraction: f64,
+    /// Step rule: the step must also reach this many times the noise of a difference of two window
+    /// means, measured on the still car from the scatter of its 0.25 s block means.
+    pub step_noise_factor: f64,
 }
 
 impl Default for CabinConfig {
@@ -169,6 +182,11 @@ impl Default for CabinConfig {
             lean_window_s: 1.0,
             lean_lookback_s: 3.0,
             lean_step_mps2: 0.01,
+            step_rule: true,
+            step_transition_s: 3.0,
+            step_hold_s: 3.0,
+            step_lasting_fraction: 0.5,
+            step_noise_factor: 6.0,
         }
     }
 }
@@ -384,12 +402,33 @@ impl EventsConfig {
         ensure(
             non_neg(c.lean_lookback_s) && c.lean_lookback_s + c.lean_window_s <= room,
             "events.cabin.lean_lookback_s",
-            "must be >= 0 s, and with lean_window_s at most 9.75 s (the attitude history kept)",
+            "must be >= 0 s, and with lean_window_s at most 11.75 s (the attitude history kept)",
         )?;
         ensure(
             pos(c.lean_step_mps2),
             "events.cabin.lean_step_mps2",
             "must be > 0 m/s^2",
+        )?;
+        ensure(
+            pos(c.step_transition_s),
+            "events.cabin.step_transition_s",
+            "must be > 0 s",
+        )?;
+        ensure(
+            pos(c.step_hold_s)
+                && 2.0 * (c.step_hold_s + c.lean_window_s) + c.step_transition_s <= room,
+            "events.cabin.step_hold_s",
+            "must be > 0 s, and twice it and lean_window_s with step_transition_s at most 11.75 s (the attitude history kept)",
+        )?;
+        ensure(
+            c.step_lasting_fraction.is_finite() && c.step_lasting_fraction > 0.0 && c.step_lasting_fraction < 1.0,
+            "events.cabin.step_lasting_fraction",
+            "must be within (0, 1)",
+        )?;
+        ensure(
+            non_neg(c.step_noise_factor),
+            "events.cabin.step_noise_factor",
+            "must be >= 0",
         )?;
         let r = &self.rate_limit;
         ensure(

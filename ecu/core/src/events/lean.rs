@@ -7,7 +7,7 @@
 /// Length of one block, s.
 pub(super) const BLOCK_S: f64 = 0.25;
 /// Blocks kept.
-const BLOCKS: usize = 40;
+const BLOCKS: usize = 48;
 /// Time the history spans, s (the look-back plus the window must fit in it: `config` validates).
 pub(super) const HISTORY_S: f64 = BLOCK_S * BLOCKS as f64;
 
@@ -18,6 +18,18 @@ struct Block {
     sum: [f64; 3],
     n: u32,
     loud: bool,
+}
+
+/// The quiet part of a window of the history.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Window {
+    /// Mean low-passed specific force, m/s^2 (per axis).
+    pub(super) mean: [f64; 3],
+    /// Sum over the blocks and the three axes of the squared deviation of the block mean from `mean`,
+    /// (m/s^2)^2.
+    pub(super) sq_dev: f64,
+    /// Quiet blocks in the window.
+    pub(super) blocks: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -43,11 +55,13 @@ impl LeanHistory {
         self.len = 0;
     }
 
-    /// One low-passed sample; `loud`: part of a transient.
-    pub(super) fn push(&mut self, t_ns: i64, f: &[f64; 3], loud: bool) {
+    /// One low-passed sample; `loud`: part of a transient. True when the sample opened a new block (the
+    /// blocks before it are complete).
+    pub(super) fn push(&mut self, t_ns: i64, f: &[f64; 3], loud: bool) -> bool {
         let block_ns = crate::time::s_to_ns(BLOCK_S);
         let cur = &self.blocks[self.head];
-        if self.len == 0 || t_ns - cur.first_ns >= block_ns {
+        let opened = self.len == 0 || t_ns - cur.first_ns >= block_ns;
+        if opened {
             if self.len > 0 {
                 self.head = (self.head + 1) % BLOCKS;
             }
@@ -64,6 +78,28 @@ impl LeanHistory {
         for (s, x) in b.sum.iter_mut().zip(f) {
             *s += x;
         }
+        opened
+    }
+
+    /// The quiet blocks lying wholly in `[from_ns, to_ns]`, oldest first: (first and last sample time,
+    /// mean low-passed specific force).
+    pub(super) fn quiet_blocks(&self, from_ns: i64, to_ns: i64) -> impl Iterator<Item = (i64, i64, [f64; 3])> + '_ {
+        (0..self.len).rev().filter_map(move |k| {
+            let b = &self.blocks[(self.head + BLOCKS - k) % BLOCKS];
+            let inside = !b.loud && b.n > 0 && b.first_ns >= from_ns && b.last_ns <= to_ns;
+            inside.then(|| (b.first_ns, b.last_ns, b.sum.map(|s| s / f64::from(b.n))))
+        })
+    }
+
+    /// The quiet blocks of a window: their mean and the scatter of the block means about it.
+    pub(super) fn quiet_window(&self, from_ns: i64, to_ns: i64) -> Option<Window> {
+        let mean = self.quiet_mean(from_ns, to_ns)?;
+        let mut w = Window { mean, sq_dev: 0.0, blocks: 0 };
+        for (_, _, m) in self.quiet_blocks(from_ns, to_ns) {
+            w.blocks += 1;
+            w.sq_dev += (0..3).map(|k| (m[k] - mean[k]).powi(2)).sum::<f64>();
+        }
+        Some(w)
     }
 
     /// Mean of the quiet blocks lying wholly in `[from_ns, to_ns]`; None when there is none.

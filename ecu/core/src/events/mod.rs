@@ -11,7 +11,8 @@
 //! - `engine`: the still vehicle's vibration level and dominant frequency, engine on/off.
 //! - `trip`: standstill, trip and idle from the still detector and the speed.
 //! - `cabin`: door closing and occupants moving from the still body's low-frequency transients and the
-//!   lasting attitude step they leave (`lean`: the attitude history, a fixed ring of block means).
+//!   lasting attitude step they leave (`lean`: the attitude history, a fixed ring of block means;
+//!   `lean_step`: a lasting attitude step found from the level change alone, without a transient).
 //! - `outbox`: the bounded queue and the per-kind rate limit (a noisy accelerometer must not storm).
 //!
 //! Physics, rules and the sources of every default: `docs/events.md`.
@@ -22,6 +23,7 @@ mod engine;
 mod harsh;
 mod impact;
 mod lean;
+mod lean_step;
 mod outbox;
 mod trip;
 
@@ -151,6 +153,9 @@ pub struct EventStats {
     /// Cabin transients judged by their length alone: no quiet attitude window before them (they
     /// started within `cabin.lean_lookback_s` plus `cabin.lean_window_s` of the stop, or of a transient).
     pub cabin_without_lean: u64,
+    /// Occupants moving found by the attitude-step rule alone (`cabin.step_rule`: a lasting lean with no
+    /// occupants-moving transient in its windows).
+    pub cabin_lean_steps: u64,
 }
 
 /// The detector.
