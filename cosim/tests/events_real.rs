@@ -47,5 +47,22 @@ fn real_drives_report_no_engine_off_and_find_the_reference_standstills() {
             "{}: every standstill of the reference is found",
             d.meta.name
         );
+        // the cabin records on the real standstills, with and without the attitude-step rule (nothing
+        // labels them: docs/events.md reports the counts)
+        let mut off = EventsConfig::default();
+        off.cabin.step_rule = false;
+        let cabin = |cfg: EventsConfig| -> (usize, usize, u64) {
+            let run = run_detector(&drive_samples(&d), cfg).unwrap();
+            let n = |k: EventKind| run.events.iter().filter(|e| e.kind == k).count();
+            (n(EventKind::OccupantsMoving), n(EventKind::DoorClosed), run.stats.cabin_lean_steps)
+        };
+        let (with, without) = (cabin(EventsConfig::default()), cabin(off));
+        eprintln!(
+            "{}: occupants moving / door closed / step-rule records: {with:?} with the step rule, {without:?} without",
+            d.meta.name
+        );
+        // measured: the step rule adds no record on either drive (drive0708's 4 occupants moving are
+        // the transient rule's, comma2k19 has none)
+        assert_eq!((with.0, with.1, with.2), (without.0, without.1, 0), "{}", d.meta.name);
     }
 }

@@ -22,7 +22,9 @@ fn report(seeds: &[u64]) -> SimReport {
 
 /// `slams_missed`: door slams allowed not to be found as door closed (0 on the development seeds; 1 on
 /// the held-out seeds, where the lean rule's one run found 17 of 18: a regression, docs/events.md).
-fn floors(rep: &SimReport, slams_missed: usize) {
+/// `all_in`: every occupant getting in found (the development seeds with the attitude-step rule, on
+/// which it was chosen); otherwise half at least.
+fn floors(rep: &SimReport, slams_missed: usize, all_in: bool) {
     // the confusions the issue names must never happen: a pothole or a slammed door is no impact, a
     // running engine on a still car gives no engine-off
     assert_eq!(rep.label(LabelKind::Pothole).as_impact, 0, "pothole reported as an impact");
@@ -37,10 +39,14 @@ fn floors(rep: &SimReport, slams_missed: usize) {
     // no lasting lean
     let d = rep.kind(EventKind::DoorClosed);
     assert!(d.matched + slams_missed >= d.labels, "door slams {d:?}");
-    // getting in: the lasting lean (0.028-0.051 m/s^2 for 55-100 kg) over the 0.01 m/s^2 step; half
-    // of them at least (the lean rule's first runs found 6 of 12 and 8 of 12)
+    // getting in: the lasting lean (0.028-0.051 m/s^2 for 55-100 kg) over the 0.01 m/s^2 step; the
+    // transient rule alone found 6 of 12 and 8 of 12, with the attitude-step rule seeds 1-6 give 12 of 12
     let inn = rep.label(LabelKind::OccupantIn);
-    assert!(inn.found * 2 >= inn.labels, "occupants in {inn:?}");
+    if all_in {
+        assert_eq!(inn.found, inn.labels, "occupants in {inn:?}");
+    } else {
+        assert!(inn.found * 2 >= inn.labels, "occupants in {inn:?}");
+    }
     // getting out: the suspension unloads over 1.5-3 s, longer than a door's 0.6 s: 5 of 6 at least
     let out = rep.label(LabelKind::OccupantOut);
     assert!(out.found * 6 >= out.labels * 5, "occupants out {out:?}");
@@ -64,7 +70,11 @@ fn engine_floor(seeds: &[u64]) {
 
 #[test]
 fn development_seeds() {
-    floors(&report(&DEV), 0);
+    let rep = report(&DEV);
+    floors(&rep, 0, true);
+    // one occupants-moving record matches no label on seeds 1-6 (it did before the step rule too)
+    let o = rep.kind(EventKind::OccupantsMoving);
+    assert!(o.detections <= o.matched + 1, "occupants moving {o:?}");
     engine_floor(&DEV);
 }
 
@@ -81,7 +91,7 @@ fn cabin_features_of_the_development_seeds() {
 
 #[test]
 fn held_out_seeds() {
-    floors(&report(&HELD_OUT), 1);
+    floors(&report(&HELD_OUT), 1, false);
     engine_floor(&HELD_OUT);
 }
 
