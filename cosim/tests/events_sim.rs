@@ -3,7 +3,8 @@
 //! `cosim::sim::events_model`, scored against the script (`cosim::events_eval::sim`).
 //!
 //! Two seed sets, both fixed before the first run: `DEV` (docs/events.md's table) and `HELD_OUT`. The
-//! same floors hold on both but one (a door slam missed on the held-out set); each says why.
+//! same floors hold on both but two (a door slam missed on the held-out set; every sitting found is
+//! required only on the development set, on which the attitude-step rule was chosen); each says why.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use cosim::events_eval::cabin::{cabin_features, cabin_markdown};
