@@ -25,6 +25,7 @@ use std::time::{Duration, Instant};
 #[path = "../tests/common/mod.rs"]
 mod common;
 mod direct;
+mod stages;
 
 use common::{demo_frames, here};
 use dbc::Frame;
@@ -176,6 +177,56 @@ fn report_lat(name: &str, mut l: Lat, d50: Duration, d99: Duration) -> Duration 
     t99
 }
 
+/// `NAVD_BENCH_STAGES=1`: the stages of the one-frame-at-a-time path (benches/stages) for the thread echo,
+/// the tokio echo and navd (unticked as the bench's other cases; ticked with the live status as `navd run`;
+/// the same with the state saved by `StateSaver` at every epoch), interleaved over `NAVD_BENCH_ROUNDS`
+/// rounds (default 3), with the load average before and after.
+fn staged_cases(cfg: &Config, long: &[(i64, Frame)], triggers: &[usize], mut direct: Vec<Duration>) {
+    let rounds: usize = std::env::var("NAVD_BENCH_ROUNDS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
+    let settle = Duration::from_micros(1000);
+    let rt = tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build().unwrap();
+    let dir = std::env::temp_dir().join(format!("navd-bench-stages-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let reply: [Frame; 6] = std::array::from_fn(|k| Frame::new(0x400 + k as u32, false, &[k as u8; 8], false).unwrap());
+    let mask = std::sync::Arc::new(stages::trigger_mask(long.len(), triggers));
+    let state = |e: &Epoch| PersistedState { version: persist::VERSION, total_distance_m: e.total_distance_m, calibration: e.calibration, saved_at_ns: e.t_ns };
+    let navd_case = |ticked: bool, saver: Option<std::sync::Arc<StateSaver>>| {
+        let mut pipe = Pipeline::new(cfg, 10.0).unwrap();
+        move |(input, output, probe): stages::Ends| async move {
+            let on_epoch = move |e: &Epoch| {
+                probe.handed();
+                if let Some(s) = &saver {
+                    s.save(state(e));
+                }
+            };
+            let live = Options { tick: Some((Duration::from_millis(100), stages::bench_clock)), live: Some(LiveStatus::default()), ..Options::default() };
+            let opts = if ticked { live } else { Options::default() };
+            run(&mut pipe, vec![(0, input)], Some(output), std::future::pending(), on_epoch, opts, |_, _| {}).await.unwrap();
+        }
+    };
+    let names = ["thread echo (OS threads, std channel: the kernel's floor)", "tokio echo (the runtime's floor)", "navd, no tick", "navd as `navd run` (tick 100 ms, live status)", "navd as `navd run`, state saved by StateSaver at every epoch"];
+    let mut runs: Vec<Vec<stages::Stamps>> = vec![Vec::new(); names.len()];
+    let load0 = stages::loadavg();
+    for _ in 0..rounds {
+        runs[0].push(stages::thread_echo(long, triggers, settle, reply));
+        let m = mask.clone();
+        runs[1].push(rt.block_on(stages::staged(long, triggers, settle, move |ends| stages::echo(ends, m, reply))));
+        runs[2].push(rt.block_on(stages::staged(long, triggers, settle, navd_case(false, None))));
+        runs[3].push(rt.block_on(stages::staged(long, triggers, settle, navd_case(true, None))));
+        let saver = std::sync::Arc::new(StateSaver::start(dir.join("state.json"), LiveStatus::default()).unwrap());
+        runs[4].push(rt.block_on(stages::staged(long, triggers, settle, navd_case(true, Some(saver)))));
+    }
+    let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
+    println!("load average before {load0}, after {}; one frame at a time ({settle:?} before each epoch-completing frame)", stages::loadavg());
+    println!("baseline, the pipeline called directly for the same {} epoch-completing frames: p50 {d50:?}, p99 {d99:?}", direct.len());
+    for (name, r) in names.iter().zip(&runs) {
+        stages::report(name, &r.iter().collect::<Vec<_>>());
+    }
+    let p99 = |k: usize| stages::stage_pcts(&runs[k].iter().collect::<Vec<_>>(), 0, 6)[2] as f64;
+    println!("RATIO total p99 to the tokio echo's: navd no tick {:.2}x, as navd run {:.2}x, with saves {:.2}x; tokio echo to thread echo {:.2}x", p99(2) / p99(1), p99(3) / p99(1), p99(4) / p99(1), p99(1) / p99(0));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 fn main() {
     let cfg = Config::load(&here().join("config/demo.toml")).unwrap();
     let frames = demo_frames();
@@ -191,6 +242,10 @@ fn main() {
         let (d50, d99) = (pct(&mut direct, 0.5), pct(&mut direct, 0.99));
         println!("baseline, the pipeline called directly for the same {} epoch-completing frames: p50 {d50:?}, p99 {d99:?} (NAVD_BENCH_DIRECT_ONLY: nothing else run)", direct.len());
         direct::direct_with_reference(&cfg, &long);
+        return;
+    }
+    if std::env::var_os("NAVD_BENCH_STAGES").is_some() {
+        staged_cases(&cfg, &long, &triggers, direct);
         return;
     }
     direct::breakdown(&cfg, &long);
