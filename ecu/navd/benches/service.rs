@@ -16,6 +16,9 @@
 //!   `estimate()`, `calibration()`, health, output encode, the estimator step per sample kind) as RATIOs to
 //!   it; `NAVD_BENCH_DIRECT_ONLY=1` runs only the direct call and the reference (for profiling, or to
 //!   compare commits);
+//! - `NAVD_BENCH_STAGES=1` runs only the stages of the one-frame-at-a-time path (`stages`: seven stamps
+//!   per epoch from the bench's send to its read of the sixth frame, p50/p90/p99/p99.9) for navd beside a
+//!   minimal tokio echo and an OS-thread echo over the same buses (the floors), `NAVD_BENCH_ROUNDS` rounds;
 //! - heap allocations per frame in steady state, counted by the shared counting global allocator (tests/alloc-count);
 //! - peak RSS of `navd replay` (GNU time), next to `/bin/true` as the baseline.
 #![allow(clippy::unwrap_used, clippy::expect_used)]

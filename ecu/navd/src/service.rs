@@ -96,7 +96,9 @@ impl Default for Options {
 }
 
 /// Runs until `shutdown` completes or every input ends. `inputs` are `(bus index, transport)`;
-/// `on_epoch` sees every output epoch (for logs and persistence) before its frames are sent to `output`.
+/// `on_epoch` sees every output epoch (for logs, persistence, the NMEA and VSS outputs) right after its
+/// frames were handed to `output`, so nothing it does delays the frames (the state saver's hand-over wakes
+/// a thread: 1.1 us at the median, up to 40 us, measured by the service bench's stages).
 /// An input transport error is reported to `on_error` and the transport is read again after
 /// `opts.retry`: a bus that goes down and comes back is read again without a restart.
 pub async fn run<I, O, S>(
@@ -582,10 +584,7 @@ fn save_loop(path: &Path, slot: &(Mutex<Slot>, Condvar), status: &LiveStatus) ->
 
 async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_epoch: &mut impl FnMut(&Epoch), report: &mut RunReport) {
     for e in epochs {
-        on_epoch(e);
-        for (ev, _) in e.events.iter() {
-            crate::events::log(ev);
-        }
+        // The frames first: on_epoch and the event log lines run after they are handed over.
         if let Some(out) = output {
             let (sent, refused) = out.send_all(&e.frames).await;
             report.frames_sent += sent;
@@ -595,6 +594,10 @@ async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_
                 report.frames_sent += sent;
                 report.send_errors += refused;
             }
+        }
+        on_epoch(e);
+        for (ev, _) in e.events.iter() {
+            crate::events::log(ev);
         }
     }
 }

@@ -5,7 +5,7 @@
 //! - A: the bench calls `send_at` on its end of the input bus;
 //! - B: `send_at` returned (the frame is in the channel and the loop's runtime has been woken);
 //! - C: the server's input transport returned the frame (the loop's thread is awake and polled its bus);
-//! - D: the server has the epoch (navd: `on_epoch`, after the pipeline; the echo: at once);
+//! - D: the server has the epoch (navd: `on_epoch` is called; the echo: at once, before its send);
 //! - E: the server's output transport was asked to send the six frames (`send_all` entered);
 //! - F: `send_all` returned (the frames are in the channel and the bench's thread has been woken);
 //! - G: the bench has read the sixth frame.
@@ -224,14 +224,18 @@ pub fn trigger_mask(n: usize, triggers: &[usize]) -> Vec<bool> {
 }
 
 /// The stages printed, as (name, from stamp, to stamp) over A..G = 0..6.
-const STAGES: [(&str, usize, usize); 7] = [
+/// C->E is all the loop does between having the frame and handing the frames over (the pipeline, and
+/// `on_epoch` where it runs before the send); F->D says where `on_epoch` ran (negative: before the send).
+const STAGES: [(&str, usize, usize); 9] = [
     ("A->B send_at (bench)", 0, 1),
     ("A->C loop has the frame", 0, 2),
-    ("C->D pipeline", 2, 3),
-    ("D->E on_epoch..send_all", 3, 4),
+    ("C->D on_epoch called", 2, 3),
+    ("C->E frame to send_all", 2, 4),
     ("E->F send_all", 4, 5),
+    ("F->D send_all to on_epoch", 5, 3),
     ("E->G bench has 6th frame", 4, 6),
     ("A->G total", 0, 6),
+    ("C->F loop's own time", 2, 5),
 ];
 
 /// Percentile `p` of sorted `v`.
