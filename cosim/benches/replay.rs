@@ -1,7 +1,8 @@
 //! Replay throughput of the benchmark path (time-ordered vehicle-frame stream -> estimator -> estimate at
 //! every truth epoch) on the simulated 10-minute default drive, one core, no outage. The real-time factor
-//! is drive duration / time per replay; the `dr-hold-velocity` replay in the same run is the baseline
-//! (cost of the replay loop itself). Run: `cargo bench -p cosim --bench replay`.
+//! is drive duration / time per replay; the `dr-hold` replay in the same run (the core's hold-last-velocity
+//! baseline, the cheapest estimator) is the baseline, about the cost of the replay loop itself.
+//! Run: `cargo bench -p cosim --bench replay`.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -17,7 +18,7 @@ fn bench_replay(c: &mut Criterion) {
     let dur_s = d.truth_duration_s();
     let mut g = c.benchmark_group("replay_default_drive_600s");
     g.sample_size(10);
-    for name in ["dr-hold-velocity", "odo-gyro-dr", "ekf", "aekf", "ukf"] {
+    for name in ["dr-hold", "odo-gyro-dr", "ekf", "aekf", "ukf"] {
         let f = estimators::by_names(name).unwrap().remove(0);
         g.bench_function(name, |b| {
             b.iter(|| black_box(replay(f.as_ref(), &d.meta, &stream, &truth_t, None, None)))

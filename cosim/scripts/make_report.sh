@@ -10,8 +10,10 @@ if [ ! -d "$SHARED" ]; then echo "SKIPPED: $SHARED not found (../shared not foun
 TARGET=${CARGO_TARGET_DIR:-target}
 TMP=${TMPDIR:-/tmp}/cosim-report-$$
 OUT=docs/report
-cargo build --release -p cosim
-B=$TARGET/release/cosim
+# the dev profile is optimised (Cargo.toml: opt-level 1, dependencies 3); Rust does not change
+# floating-point results with the optimisation level, so the figures are those of a release build
+cargo build -p cosim
+B=$TARGET/debug/cosim
 mkdir -p "$TMP" "$OUT"
 $B import --from comma2k19 --src $SHARED/comma2k19-rav4-seg40 --out "$TMP/comma2k19-rav4-seg40"
 $B import --from rtklibexplorer --src $SHARED/rtklibexplorer-drive0708 --out "$TMP/rtklibexplorer-drive0708"

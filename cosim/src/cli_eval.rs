@@ -23,8 +23,8 @@ pub struct EvalArgs {
     #[arg(long)]
     pub drive: Vec<String>,
     /// Estimator names, comma separated; `all`; or `default` = all but the slow particle filter `pf`.
-    /// Names: dr-hold-velocity, odo-gyro-dr (cosim baselines); lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold,
-    /// fusion-ekf (ecu estimators); fusion-ukf, fusion-ekf/vehicle, fusion-ukf/vehicle (fusion filter
+    /// Names: odo-gyro-dr (cosim baseline); lkf, kgca, ikf, ekf, aekf, ukf, pf, dr-hold (hold the last
+    /// GNSS velocity), fusion-ekf (ecu estimators); fusion-ukf, fusion-ekf/vehicle, fusion-ukf/vehicle (fusion filter
     /// variants); ukf-tr-rot, fusion-ekf/still-align, fusion-ukf/still-align (thesis-table variants, by
     /// name only). docs/cosim.md says what each is.
     #[arg(long, default_value = "default", verbatim_doc_comment)]

@@ -1,15 +1,20 @@
-//! The benchmark of the trivial estimator (dead reckoning holding the last GNSS velocity) on a small
-//! synthetic drive, against a hand computation.
+//! The benchmark of the trivial estimator (the core's `dr-hold`: dead reckoning holding the last GNSS
+//! velocity) on a small synthetic drive, against a hand computation.
 //!
 //! Drive: 100 s due north from (45 N, 10 E) with p(t) = 10 t + 0.05 t^2 m, v(t) = 10 + 0.1 t m/s; truth
-//! at 10 Hz, GNSS exact at 1 Hz with velocity. The drive is under 3 minutes, so windows start at
+//! at 10 Hz, GNSS exact at 1 Hz with velocity, and an IMU at 100 Hz reading the drive's true specific
+//! force in FRD, (0.1, 0, -g0) m/s^2 (level, straight, constant acceleration 0.1 m/s^2; g0 standard
+//! gravity), with zero angular rates. `dr-hold` reads no IMU value: the IMU samples only advance the
+//! sans-IO core's clock, which moves only with its input, so during an outage its estimate is at the last
+//! IMU sample (at every truth epoch, since 100 Hz includes the 10 Hz epochs) and the hand computation
+//! holds exactly. The drive is under 3 minutes, so windows start at
 //! first GNSS + 15 s = 15 s: L = 30 gives [15, 45] (the next, [75, 105], ends after the last truth epoch
 //! 100 s), L = 60 gives [15, 75], L = 90 none. In a window starting at 15 s the last fix reaching the
 //! estimator is at 14 s, so at truth epoch t: velocity error 0.1 (t - 14), position error 0.05 (t - 14)^2.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use cosim::bench::{self, estimators};
-use cosim::drive::{Drive, GnssSample, TruthSample};
+use cosim::drive::{Drive, GnssSample, ImuSample, TruthSample};
 use cosim::geo::{Lla, displace};
 use nalgebra::Vector3;
 
@@ -43,6 +48,9 @@ fn drive() -> Drive {
             });
         }
     }
+    for k in 0..=10_000i64 {
+        d.imu.push(ImuSample { t_ns: k * 10_000_000, accel_mps2: [0.1, 0.0, -ecu::sample::STANDARD_GRAVITY_MPS2], gyro_radps: [0.0; 3] });
+    }
     d
 }
 
@@ -52,9 +60,9 @@ fn close(a: Option<f64>, b: f64, rel: f64) {
 }
 
 #[test]
-fn dr_hold_velocity_matches_hand_computation() {
+fn dr_hold_matches_hand_computation() {
     let d = drive();
-    let f = estimators::by_names("dr-hold-velocity").unwrap();
+    let f = estimators::by_names("dr-hold").unwrap();
     let r = bench::run(&d, f[0].as_ref()).unwrap();
     assert_eq!(r.outages.keys().collect::<Vec<_>>(), vec!["30", "60"]);
     for (l, end) in [("30", 45.0), ("60", 75.0)] {
@@ -86,7 +94,7 @@ fn dr_hold_velocity_matches_hand_computation() {
     close(r.no_outage.distance_m, 1500.0, 1e-5);
     assert!(r.no_outage.distance_error_pct.unwrap().abs() < 1e-4);
     let j = serde_json::to_string(&r).unwrap();
-    assert!(j.starts_with("{\"drive\":\"hand\",\"estimator\":\"dr-hold-velocity\",\"no_outage\":{\"pos_rmse_m\":"));
+    assert!(j.starts_with("{\"drive\":\"hand\",\"estimator\":\"dr-hold\",\"no_outage\":{\"pos_rmse_m\":"));
 }
 
 /// A factory whose estimator does not build stops the benchmark with an error naming it (it used to run

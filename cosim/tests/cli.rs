@@ -17,7 +17,7 @@ fn simulate_then_eval() {
     let json = dir.join("r.json");
     let md = dir.join("r.md");
     let out = Command::new(exe)
-        .args(["eval", "--estimator", "dr-hold-velocity,ekf", "--drive"])
+        .args(["eval", "--estimator", "dr-hold,ekf", "--drive"])
         .arg(&drive)
         .arg("--json")
         .arg(&json)
@@ -29,10 +29,10 @@ fn simulate_then_eval() {
     // stdout is a pipe here: it gets the compact table, as a terminal does; the full one is --md's
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("sim-thesis-seed2: medians over the outage windows") && !stdout.contains("|---|"), "{stdout}");
-    assert!(stdout.lines().any(|l| l.starts_with("dr-hold-velocity ")) && stdout.lines().any(|l| l.starts_with("ekf ")), "{stdout}");
+    assert!(stdout.lines().any(|l| l.starts_with("dr-hold ")) && stdout.lines().any(|l| l.starts_with("ekf ")), "{stdout}");
     assert!(stdout.lines().all(|l| l.chars().count() <= 115), "{stdout}");
     let full = std::fs::read_to_string(&md).unwrap();
-    assert!(full.contains("| dr-hold-velocity | 30 | 1 |") && full.contains("| ekf | 60 | 1 |"), "{full}");
+    assert!(full.contains("| dr-hold | 30 | 1 |") && full.contains("| ekf | 60 | 1 |"), "{full}");
     let j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let arr = j.as_array().unwrap();
     assert_eq!(arr.len(), 2);
@@ -43,7 +43,7 @@ fn simulate_then_eval() {
         assert!(r["outages"]["60"]["end_error_m"]["median"].is_number());
     }
     // `--md -` puts the full table on stdout instead of the compact one
-    let o = run(&["eval", "--estimator", "dr-hold-velocity,ekf", "--drive", drive.to_str().unwrap(), "--md", "-"], &dir);
+    let o = run(&["eval", "--estimator", "dr-hold,ekf", "--drive", drive.to_str().unwrap(), "--md", "-"], &dir);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert_eq!(text(&o.stdout).trim(), full.trim());
     let bad = Command::new(exe).args(["eval", "--estimator", "nope"]).output().unwrap();
@@ -91,7 +91,7 @@ fn check_command_and_its_exit_codes() {
     let out = text(&o.stdout);
     assert!(out.contains("error: drive.toml: column `imu.to_vehicle`: is not a rotation") && out.contains("FAILED"), "{out}");
     // eval stops before any replay, saying why
-    let o = run(&["eval", "--estimator", "dr-hold-velocity", "--drive", d.to_str().unwrap()], &dir);
+    let o = run(&["eval", "--estimator", "dr-hold", "--drive", d.to_str().unwrap()], &dir);
     assert!(!o.status.success());
     let err = text(&o.stderr);
     assert!(err.contains("is not a rotation") && err.contains("fails the drive check") && !err.contains("done in"), "{err}");
@@ -114,13 +114,13 @@ fn check_command_and_its_exit_codes() {
 #[test]
 fn eval_json_to_stdout_and_progress_lines() {
     let dir = tmp("stdout");
-    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold-velocity,odo-gyro-dr", "--json", "-"], &dir);
+    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold,odo-gyro-dr", "--json", "-"], &dir);
     assert!(o.status.success(), "{}", text(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j.as_array().unwrap().len(), 2);
     assert!(!dir.join("-").exists());
     let err = text(&o.stderr);
-    assert!(err.contains("medians over the outage windows") && err.lines().any(|l| l.starts_with("dr-hold-velocity ")), "{err}");
+    assert!(err.contains("medians over the outage windows") && err.lines().any(|l| l.starts_with("dr-hold ")), "{err}");
     assert!(err.contains("[1/2] sim:thesis:2 x ") && err.contains("[2/2] sim:thesis:2 x "), "{err}");
     assert!(err.contains("sim:thesis:2: reading and checking"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
@@ -130,7 +130,7 @@ fn eval_json_to_stdout_and_progress_lines() {
 #[test]
 fn eval_checks_its_arguments_first() {
     let dir = tmp("args");
-    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold-velocity", "--json", "/nonexistent-dir/r.json"], &dir);
+    let o = run(&["eval", "--drive", "sim:thesis:2", "--estimator", "dr-hold", "--json", "/nonexistent-dir/r.json"], &dir);
     let err = text(&o.stderr);
     assert!(!o.status.success() && err.contains("--json /nonexistent-dir/r.json: cannot create the file"), "{err}");
     assert!(!err.contains("reading and checking"), "{err}");
@@ -156,7 +156,7 @@ fn eval_help_lists_every_estimator() {
     let help = text(&o.stdout);
     let mut names: Vec<String> = cosim::bench::estimators::all().iter().map(|f| f.name().to_string()).collect();
     names.extend(cosim::bench::thesis::variants().unwrap().iter().map(|f| f.name().to_string()));
-    assert!(names.len() >= 17);
+    assert!(names.len() >= 16);
     for n in &names {
         assert!(help.contains(&format!("{n},")) || help.contains(&format!("{n} ")), "{n} missing from --help:\n{help}");
     }

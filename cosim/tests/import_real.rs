@@ -199,7 +199,7 @@ fn comma2k19_import() {
 fn rtklibexplorer_windows_match_the_note() {
     let Some(src) = shared("rtklibexplorer-drive0708") else { return };
     let d = import_rtk::import(&src).unwrap();
-    let f = cosim::bench::estimators::by_names("dr-hold-velocity").unwrap();
+    let f = cosim::bench::estimators::by_names("dr-hold").unwrap();
     let stream = cosim::bench::input_stream(&d);
     let (r, tracks) = cosim::bench::run_with_stream(&d, &stream, f[0].as_ref()).unwrap();
     for (l, want) in [(30u32, 244.0), (60, 499.0), (90, 659.0)] {

@@ -55,15 +55,15 @@ fn reduced_thesis_table_is_complete_and_meaningful() {
 
     // Still window: the truth speed is zero throughout, so holding the last GNSS velocity errs only by that
     // fix's velocity noise (the simulator's GNSS velocity noise is centimetres per second).
-    assert!(rmse(&t, STILL, "dr-hold-velocity") < 1.0);
+    assert!(rmse(&t, STILL, "dr-hold") < 1.0);
     // Dynamic window: the car goes from standstill to about 60 km/h with GNSS withheld; holding the last
     // (zero) velocity misses all of it, while every estimator that integrates the accelerometer must
     // follow it, so each of them beats that dead reckoning.
-    let hold = rmse(&t, DYNAMIC, "dr-hold-velocity");
-    assert!(hold > 10.0, "dr-hold-velocity should miss the acceleration: {hold}");
+    let hold = rmse(&t, DYNAMIC, "dr-hold");
+    assert!(hold > 10.0, "dr-hold should miss the acceleration: {hold}");
     for est in ["lkf", "kgca", "ikf", "ekf", "aekf", "ukf", "pf", thesis::UKF_TR_ROT, thesis::FUSION_EKF_STILL, thesis::FUSION_UKF_STILL] {
         let r = rmse(&t, DYNAMIC, est);
-        assert!(r < hold, "{est}: RMSE {r} km/h not below dr-hold-velocity's {hold} km/h in 20-120 s");
+        assert!(r < hold, "{est}: RMSE {r} km/h not below dr-hold's {hold} km/h in 20-120 s");
     }
 
     let md = thesis::markdown(&t);

@@ -1,6 +1,6 @@
-//! Baseline estimators of the benchmark (the real filters live in the `ecu` crate):
-//! - `dr-hold-velocity`: holds the last GNSS position and velocity and extrapolates linearly, the trivial
-//!   dead reckoning the benchmark's hand-computed test uses;
+//! The benchmark's estimator registry, and its one baseline of its own (the real filters and the
+//! hold-last-velocity baseline `dr-hold`, which the benchmark's hand-computed test uses, live in the `ecu`
+//! crate):
 //! - `odo-gyro-dr`: classic 2-D dead reckoning: speed from the wheels (scale calibrated against GNSS
 //!   speed) or, without wheels, the last GNSS speed; heading from the GNSS course while moving, else
 //!   integrated from the IMU rate about the vertical (gyro bias learnt while standing still); position
@@ -16,45 +16,6 @@ use crate::geo::{self, Lla};
 
 fn fix_pos(g: &ecu::GnssSample) -> Lla {
     Lla { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m }
-}
-
-/// Holds the last GNSS fix and velocity: `p(t) = p_fix + v_fix (t - t_fix)`. Without GNSS velocity, the
-/// velocity is the difference of the last two fixes.
-#[derive(Debug, Clone, Default)]
-pub struct DrHoldVelocity {
-    last: Option<(i64, Lla, Vector3<f64>)>,
-}
-
-impl Nav for DrHoldVelocity {
-    fn feed(&mut self, s: &Sample) {
-        if let Sample::Gnss(g) = s {
-            let p = fix_pos(g);
-            let v = match (g.vel_ned_mps, self.last) {
-                (Some(v), _) => Vector3::from(v),
-                (None, Some((t0, p0, _))) if g.t_ns > t0 => {
-                    let ll = geo::LocalLevel::new(&p0);
-                    ll.ned(&p) / ((g.t_ns - t0) as f64 * 1e-9)
-                }
-                _ => Vector3::zeros(),
-            };
-            self.last = Some((g.t_ns, p, v));
-        }
-    }
-
-    fn estimate(&self, t_ns: i64) -> Option<NavEstimate> {
-        let (t0, p, v) = self.last?;
-        let dt = (t_ns - t0) as f64 * 1e-9;
-        Some(NavEstimate {
-            t_ns,
-            pos: geo::displace(&p, &(v * dt)),
-            vel_ned_mps: v,
-            heading_deg: None,
-            pos_sigma_ned_m: None,
-            vel_sigma_ned_mps: None,
-            heading_sigma_deg: None,
-            distance_m: None,
-        })
-    }
 }
 
 /// Wheel-odometry + gyro dead reckoning, reset by GNSS.
@@ -239,11 +200,10 @@ impl NavFactory for FusionVehicleFactory {
     }
 }
 
-/// Every estimator the benchmark knows, in report order: the two cosim baselines, then every estimator of
+/// Every estimator the benchmark knows, in report order: the cosim baseline `odo-gyro-dr`, then every estimator of
 /// the `ecu` core with its default configuration, then the fusion filter's UKF variant.
 pub fn all() -> Vec<Box<dyn NavFactory>> {
     let mut v: Vec<Box<dyn NavFactory>> = vec![
-        Box::new(SimpleFactory { name: "dr-hold-velocity", make: |_| Box::new(DrHoldVelocity::default()) }),
         Box::new(SimpleFactory { name: "odo-gyro-dr", make: |_| Box::new(OdoGyroDr::default()) }),
     ];
     for kind in ecu::EstimatorKind::ALL {

@@ -305,7 +305,7 @@ mod tests {
             outages.insert(l.to_string(), ls);
         }
         let r = |e: &str| BenchReport { drive: "sim".into(), estimator: e.into(), no_outage: NoOutage { pos_rmse_m: Some(1.5), ..NoOutage::default() }, outages: outages.clone() };
-        let t = terminal(&[r("dr-hold-velocity"), r("fusion-ekf/vehicle")]);
+        let t = terminal(&[r("dr-hold"), r("fusion-ekf/vehicle")]);
         assert!(t.lines().all(|l| l.chars().count() <= 115), "{t}");
         // the columns line up under the header
         let bars = |l: &str| l.char_indices().filter(|(_, c)| *c == '|').map(|(i, _)| i).collect::<Vec<_>>();
