@@ -37,7 +37,7 @@ impl Nav for EcuNav {
             return None;
         }
         let v = Vector3::from(e.vel_ned_mps);
-        let dt = ((t_ns - e.t_ns) as f64 * 1e-9).clamp(0.0, 0.05);
+        let dt = ecu::time::ns_to_s(t_ns - e.t_ns).clamp(0.0, 0.05);
         Some(NavEstimate {
             t_ns,
             pos: geo::displace(&pos, &(v * dt)),

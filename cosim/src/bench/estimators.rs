@@ -55,7 +55,7 @@ impl Default for OdoGyroDr {
 impl OdoGyroDr {
     fn propagate(&mut self, t_ns: i64) {
         if let (Some(t0), Some(p)) = (self.t_ns, self.pos) {
-            let dt = (t_ns - t0) as f64 * 1e-9;
+            let dt = ecu::time::ns_to_s(t_ns - t0);
             if dt > 0.0 {
                 let (s, c) = self.heading_rad.sin_cos();
                 self.pos = Some(geo::displace(&p, &Vector3::new(c, s, 0.0).scale(self.speed_mps * dt)));
@@ -81,7 +81,7 @@ impl Nav for OdoGyroDr {
         self.propagate(t);
         match s {
             Sample::Imu(ecu::ImuSample { accel_frd_mps2, gyro_frd_radps, .. }) => {
-                let dt = self.last_imu_ns.map_or(0.0, |t0| (t - t0) as f64 * 1e-9).clamp(0.0, 0.1);
+                let dt = self.last_imu_ns.map_or(0.0, |t0| ecu::time::ns_to_s(t - t0)).clamp(0.0, 0.1);
                 self.last_imu_ns = Some(t);
                 let a = Vector3::from(*accel_frd_mps2);
                 let k = (dt / 1.0).min(1.0);

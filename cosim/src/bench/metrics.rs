@@ -59,7 +59,7 @@ impl TruthCtx {
                 Some(v) => ll.vel(&lla(t), &Vector3::from(v)),
                 None => {
                     let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                    let dt = (truth[b].t_ns - truth[a].t_ns) as f64 * 1e-9;
+                    let dt = ecu::time::ns_to_s(truth[b].t_ns - truth[a].t_ns);
                     if dt > 0.0 { (ned[b] - ned[a]) / dt } else { Vector3::zeros() }
                 }
             };

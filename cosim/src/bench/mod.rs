@@ -96,11 +96,11 @@ pub trait NavFactory: Sync {
 pub fn select_gnss_1hz(gnss: &[ecu::GnssSample]) -> Vec<ecu::GnssSample> {
     let mut out: Vec<(i64, ecu::GnssSample)> = Vec::new();
     for g in gnss {
-        let sec = (g.t_ns as f64 * 1e-9).round() as i64;
-        let dist = (g.t_ns - sec * 1_000_000_000).abs();
+        let sec = ecu::time::ns_to_s(g.t_ns).round() as i64;
+        let dist = (g.t_ns - sec * ecu::time::NS_PER_S).abs();
         match out.last_mut() {
             Some((s, best)) if *s == sec => {
-                let bd = (best.t_ns - sec * 1_000_000_000).abs();
+                let bd = (best.t_ns - sec * ecu::time::NS_PER_S).abs();
                 if dist < bd {
                     *best = *g;
                 }
@@ -187,7 +187,7 @@ fn kind_rank(s: &Sample) -> u8 {
 /// GNSS thinned to 1 Hz ([`select_gnss_1hz`]), then in time order (stable; at one time stamp by
 /// [`kind_rank`], each kind keeping its own order).
 pub fn stream_of(samples: Vec<Sample>, imu_time_offset_s: f64) -> Vec<Sample> {
-    let off_ns = (imu_time_offset_s * 1e9).round() as i64;
+    let off_ns = ecu::time::s_to_ns(imu_time_offset_s);
     let mut gnss = Vec::new();
     let mut v: Vec<Sample> = Vec::with_capacity(samples.len());
     for mut s in samples {
@@ -219,7 +219,7 @@ pub const LENGTHS_S: [u32; 3] = [30, 60, 90];
 /// The windows of the protocol for a drive whose 1 Hz GNSS starts at `first_gnss_ns` and whose truth spans
 /// `[first_truth_ns, last_truth_ns]`.
 pub fn outage_windows(first_gnss_ns: i64, first_truth_ns: i64, last_truth_ns: i64) -> Vec<Outage> {
-    let s = 1_000_000_000i64;
+    let s = ecu::time::NS_PER_S;
     let short = last_truth_ns - first_truth_ns < 180 * s;
     let t0 = first_gnss_ns + if short { 15 } else { 120 } * s;
     let mut out = Vec::new();
@@ -418,7 +418,7 @@ mod tests {
 
     #[test]
     fn windows_follow_the_protocol() {
-        let s = 1_000_000_000i64;
+        let s = ecu::time::NS_PER_S;
         let w = outage_windows(2 * s, 0, 548 * s);
         let starts = |l: u32| w.iter().filter(|o| o.length_s == l).map(|o| o.start_ns / s).collect::<Vec<_>>();
         assert_eq!(starts(30), vec![122, 182, 242, 302, 362, 422, 482]);

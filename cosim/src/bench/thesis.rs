@@ -49,7 +49,7 @@ pub struct ThesisWindow {
 impl ThesisWindow {
     /// The window as a benchmark outage (both ends inclusive, ns).
     pub fn outage(&self) -> Outage {
-        let s = 1_000_000_000i64;
+        let s = ecu::time::NS_PER_S;
         Outage { length_s: self.end_s - self.start_s, start_ns: i64::from(self.start_s) * s, end_ns: i64::from(self.end_s) * s }
     }
 

@@ -101,7 +101,7 @@ pub fn static_alignment(
     let (r0, p0) = roll_pitch_from_accel(&accel_frd_mps2[0]);
     let mut kf = AttitudeKf::new(*kf_config, quat_from_euler(r0, p0, 0.0));
     kf.set_mode_override(Some(MotionMode::Still));
-    let dt_ns = (1e9 / sample_rate_hz).round() as i64;
+    let dt_ns = ecu::time::period_ns(sample_rate_hz);
     let (mut rolls, mut pitches, mut raw_r, mut raw_p) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (k, f) in accel_frd_mps2.iter().enumerate() {
         let ff = match &mut pre {

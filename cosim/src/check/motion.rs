@@ -44,7 +44,7 @@ pub(crate) fn gnss_speeds(d: &Drive) -> Vec<(i64, f64)> {
 fn still_samples(imu: &[(i64, Vector3<f64>, Vector3<f64>)], speeds: &[(i64, f64)]) -> (Vec<usize>, &'static str) {
     let ts: Vec<i64> = speeds.iter().map(|x| x.0).collect();
     let by_gnss: Vec<usize> = (0..imu.len())
-        .filter(|&i| nearest(&ts, imu[i].0, 1_000_000_000).is_some_and(|k| speeds[k].1 < 0.3))
+        .filter(|&i| nearest(&ts, imu[i].0, ecu::time::NS_PER_S).is_some_and(|k| speeds[k].1 < 0.3))
         .collect();
     if by_gnss.len() >= 50 {
         return (by_gnss, "still samples: GNSS speed under 0.3 m/s");
@@ -53,7 +53,7 @@ fn still_samples(imu: &[(i64, Vector3<f64>, Vector3<f64>)], speeds: &[(i64, f64)
     let mut start = 0;
     while start < imu.len() {
         let mut end = start;
-        while end < imu.len() && imu[end].0 - imu[start].0 < 1_000_000_000 {
+        while end < imu.len() && imu[end].0 - imu[start].0 < ecu::time::NS_PER_S {
             end += 1;
         }
         let block = &imu[start..end];

@@ -75,7 +75,7 @@ impl FrameLog {
     /// Duration from the first to the last frame, s.
     pub fn duration_s(&self) -> f64 {
         match (self.frames.first(), self.frames.last()) {
-            (Some(a), Some(b)) => (b.t_ns - a.t_ns) as f64 * 1e-9,
+            (Some(a), Some(b)) => ecu::time::ns_to_s(b.t_ns - a.t_ns),
             _ => 0.0,
         }
     }

@@ -198,7 +198,7 @@ pub fn vehicle_source(src: &Path) -> Result<VehicleSource> {
     const LEAP_S: f64 = 18.0;
     let fixes = read_num(&src.join("gnss_ublox_fix.csv"), &["utc_ms"])?;
     let gps: Vec<f64> = fixes.iter().map(|(_, v)| v[0] * 1e-3 - GPS_EPOCH_UNIX_S + LEAP_S).collect();
-    let mut off: Vec<f64> = fixes.iter().zip(&gps).map(|((t, _), g)| g - *t as f64 * 1e-9).collect();
+    let mut off: Vec<f64> = fixes.iter().zip(&gps).map(|((t, _), g)| g - ecu::time::ns_to_s(*t)).collect();
     off.sort_by(f64::total_cmp);
     Ok(VehicleSource { frames, gnss_gps_time_s: gps, gps_time_offset_s: off.get(off.len() / 2).copied() })
 }

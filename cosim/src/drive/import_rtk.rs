@@ -46,7 +46,7 @@ pub fn gpst_ns(date: &str, time: &str) -> Option<i64> {
     let mi: i64 = tp.next()?.parse().ok()?;
     let s_ns = super::parse_s_to_ns(tp.next()?)?;
     let days = days_from_civil(y, mo, d) - days_from_civil(1980, 1, 6);
-    Some((days * 86_400 + h * 3600 + mi * 60) * 1_000_000_000 + s_ns)
+    Some((days * 86_400 + h * 3600 + mi * 60) * ecu::time::NS_PER_S + s_ns)
 }
 
 /// The mounting rotation of this drive (see the module doc).
@@ -107,8 +107,8 @@ fn fix_of_q(q: u8) -> u8 {
 pub fn import(src: &Path) -> Result<Drive> {
     let pos = read_pos(&src.join("gnss_1934_sf.pos"))?;
     let first = pos.first().ok_or_else(|| CosimError::Invalid("gnss_1934_sf.pos has no epoch".into()))?;
-    let week0 = first.gpst_ns.div_euclid(WEEK_S * 1_000_000_000);
-    let base_ns = week0 * WEEK_S * 1_000_000_000;
+    let week0 = first.gpst_ns.div_euclid(WEEK_S * ecu::time::NS_PER_S);
+    let base_ns = week0 * WEEK_S * ecu::time::NS_PER_S;
     let mut d = Drive::empty("rtklibexplorer-drive0708");
     for p in &pos {
         let t_ns = p.gpst_ns - base_ns;
@@ -152,7 +152,7 @@ pub fn import(src: &Path) -> Result<Drive> {
         };
         let week = v[0] as i64;
         d.imu.push(ImuSample {
-            t_ns: (week - week0) * WEEK_S * 1_000_000_000 + tow_ns,
+            t_ns: (week - week0) * WEEK_S * ecu::time::NS_PER_S + tow_ns,
             accel_mps2: [v[2] * G0, v[3] * G0, v[4] * G0],
             gyro_radps: [v[5].to_radians(), v[6].to_radians(), v[7].to_radians()],
         });

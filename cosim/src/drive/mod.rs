@@ -171,7 +171,7 @@ impl Drive {
     /// Duration of the truth (s), 0 without truth.
     pub fn truth_duration_s(&self) -> f64 {
         match (self.truth.first(), self.truth.last()) {
-            (Some(a), Some(b)) => (b.t_ns - a.t_ns) as f64 * 1e-9,
+            (Some(a), Some(b)) => ecu::time::ns_to_s(b.t_ns - a.t_ns),
             _ => 0.0,
         }
     }
@@ -200,16 +200,16 @@ pub fn csv_fix_code(f: ecu::GnssFix) -> u8 {
     }
 }
 
-/// Seconds (f64, from a CSV) -> integer nanoseconds, rounded to the nearest ns.
+/// Seconds (f64, from a CSV) -> integer nanoseconds, rounded to the nearest ns ([`ecu::time::s_to_ns`]).
 pub fn s_to_ns(t_s: f64) -> i64 {
-    (t_s * 1e9).round() as i64
+    ecu::time::s_to_ns(t_s)
 }
 
 /// Integer nanoseconds -> the exact decimal seconds text with nine decimals (lossless at the CSV edge).
 pub fn ns_to_s_text(t_ns: i64) -> String {
     let sign = if t_ns < 0 { "-" } else { "" };
-    let a = t_ns.unsigned_abs();
-    format!("{sign}{}.{:09}", a / 1_000_000_000, a % 1_000_000_000)
+    let (a, per_s) = (t_ns.unsigned_abs(), ecu::time::NS_PER_S.unsigned_abs());
+    format!("{sign}{}.{:09}", a / per_s, a % per_s)
 }
 
 /// Parses decimal seconds text exactly into ns (no f64 rounding for up to nine decimals).
@@ -241,7 +241,7 @@ pub fn parse_s_to_ns(text: &str) -> Option<i64> {
     if digits.get(9).is_some_and(|d| *d >= b'5') {
         ns_frac += 1;
     }
-    let ns = i.checked_mul(1_000_000_000)?.checked_add(ns_frac)?;
+    let ns = i.checked_mul(ecu::time::NS_PER_S)?.checked_add(ns_frac)?;
     Some(if neg { -ns } else { ns })
 }
 

@@ -94,7 +94,7 @@ pub fn encode_sensor_frames(
         let c = (k % 16) as f64;
         let gps_s = match gnss_gps_time_s.and_then(|v| v.get(k)) {
             Some(t) => *t,
-            None => g.t_ns as f64 * 1e-9 + gps_time_offset_s.unwrap_or(0.0),
+            None => ecu::time::ns_to_s(g.t_ns) + gps_time_offset_s.unwrap_or(0.0),
         }
         .max(0.0);
         let week = (gps_s / WEEK_S).floor();

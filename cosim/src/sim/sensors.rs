@@ -162,7 +162,7 @@ impl Default for GnssConfig {
 pub fn gnss_samples(truth: &[TruthState], cfg: &GnssConfig, rng: &mut ChaCha20Rng) -> Vec<GnssSample> {
     let (Some(first), Some(last)) = (truth.first(), truth.last()) else { return Vec::new() };
     let dt_truth_ns = truth.get(1).map_or(1, |s| s.t_ns - first.t_ns).max(1);
-    let step_ns = (1e9 / cfg.rate_hz).round() as i64;
+    let step_ns = ecu::time::period_ns(cfg.rate_hz);
     let latency_ns = ecu::time::s_to_ns(cfg.latency_s);
     let mut out = Vec::new();
     let mut bias = Vector3::new(gauss(rng), gauss(rng), gauss(rng)) * cfg.bias_sigma_m;

@@ -167,7 +167,7 @@ pub fn generate(profile: &Profile, cfg: &TrajConfig) -> Vec<TruthState> {
             (a - g_n, Vector3::zeros())
         };
         out.push(TruthState {
-            t_ns: (i as i64) * (1e9 / cfg.rate_hz).round() as i64,
+            t_ns: (i as i64) * ecu::time::period_ns(cfg.rate_hz),
             pos,
             vel_ned_mps: v,
             roll_rad: 0.0,
