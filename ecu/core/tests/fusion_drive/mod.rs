@@ -243,7 +243,87 @@ pub fn golden_line(e: &Estimate) -> String {
 /// Header of a golden trace.
 pub const GOLDEN_HEADER: &str = "# t_s mode lat_deg lon_deg alt_m vn ve vd heading_deg distance_m std_pos_n std_vel_n std_heading_deg\n";
 
-/// Compares a trace with its snapshot (or writes it with FUSION_BLESS=1), line by line.
+// Tolerances of the snapshot columns (see [`SNAPSHOT_COLUMNS`]). Absolute: 1.5 units of the column's
+// last printed decimal, because a last-bit change anywhere upstream can flip the rounding of the printed
+// text by one unit without the value having moved. Relative (speeds, distance, sigmas): 1e-7, ten times
+// the largest relative move measured (2026-12-17, a throwaway probe on the synthetic snapshot's drive):
+// one ulp added to every IMU, GNSS and wheel input moved the unrounded columns by at most 6e-9 m/s
+// (velocity), 2.4e-9 m (distance), 9e-10 m (height), 4e-9 deg (heading), 1.5e-11 m/s (sigma), relative
+// 1.3e-8 where the value is not near zero, and changed no printed line.
+const TOL_REL: f64 = 1e-7;
+const TOL_LATLON_ABS: f64 = 1.5e-8;
+const TOL_ALT_ABS: f64 = 0.015;
+const TOL_VEL_ABS: f64 = 0.0015;
+const TOL_HEADING_ABS: f64 = 0.0015;
+const TOL_DIST_ABS: f64 = 0.015;
+const TOL_STD_ABS: f64 = 0.0015;
+const TOL_STD_VEL_ABS: f64 = 0.00015;
+
+/// How far a number of a regression snapshot may move: `|got - want| <= abs + rel * max(|got|, |want|)`.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerance {
+    pub abs: f64,
+    pub rel: f64,
+}
+
+/// A column of [`GOLDEN_HEADER`] and how it is compared.
+#[derive(Debug, Clone, Copy)]
+pub enum Column {
+    /// Text, compared exactly (the mode: a decision, not a measurement).
+    Text(&'static str),
+    /// A number within a tolerance.
+    Number(&'static str, Tolerance),
+    /// An angle in degrees within a tolerance, the difference taken modulo 360 (359.9995 and 0.000 are
+    /// 0.0005 apart).
+    Degrees(&'static str, Tolerance),
+}
+
+const fn tol(abs: f64, rel: f64) -> Tolerance {
+    Tolerance { abs, rel }
+}
+
+/// The columns of a snapshot line, in [`golden_line`]'s order, with their tolerances: the time exactly
+/// (it is printed from integer ns), the mode exactly (a decision), positions, height and heading within
+/// 1.5 units of their last printed decimal (1.5e-8 deg is 1.7 mm of latitude), speeds, distance and
+/// sigmas within 1.5 printed units plus a relative [`TOL_REL`] of the value (see the constants).
+pub const SNAPSHOT_COLUMNS: [Column; 13] = [
+    Column::Number("t_s", tol(0.0, 0.0)),
+    Column::Text("mode"),
+    Column::Number("lat_deg", tol(TOL_LATLON_ABS, 0.0)),
+    Column::Number("lon_deg", tol(TOL_LATLON_ABS, 0.0)),
+    Column::Number("alt_m", tol(TOL_ALT_ABS, 0.0)),
+    Column::Number("vn", tol(TOL_VEL_ABS, TOL_REL)),
+    Column::Number("ve", tol(TOL_VEL_ABS, TOL_REL)),
+    Column::Number("vd", tol(TOL_VEL_ABS, TOL_REL)),
+    Column::Degrees("heading_deg", tol(TOL_HEADING_ABS, 0.0)),
+    Column::Number("distance_m", tol(TOL_DIST_ABS, TOL_REL)),
+    Column::Number("std_pos_n", tol(TOL_STD_ABS, TOL_REL)),
+    Column::Number("std_vel_n", tol(TOL_STD_VEL_ABS, TOL_REL)),
+    Column::Number("std_heading_deg", tol(TOL_STD_ABS, TOL_REL)),
+];
+
+/// One difference beyond its tolerance, in words.
+fn mismatch(file: &str, line: usize, col: &Column, got: &str, want: &str) -> Option<String> {
+    let (name, t, angle) = match *col {
+        Column::Text(name) => return (got != want).then(|| format!("{file}: line {line}, column {name}: got `{got}`, snapshot `{want}` (text: compared exactly)")),
+        Column::Number(name, t) => (name, t, false),
+        Column::Degrees(name, t) => (name, t, true),
+    };
+    let (Ok(g), Ok(w)) = (got.parse::<f64>(), want.parse::<f64>()) else {
+        return Some(format!("{file}: line {line}, column {name}: got `{got}`, snapshot `{want}`: not a number"));
+    };
+    let d = if angle { ((g - w).rem_euclid(360.0)).min((w - g).rem_euclid(360.0)) } else { (g - w).abs() };
+    let allowed = t.abs + t.rel * g.abs().max(w.abs());
+    (d > allowed || d.is_nan()).then(|| {
+        format!("{file}: line {line}, column {name}: got {got}, snapshot {want}: differ by {d:.3e} > tolerance {allowed:.3e} (absolute {:e} + relative {:e})", t.abs, t.rel)
+    })
+}
+
+/// Compares a trace with its regression snapshot (or writes it with FUSION_BLESS=1): the line count and
+/// the header exactly, then each line column by column as [`SNAPSHOT_COLUMNS`] says (the mode exactly,
+/// numbers within their tolerance), so that a run on another CPU, whose libm may round a sine or an
+/// exponential the other way in the last bit, still matches, while any change of behaviour does not.
+/// Panics naming the file, line, column, both values and the tolerance of every difference (the first 20).
 pub fn check_snapshot(text: &str, file: &str) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fusion_golden").join(file);
     if std::env::var("FUSION_BLESS").is_ok() {
@@ -253,8 +333,35 @@ pub fn check_snapshot(text: &str, file: &str) {
         return;
     }
     let want = std::fs::read_to_string(&path).expect("snapshot exists (FUSION_BLESS=1 to create it)");
+    assert_eq!(text.lines().count(), want.lines().count(), "{file}: line count (trace vs snapshot)");
+    let mut bad = Vec::new();
     for (i, (g, w)) in text.lines().zip(want.lines()).enumerate() {
-        assert_eq!(g, w, "{file}: snapshot line {} differs", i + 1);
+        let n = i + 1;
+        if g.starts_with('#') || w.starts_with('#') {
+            if g != w {
+                bad.push(format!("{file}: line {n}: header `{g}` vs snapshot `{w}`"));
+            }
+            continue;
+        }
+        let (gf, wf): (Vec<&str>, Vec<&str>) = (g.split_whitespace().collect(), w.split_whitespace().collect());
+        if gf.len() != SNAPSHOT_COLUMNS.len() || wf.len() != SNAPSHOT_COLUMNS.len() {
+            bad.push(format!("{file}: line {n}: {} and {} fields (snapshot), {} expected", gf.len(), wf.len(), SNAPSHOT_COLUMNS.len()));
+            continue;
+        }
+        bad.extend(SNAPSHOT_COLUMNS.iter().zip(gf.iter().zip(&wf)).filter_map(|(c, (a, b))| mismatch(file, n, c, a, b)));
     }
-    assert_eq!(text.lines().count(), want.lines().count(), "{file}: line count");
+    assert!(bad.is_empty(), "{file}: {} differences from the snapshot beyond tolerance:\n{}", bad.len(), bad.iter().take(20).cloned().collect::<Vec<_>>().join("\n"));
+}
+
+#[test]
+fn snapshot_columns_tolerate_the_last_digit_and_name_a_real_change() {
+    let c = &SNAPSHOT_COLUMNS;
+    assert!(mismatch("f.txt", 1, &c[2], "45.00000001", "45.00000002").is_none(), "one printed unit of latitude");
+    let m = mismatch("f.txt", 7, &c[2], "45.00000010", "45.00000002").expect("8 units is a change");
+    assert!(m.contains("f.txt: line 7, column lat_deg: got 45.00000010, snapshot 45.00000002") && m.contains("tolerance"), "{m}");
+    assert!(mismatch("f.txt", 1, &c[8], "359.999", "0.000").is_none(), "heading is compared modulo 360");
+    assert!(mismatch("f.txt", 1, &c[8], "359.990", "0.000").is_some());
+    assert!(mismatch("f.txt", 1, &c[1], "aided", "aligning").is_some(), "the mode is text, compared exactly");
+    assert!(mismatch("f.txt", 1, &c[0], "1.00", "1.01").is_some(), "time is exact");
+    assert!(mismatch("f.txt", 1, &c[5], "x", "1.0").is_some_and(|m| m.contains("not a number")));
 }
