@@ -279,7 +279,7 @@ pub fn apply(faults: &Faults, log: &mut FrameLog, cls: &Classifier) -> FaultCoun
         for f in &mut log.frames {
             for ck in &faults.clock {
                 if cls.is(f, ck.stream) {
-                    let dt_ns = ck.offset_s * 1e9 + ck.drift_ppm * 1e-6 * (f.t_ns - t0) as f64;
+                    let dt_ns = ck.offset_s * ecu::time::NS_PER_S as f64 + ck.drift_ppm * 1e-6 * (f.t_ns - t0) as f64;
                     f.t_ns += dt_ns.round() as i64;
                     c.clock_shifted += 1;
                 }
