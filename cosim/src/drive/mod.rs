@@ -200,11 +200,6 @@ pub fn csv_fix_code(f: ecu::GnssFix) -> u8 {
     }
 }
 
-/// Seconds (f64, from a CSV) -> integer nanoseconds, rounded to the nearest ns ([`ecu::time::s_to_ns`]).
-pub fn s_to_ns(t_s: f64) -> i64 {
-    ecu::time::s_to_ns(t_s)
-}
-
 /// Integer nanoseconds -> the exact decimal seconds text with nine decimals (lossless at the CSV edge).
 pub fn ns_to_s_text(t_ns: i64) -> String {
     let sign = if t_ns < 0 { "-" } else { "" };
@@ -221,7 +216,7 @@ pub fn parse_s_to_ns(text: &str) -> Option<i64> {
     };
     if t.contains(['e', 'E']) {
         let v: f64 = t.parse().ok()?;
-        let ns = s_to_ns(v);
+        let ns = ecu::time::s_to_ns(v);
         return Some(if neg { -ns } else { ns });
     }
     let (int, frac) = t.split_once('.').unwrap_or((t, ""));

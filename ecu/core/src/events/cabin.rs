@@ -22,7 +22,7 @@
 //! counted in `EventStats::cabin_lean_steps`.
 
 use super::config::CabinConfig;
-use super::lean::LeanHistory;
+use super::lean::{LeanHistory, diff, norm};
 use super::lean_step;
 use super::outbox::Outbox;
 use super::{Event, EventKind, EventStats, lp_gain, step_s, tau_of_hz};
@@ -257,7 +257,7 @@ impl Cabin {
         let long = crate::time::ns_to_s(d.last_loud_ns - d.start_ns) > c.door_max_duration_s;
         let after = (p.n > 0).then(|| p.sum.map(|s| s / f64::from(p.n)));
         let step = match (d.before, after) {
-            (Some(b), Some(a)) => Some((0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>().sqrt()),
+            (Some(b), Some(a)) => Some(norm(&diff(&a, &b))),
             _ => None,
         };
         if step.is_none() {

@@ -32,6 +32,16 @@ pub(super) struct Window {
     pub(super) blocks: u32,
 }
 
+/// `a - b` of two attitude means (per axis, m/s^2).
+pub(super) fn diff(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Magnitude of a per-axis difference, m/s^2: the size of an attitude step.
+pub(super) fn norm(d: &[f64; 3]) -> f64 {
+    d.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
 #[derive(Debug, Clone)]
 pub(super) struct LeanHistory {
     blocks: [Block; BLOCKS],

@@ -23,7 +23,7 @@
 //! come on, to the first where three quarters have.
 
 use super::config::CabinConfig;
-use super::lean::{LeanHistory, Window};
+use super::lean::{LeanHistory, Window, diff, norm};
 
 /// A lasting attitude step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -36,14 +36,6 @@ pub(super) struct LeanStep {
     pub(super) span_ns: (i64, i64),
     /// |A - B|, m/s^2.
     pub(super) step_mps2: f64,
-}
-
-fn diff(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(d: &[f64; 3]) -> f64 {
-    d.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// Noise of the difference of the means of A and B per axis, m/s^2, from the block scatter of the

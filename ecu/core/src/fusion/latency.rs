@@ -233,7 +233,7 @@ impl super::FusionEkf {
             mean = (wp * mean + wl * l.latency_s) / (wp + wl);
             var = 1.0 / (wp + wl);
         }
-        let bias = mean - self.cfg.gnss.latency_s;
+        let bias = mean - self.gnss_latency_in_use_s();
         bias * bias + var
     }
 
