@@ -170,8 +170,9 @@ pub fn run_offline(p: &Prepared) -> Result<ReplayResult> {
     result(&pipe, &sink, out, p, t0.elapsed().as_secs_f64())
 }
 
-/// Frames in flight per in-memory bus: deep enough that the feeder and the receiver take turns rarely.
-const BUS_QUEUE: usize = 8192;
+/// Messages in flight per in-memory bus (a batched send puts up to `FRAMES_PER_MESSAGE` frames in each:
+/// 8192 frames): deep enough that the feeder and the receiver take turns rarely.
+const BUS_QUEUE: usize = 8192 / transport::memory::FRAMES_PER_MESSAGE;
 
 /// As fast as possible on the log's clock through navd's in-memory buses (see the module docs).
 pub fn run_virtual(p: &Prepared) -> Result<ReplayResult> {

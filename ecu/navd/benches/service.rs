@@ -4,9 +4,11 @@
 //!   called directly (the baseline, measured in the same run); the service loop on a current-thread runtime
 //!   of its own thread (as `navd run` runs it), the same with the frames forwarded to the loop by a task (the
 //!   path before #14, still that of every bus but the first), and as a task on the bench's 2-worker runtime;
-//!   each split at the loop's hand-over of the epoch into inward (send -> the loop has the epoch: the
-//!   service thread's wake-up, the hop to the loop, the pipeline) and outward (-> the bench has read the
-//!   sixth frame: the output bus and the bench thread's wake-up);
+//!   each split at the loop's `on_epoch`, which runs after the epoch's frames are handed to the output bus,
+//!   into inward (send -> `on_epoch`: the service thread's wake-up, the hop to the loop, the pipeline, the
+//!   output send and its wake-up of the bench's thread) and outward (-> the bench has read the sixth frame:
+//!   what is left of the bench thread's read, often nothing: it has them before the send returns; the
+//!   stages below take the path apart at seven points);
 //! - the same with the persisted state saved at every epoch, once on the event loop (`persist::save` in
 //!   `on_epoch`, as navd did before; one lap) and once through `navd::service::StateSaver` (its own
 //!   thread, what navd does now), to show the event loop no longer waits for the fsync;
@@ -63,9 +65,10 @@ enum Loop {
 }
 
 /// Latencies of one run of [`bus_latency`]: send to sixth output frame (`total`), split at the moment the
-/// service loop hands the epoch to `on_epoch` (after the pipeline, before the output transport): `inward` is
-/// send -> on_epoch (the wake-up of the service thread, the hops to the loop, the pipeline), `outward` is
-/// on_epoch -> the sixth frame received (the output transport and the wake-up of the bench's thread).
+/// service loop calls `on_epoch` (after the pipeline and after the output transport took the frames):
+/// `inward` is send -> on_epoch (the wake-up of the service thread, the hops to the loop, the pipeline, the
+/// send with its wake-up of the bench's thread), `outward` is on_epoch -> the sixth frame received (0 when
+/// the bench's thread read the frames before the send returned).
 struct Lat {
     total: Vec<Duration>,
     inward: Vec<Duration>,
@@ -176,7 +179,7 @@ fn report_lat(name: &str, mut l: Lat, d50: Duration, d99: Duration) -> Duration 
         t50.as_secs_f64() / d50.as_secs_f64(),
         t99.as_secs_f64() / d99.as_secs_f64()
     );
-    println!("  inward (send -> loop hands the epoch over) p50 {i50:?}, p99 {i99:?}; outward (-> sixth frame received by the bench) p50 {o50:?}, p99 {o99:?}");
+    println!("  inward (send -> on_epoch, after the output send) p50 {i50:?}, p99 {i99:?}; outward (-> sixth frame received by the bench) p50 {o50:?}, p99 {o99:?}");
     t99
 }
 

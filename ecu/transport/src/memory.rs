@@ -1,8 +1,13 @@
 //! An in-memory bus for tests and offline replays: frames pushed in one end come out of the other, in order.
 //!
-//! The receiving end takes what is queued in one go (`recv_many`) and hands it out frame by frame, and
-//! [`MemoryBus::send_many_at`] queues a run of frames with one wait, so a fast replay does not pay a
-//! channel wake-up per frame. Order and content are the same as frame-by-frame sending.
+//! The channel between the ends carries *messages* of up to [`FRAMES_PER_MESSAGE`] frames: a run of frames
+//! sent together ([`Transport::send_all`], [`MemoryBus::send_many_at`]) goes as one message per eight
+//! frames, so the peer is woken once for the six frames of an epoch, not once per frame. On a machine where
+//! waking a parked thread costs the waker several microseconds (a virtual machine's inter-processor
+//! interrupt), one wake-up per frame was most of navd's frame-in to frame-out time: the reader woke at the
+//! first frame, took it, parked again, and was woken again by the next (docs/deployment.md, "Latency and soak").
+//! The receiving end takes what is queued in one go (`recv_many`) and hands it out frame by frame. Order
+//! and content are the same as frame-by-frame sending.
 
 use tokio::sync::mpsc;
 
@@ -10,27 +15,53 @@ use crate::{Received, Transport};
 use crate::Error;
 use dbc::Frame;
 
+/// Most frames in one channel message: an output epoch (six frames) and its event frames fit in one or two.
+pub const FRAMES_PER_MESSAGE: usize = 8;
+
+/// Frames that travel together: `frames[..len]`.
+#[derive(Debug, Clone, Copy)]
+struct Message {
+    len: usize,
+    frames: [Received; FRAMES_PER_MESSAGE],
+}
+
+impl Message {
+    /// `run` (at most [`FRAMES_PER_MESSAGE`] frames, at least one) as one message.
+    fn new(run: impl ExactSizeIterator<Item = Received>) -> Option<Self> {
+        let mut run = run.peekable();
+        let first = *run.peek()?;
+        let mut m = Self { len: 0, frames: [first; FRAMES_PER_MESSAGE] };
+        for (slot, r) in m.frames.iter_mut().zip(run) {
+            *slot = r;
+            m.len += 1;
+        }
+        Some(m)
+    }
+}
+
 /// One end of an in-memory bus. Frames sent here arrive at the peer; `recv` yields what the peer sent.
 #[derive(Debug)]
 pub struct MemoryBus {
-    tx: mpsc::Sender<Received>,
-    rx: mpsc::Receiver<Received>,
-    /// Frames taken off the channel in one go; `pending[next..]` are not yet returned by `recv`.
-    pending: Vec<Received>,
+    tx: mpsc::Sender<Message>,
+    rx: mpsc::Receiver<Message>,
+    /// Messages taken off the channel in one go; frame `next_frame` of `pending[next]` is returned next.
+    pending: Vec<Message>,
     next: usize,
-    /// Most frames taken off the channel at once (the capacity).
+    next_frame: usize,
+    /// Most messages taken off the channel at once (the capacity).
     batch: usize,
     clock_ns: i64,
 }
 
 impl MemoryBus {
-    /// A connected pair with room for `capacity` frames in flight each way (senders wait when it is full,
+    /// A connected pair with room for `capacity` messages in flight each way (a frame sent alone is one
+    /// message, a run of frames sent together one per [`FRAMES_PER_MESSAGE`]; senders wait when it is full,
     /// as a CAN controller's queue would).
     pub fn pair(capacity: usize) -> (Self, Self) {
         let cap = capacity.max(1);
         let (a_tx, b_rx) = mpsc::channel(cap);
         let (b_tx, a_rx) = mpsc::channel(cap);
-        let end = |tx, rx| Self { tx, rx, pending: Vec::new(), next: 0, batch: cap, clock_ns: 0 };
+        let end = |tx, rx| Self { tx, rx, pending: Vec::new(), next: 0, next_frame: 0, batch: cap, clock_ns: 0 };
         (end(a_tx, a_rx), end(b_tx, b_rx))
     }
 
@@ -41,25 +72,37 @@ impl MemoryBus {
 
     /// Sends a frame with an explicit receive time for the peer.
     pub async fn send_at(&mut self, t_ns: i64, frame: &Frame) -> Result<(), Error> {
-        self.tx.send(Received { t_ns, frame: *frame }).await.map_err(|_| Error::BusClosed { bus: "memory".into() })
+        self.send_many_at(&[(t_ns, *frame)]).await
     }
 
-    /// Sends `frames` (receive time, frame) in order, waiting once per run of free queue slots instead
-    /// of once per frame. The peer sees exactly what a `send_at` per frame would give it.
+    /// Sends `frames` (receive time, frame) in order, one message (and so at most one wake-up of the peer)
+    /// per [`FRAMES_PER_MESSAGE`] frames, waiting once per run of free queue slots. The peer sees exactly
+    /// what a `send_at` per frame would give it.
     pub async fn send_many_at(&mut self, frames: &[(i64, Frame)]) -> Result<(), Error> {
-        let closed = || Error::BusClosed { bus: "memory".into() };
-        let mut rest = frames;
-        while !rest.is_empty() {
+        let sent = self.send_runs(frames.len(), |i| Received { t_ns: frames[i].0, frame: frames[i].1 }).await;
+        if sent == frames.len() { Ok(()) } else { Err(Error::BusClosed { bus: "memory".into() }) }
+    }
+
+    /// Sends `n` frames (`frame(i)` for `i` in `0..n`) as messages of up to [`FRAMES_PER_MESSAGE`]; returns
+    /// how many were sent before the peer was found gone.
+    async fn send_runs(&mut self, n: usize, frame: impl Fn(usize) -> Received) -> usize {
+        let messages = n.div_ceil(FRAMES_PER_MESSAGE);
+        let mut done = 0;
+        while done < messages {
             // Take the slots free now (at least one, waiting for it when the queue is full).
-            let n = rest.len().min(self.tx.capacity().max(1));
-            let permits = self.tx.reserve_many(n).await.map_err(|_| closed())?;
-            let (now, later) = rest.split_at(n);
-            for (p, &(t_ns, frame)) in permits.zip(now) {
-                p.send(Received { t_ns, frame });
+            let k = (messages - done).min(self.tx.capacity().max(1));
+            let Ok(permits) = self.tx.reserve_many(k).await else {
+                return done * FRAMES_PER_MESSAGE;
+            };
+            for (p, m) in permits.zip(done..done + k) {
+                let run = m * FRAMES_PER_MESSAGE..((m + 1) * FRAMES_PER_MESSAGE).min(n);
+                if let Some(msg) = Message::new(run.map(&frame)) {
+                    p.send(msg);
+                }
             }
-            rest = later;
+            done += k;
         }
-        Ok(())
+        n
     }
 }
 
@@ -67,15 +110,19 @@ impl Transport for MemoryBus {
     async fn recv(&mut self) -> Result<Option<Received>, Error> {
         if self.next == self.pending.len() {
             self.pending.clear();
-            self.next = 0;
-            // Waits for at least one frame (cancel-safe); 0 means the peer is gone and the queue is drained.
+            (self.next, self.next_frame) = (0, 0);
+            // Waits for at least one message (cancel-safe); 0 means the peer is gone and the queue is drained.
             if self.rx.recv_many(&mut self.pending, self.batch).await == 0 {
                 return Ok(None);
             }
         }
-        let r = self.pending.get(self.next).copied();
-        self.next += 1;
-        Ok(r)
+        let m = &self.pending[self.next];
+        let r = m.frames[self.next_frame];
+        self.next_frame += 1;
+        if self.next_frame == m.len {
+            (self.next, self.next_frame) = (self.next + 1, 0);
+        }
+        Ok(Some(r))
     }
 
     async fn send(&mut self, frame: &Frame) -> Result<(), Error> {
@@ -83,24 +130,11 @@ impl Transport for MemoryBus {
         self.send_at(t, frame).await
     }
 
-    /// One wait per run of free queue slots, and so one wake-up of the peer, for all of `frames`.
+    /// One message, and so at most one wake-up of the peer, per [`FRAMES_PER_MESSAGE`] of `frames`.
     async fn send_all(&mut self, frames: &[Frame]) -> (u64, u64) {
         let t_ns = self.clock_ns;
-        let mut rest = frames;
-        let mut sent = 0u64;
-        while !rest.is_empty() {
-            let n = rest.len().min(self.tx.capacity().max(1));
-            let Ok(permits) = self.tx.reserve_many(n).await else {
-                return (sent, rest.len() as u64);
-            };
-            let (now, later) = rest.split_at(n);
-            for (p, frame) in permits.zip(now) {
-                p.send(Received { t_ns, frame: *frame });
-            }
-            sent += n as u64;
-            rest = later;
-        }
-        (sent, 0)
+        let sent = self.send_runs(frames.len(), |i| Received { t_ns, frame: frames[i] }).await;
+        (sent as u64, (frames.len() - sent) as u64)
     }
 }
 
@@ -133,6 +167,26 @@ mod tests {
         drop(a);
         assert_eq!(b.recv().await.unwrap(), None);
         assert!(b.send(&Frame::new(1, false, &[], false).unwrap()).await.is_err());
+    }
+
+    #[tokio::test]
+    async fn an_epoch_sent_together_is_one_message() {
+        // Room for one message: the six frames of an epoch and two event frames fit in it, so the send
+        // completes with nobody reading, and the peer takes all of them in one wake-up; a ninth frame needs
+        // a second message and waits for the reader.
+        let (mut a, mut b) = MemoryBus::pair(1);
+        a.set_time_ns(5);
+        let run: Vec<Frame> = (0..9u32).map(|i| Frame::new(0x400 + i, false, &[i as u8], false).unwrap()).collect();
+        let fits = tokio::time::timeout(std::time::Duration::from_secs(5), a.send_all(&run[..FRAMES_PER_MESSAGE])).await;
+        assert_eq!(fits.ok(), Some((8, 0)));
+        let second = tokio::time::timeout(std::time::Duration::from_millis(50), a.send_all(&run[8..])).await;
+        assert!(second.is_err(), "a second message must wait while the queue holds the first");
+        for i in 0..8u32 {
+            let r = b.recv().await.unwrap().unwrap();
+            assert_eq!((r.t_ns, r.frame.id), (5, 0x400 + i));
+        }
+        assert_eq!(a.send_all(&run[8..]).await, (1, 0));
+        assert_eq!(b.recv().await.unwrap().unwrap().frame.id, 0x408);
     }
 
     #[tokio::test]
