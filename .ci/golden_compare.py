@@ -13,6 +13,8 @@ numbers) must be equal.
 Formats, chosen by file name:
 - `*.json`, `*.json.gz`: JSON, walked structurally;
 - `*.bin` under a `golden` folder of filterpy files (`filterpy_*.bin`): little-endian f64 arrays;
+- `*.csv`: comma-separated rows, the same count of rows and cells; a cell that parses as a number on both
+  sides is compared as a number, any other cell as text (the FMPy references of the FMUs);
 - anything else: compared byte for byte.
 Exit status: 0 equal within tolerance, 1 different (the first differences are printed), 2 usage error.
 """
@@ -36,6 +38,8 @@ def kind(path):
         return "json"
     if name.startswith("filterpy_") and name.endswith(".bin"):
         return "f64"
+    if name.endswith(".csv"):
+        return "csv"
     return "bytes"
 
 
@@ -55,6 +59,24 @@ class Diff:
         self.worst = max(self.worst, ratio)
         if not ratio <= self.rel:
             self.problems.append(f"{where}: {a!r} vs {b!r} (difference {abs(a - b):.3e}, {ratio:.3e} of scale)")
+
+    def csv(self, a, b):
+        ra, rb = a.decode().splitlines(), b.decode().splitlines()
+        if len(ra) != len(rb):
+            self.problems.append(f"{len(ra)} rows vs {len(rb)}")
+        for i, (la, lb) in enumerate(zip(ra, rb)):
+            ca, cb = la.split(","), lb.split(",")
+            if len(ca) != len(cb):
+                self.problems.append(f"row {i + 1}: {len(ca)} cells vs {len(cb)}")
+                continue
+            for j, (x, y) in enumerate(zip(ca, cb)):
+                try:
+                    fx, fy = float(x), float(y)
+                except ValueError:
+                    if x != y:
+                        self.problems.append(f"row {i + 1}, cell {j + 1}: {x!r} vs {y!r}")
+                    continue
+                self.number(fx, fy, f"row {i + 1}, cell {j + 1}")
 
     def walk(self, a, b, where):
         if isinstance(a, bool) or isinstance(b, bool) or a is None or b is None or isinstance(a, str):
@@ -105,6 +127,8 @@ def main():
             xa, xb = struct.unpack(f"<{n}d", a), struct.unpack(f"<{n}d", b)
             for i, (x, y) in enumerate(zip(xa, xb)):
                 d.number(x, y, f"value {i}")
+    elif k == "csv":
+        d.csv(a, b)
     else:
         try:
             ja, jb = json.loads(a), json.loads(b)

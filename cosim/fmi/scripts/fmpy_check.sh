@@ -3,7 +3,9 @@
 # builds navecu_plant / navecu_filter as FMI 2.0 and FMI 3.0 FMUs, runs `fmpy validate` on all four,
 # simulates the plant through both FMI versions with FMPy and requires identical results in the columns
 # both versions have, and regenerates
-# every FMPy golden file (plant, filter) into a temp dir and fails if one differs from the committed one.
+# every FMPy golden file (plant, filter) into a temp dir and fails if one differs from the committed one
+# beyond a tolerance (.ci/golden_compare.py: numbers within rel 1e-9, text exactly). The FMUs package the
+# newest lib<crate>.so cargo has built (fmi-export's `sibling_cdylib`).
 # Usage: fmpy_check.sh [BUILD_DIR] [--update]   (--update rewrites the committed golden files instead)
 set -euo pipefail
 cd "$(dirname "$0")/../../.."
@@ -44,12 +46,14 @@ fail=0
 mkdir -p "$out/golden"
 python3 cosim/fmi/scripts/make_plant_reference.py "$out/navecu_plant.fmu" "$out/golden/plant_fmpy.csv"
 cosim/fmi/scripts/make_filter_goldens.sh "$out/golden" "$out"
+# numbers within a tolerance, never bytes (another CPU's libm moves the last digits): .ci/golden_compare.py
 for g in "$out"/golden/*.csv; do
-  if ! cmp -s "$g" "$golden/$(basename "$g")"; then
+  if ! python3 .ci/golden_compare.py "$golden/$(basename "$g")" "$g" --rel "${GOLDEN_REL:-1e-9}" --floor "${GOLDEN_FLOOR:-1e-12}" >/dev/null; then
+    python3 .ci/golden_compare.py "$golden/$(basename "$g")" "$g" --rel "${GOLDEN_REL:-1e-9}" --floor "${GOLDEN_FLOOR:-1e-12}" || true
     echo "FAIL: $golden/$(basename "$g") differs from what FMPy produces now" >&2
     fail=1
   else
-    echo "== golden $(basename "$g") up to date"
+    echo "== golden $(basename "$g") up to date (numbers within rel ${GOLDEN_REL:-1e-9})"
   fi
 done
 exit $fail

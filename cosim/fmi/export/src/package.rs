@@ -40,8 +40,9 @@ pub fn pack_fmu(fmu_path: &Path, platform: &str, model_identifier: &str, xml: &s
 }
 
 /// The cdylib `lib<crate>.so` built with the running executable: cargo writes it to
-/// target/<profile>/deps/ (and links it to target/<profile>/ only when the library is built directly).
-/// Also looks one level up (test binaries live in deps/).
+/// target/<profile>/deps/ (and copies it to target/<profile>/ only when the library is built directly,
+/// so that copy can be older than the library `cargo run --bin` has just rebuilt in deps/). Also looks
+/// one level up (test binaries live in deps/). Of the copies found, the most recently modified.
 pub fn sibling_cdylib(lib_name: &str) -> Option<PathBuf> {
     let exe = std::env::current_exe().ok()?;
     let dir = exe.parent()?;
@@ -50,7 +51,7 @@ pub fn sibling_cdylib(lib_name: &str) -> Option<PathBuf> {
     if let Some(up) = dir.parent() {
         c.push(up.join(&name));
     }
-    c.into_iter().find(|p| p.exists())
+    c.into_iter().filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p))).max_by_key(|(t, _)| *t).map(|(_, p)| p)
 }
 
 /// Writes `<id>.fmu` (FMI 2.0) and `<id>_fmi3.fmu` (FMI 3.0) into `out_dir` (created) from one shared
