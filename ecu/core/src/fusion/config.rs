@@ -42,8 +42,9 @@ pub struct ImuNoiseConfig {
     pub still_bias_min_s: f64,
     /// Learn the white noise (gyro ARW, accelerometer VRW) online from the Allan deviation at 1 s of the
     /// still periods and use `max(configured, learned)`, capped (`fusion::selfcal`, docs/fusion.md
-    /// "Self-calibration"). Off by default: with it the held-out split of the turn-on bias sweep
-    /// (`cosim/tests/fusion_bias_sweep.rs`, a still start without wheels) exceeds its bounds.
+    /// "Self-calibration"). On by default since the zero-config adoption (docs/fusion.md, "The default
+    /// configuration is the self-calibrating one"), together with `gnss.latency_prior_max_s` and
+    /// `integrity.learn_gnss_floor`.
     pub learn_noise: bool,
 }
 
@@ -60,7 +61,7 @@ impl Default for ImuNoiseConfig {
             accel_bias_initial_std_mps2: 0.4,
             gyro_bias_initial_std_radps: 0.0436,
             still_bias_min_s: 1.0,
-            learn_noise: false,
+            learn_noise: true,
         }
     }
 }
@@ -130,8 +131,10 @@ pub struct GnssConfig {
     /// Prior of a latency nobody measured: uniform on 0..this, s (consumer receivers stamp a fix 0 to
     /// ~0.2 s after its time of validity, docs/fusion.md "Integrity of the reported sigmas"). While
     /// `latency_s` is 0, the latency not compensated (prior, narrowed by the online estimate) goes into
-    /// the GNSS noise through the velocity (`fusion::latency`); 0 (default: not adopted, see docs/fusion.md)
-    /// = no latency term, the stamps taken as the time of validity.
+    /// the GNSS noise through the velocity (`fusion::latency`). Default 0.2 s (docs/fusion.md, "The
+    /// default configuration is the self-calibrating one"); 0 = no latency term, the stamps taken as the
+    /// time of validity (what a receiver that stamps its fixes at their time of validity, such as RTKLIB's
+    /// output, should say).
     pub latency_prior_max_s: f64,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
@@ -153,7 +156,7 @@ impl Default for GnssConfig {
             vel_std_mps: 0.15,
             latency_s: 0.0,
             learn_latency: true,
-            latency_prior_max_s: 0.0,
+            latency_prior_max_s: 0.2,
             outage_s: 1.5,
             glitch_reset_count: 5,
         }
@@ -389,8 +392,9 @@ pub struct IntegrityConfig {
     pub adaptive_q: bool,
     /// Learn the GNSS position and velocity sigma floors from the innovations (a floor raised while the
     /// mean NIS is persistently above its 1 % bound, `fusion::floor`, docs/fusion.md "Self-calibration";
-    /// `gnss.pos_std_floor_m` is where it starts and its lowest value). Off by default: on drive0708
-    /// alone it made the 30 s and 60 s outage medians worse (docs/fusion.md "Self-calibration").
+    /// `gnss.pos_std_floor_m` is where it starts and its lowest value). On by default with the other
+    /// learners (docs/fusion.md, "The default configuration is the self-calibrating one"; alone, on
+    /// drive0708, it made the 30 s and 60 s outage medians worse).
     pub learn_gnss_floor: bool,
     /// Forgetting factor of the adaptive scales per update (0..1).
     pub adaptive_rate: f64,
@@ -408,7 +412,7 @@ impl Default for IntegrityConfig {
             gate_probability: 0.9999,
             adaptive_r: true,
             adaptive_q: false,
-            learn_gnss_floor: false,
+            learn_gnss_floor: true,
             adaptive_rate: 0.02,
             adaptive_min: 0.5,
             adaptive_max: 25.0,

@@ -330,8 +330,9 @@ mod tests {
         assert!(checked > 5000, "{checked}");
     }
 
-    /// The mean square of the uncompensated latency: 0 by default and for a configured latency; the
-    /// uniform prior's `max^2 / 4 + max^2 / 12 = max^2 / 3` before any online estimate.
+    /// The mean square of the uncompensated latency: 0 without a prior and for a configured latency; the
+    /// uniform prior's `max^2 / 4 + max^2 / 12 = max^2 / 3` before any online estimate (the default prior,
+    /// 0.2 s, included).
     #[test]
     fn uncompensated_latency_from_the_prior() {
         use crate::estimators::CommonConfig;
@@ -342,7 +343,8 @@ mod tests {
             cfg.gnss.latency_s = configured;
             FusionEkf::new(cfg, CommonConfig::default()).uncompensated_latency_ms_s2()
         };
-        assert_eq!(ms(FusionConfig::default().gnss.latency_prior_max_s, 0.0), 0.0);
+        assert_eq!(ms(0.0, 0.0), 0.0);
+        assert_eq!(FusionConfig::default().gnss.latency_prior_max_s, 0.2);
         assert!((ms(0.2, 0.0) - 0.04 / 3.0).abs() < 1e-15, "{}", ms(0.2, 0.0));
         assert_eq!(ms(0.2, 0.16), 0.0);
     }
