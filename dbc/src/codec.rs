@@ -177,7 +177,13 @@ pub const MAX_SIGNALS_ENCODE: usize = 512;
 
 fn raw_limits(s: &Signal) -> (f64, f64) {
     let len = i32::from(s.length);
-    if s.signed { (-(2f64.powi(len - 1)), 2f64.powi(len - 1) - 1.0) } else { (0.0, 2f64.powi(len) - 1.0) }
+    if s.signed { (-pow2(len - 1), pow2(len - 1) - 1.0) } else { (0.0, pow2(len) - 1.0) }
+}
+
+/// `2^k` for `k` in -1022..=1023, exactly (the IEEE 754 exponent field set directly: the value `powi`
+/// gives, without its call, which the encode paid twice per signal).
+fn pow2(k: i32) -> f64 {
+    f64::from_bits(((1023 + k) as u64) << 52)
 }
 
 impl Signal {
@@ -319,5 +325,18 @@ impl Database {
         }
         let idx = self.lookup(frame.id, frame.extended)?;
         Some(self.messages[idx].decode_into(frame.data(), buf).map(|()| idx))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pow2;
+
+    #[test]
+    fn pow2_equals_powi_to_the_bit_for_every_signal_length() {
+        // Signal lengths are 1..=64 bits (raw limits use k = length - 1 and length); 0 and 255 bound it.
+        for k in -1..=255 {
+            assert_eq!(pow2(k).to_bits(), 2f64.powi(k).to_bits(), "2^{k}");
+        }
     }
 }
