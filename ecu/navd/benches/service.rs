@@ -62,6 +62,9 @@ enum Loop {
     Forwarded,
     /// As `OwnThread`, with [`Options::busy_poll`] set: the loop polls its bus this long before parking.
     Busy(Duration),
+    /// As `Busy`, and the bench reads its six frames by polling its bus without parking either: no thread
+    /// wake-up on the path at all (what is left is navd's own time and the machine's preemptions).
+    BusyBoth(Duration),
 }
 
 /// Latencies of one run of [`bus_latency`]: send to sixth output frame (`total`), split at the moment the
@@ -100,12 +103,15 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
     let (idle_peer, idle) = MemoryBus::pair(1);
     let inputs = if where_ == Loop::Forwarded { vec![(1, idle), (0, navd_in)] } else { vec![(0, navd_in)] };
     let service = async move {
-        let busy_poll = if let Loop::Busy(d) = where_ { d } else { Duration::ZERO };
+        let busy_poll = match where_ {
+            Loop::Busy(d) | Loop::BusyBoth(d) => d,
+            _ => Duration::ZERO,
+        };
         run(&mut pipe, inputs, Some(navd_out), std::future::pending(), stamped, Options { busy_poll, ..Options::default() }, |_, _| {}).await
     };
     let (svc, thread) = match where_ {
         Loop::Spawned => (Some(tokio::spawn(service)), None),
-        Loop::OwnThread | Loop::Forwarded | Loop::Busy(_) => {
+        Loop::OwnThread | Loop::Forwarded | Loop::Busy(_) | Loop::BusyBoth(_) => {
             let t = std::thread::spawn(move || tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(service));
             (None, Some(t))
         }
@@ -123,7 +129,11 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
         feeder.send_at(*t, f).await.unwrap();
         if next < triggers.len() && triggers[next] == i {
             for _ in 0..6 {
-                out.recv().await.unwrap().unwrap();
+                if matches!(where_, Loop::BusyBoth(_)) {
+                    spin_recv(&mut out);
+                } else {
+                    out.recv().await.unwrap().unwrap();
+                }
             }
             sends.push((t0, Instant::now()));
             next += 1;
@@ -145,6 +155,21 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
     }
     drop(handed);
     lat
+}
+
+/// One frame from `bus` without parking the bench's thread: its (cancel-safe) `recv` polled with a no-op
+/// waker until it is ready.
+fn spin_recv(bus: &mut MemoryBus) {
+    use std::future::Future;
+    let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
+    loop {
+        let fut = std::pin::pin!(bus.recv());
+        if let std::task::Poll::Ready(r) = fut.poll(&mut cx) {
+            r.unwrap().unwrap();
+            return;
+        }
+        std::hint::spin_loop();
+    }
 }
 
 /// CPU time of the whole process so far (user + system, every thread), from /proc/self/stat in clock
@@ -289,6 +314,7 @@ fn main() {
     let (c1, w1) = (cpu_s(), Instant::now());
     let busy = rt.block_on(bus_latency_settled(&cfg, &long, &triggers, quiet(), Loop::Busy(busy_for), settle));
     let (c2, w2) = (cpu_s(), Instant::now());
+    let busy_both = rt.block_on(bus_latency_settled(&cfg, &long, &triggers, quiet(), Loop::BusyBoth(busy_for), settle));
     // Saving on the event loop waits for an fsync per epoch: one lap only (it is the "before" figure).
     let inline_path = dir.join("inline.json");
     let inline = rt.block_on(bus_latency(&cfg, &frames, &one_lap, Box::new(move |e: &Epoch| persist::save(&inline_path, &state(e)).unwrap()), Loop::OwnThread));
@@ -306,6 +332,8 @@ fn main() {
     let parked_p99 = report_lat(&format!("one frame at a time ({settle:?} to catch up before each epoch-completing frame), the loop parked while it waits, as navd runs by default"), parked_settled, d50, d99);
     let busy_p99 = report_lat(&format!("one frame at a time, the loop busy polling its bus {busy_for:?} before it parks (`busy_poll`; goal p99 <= 50us)"), busy, d50, d99);
     println!("  RATIO busy / parked p99 {:.2}x", busy_p99.as_secs_f64() / parked_p99.as_secs_f64());
+    let both_p99 = report_lat(&format!("one frame at a time, the loop busy polling {busy_for:?} and the bench reading without parking (no wake-up on the path)"), busy_both, d50, d99);
+    println!("  RATIO both busy / parked p99 {:.2}x", both_p99.as_secs_f64() / parked_p99.as_secs_f64());
     if let (Some(c0), Some(c1), Some(c2)) = (c0, c1, c2) {
         let (cp, cb) = (c1 - c0, c2 - c1);
         let (wp, wb) = ((w1 - w0).as_secs_f64(), (w2 - w1).as_secs_f64());
