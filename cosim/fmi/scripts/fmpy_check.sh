@@ -48,8 +48,8 @@ python3 cosim/fmi/scripts/make_plant_reference.py "$out/navecu_plant.fmu" "$out/
 cosim/fmi/scripts/make_filter_goldens.sh "$out/golden" "$out"
 # numbers within a tolerance, never bytes (another CPU's libm moves the last digits): .ci/golden_compare.py
 for g in "$out"/golden/*.csv; do
-  if ! python3 .ci/golden_compare.py "$golden/$(basename "$g")" "$g" --rel "${GOLDEN_REL:-1e-9}" --floor "${GOLDEN_FLOOR:-1e-12}" >/dev/null; then
-    python3 .ci/golden_compare.py "$golden/$(basename "$g")" "$g" --rel "${GOLDEN_REL:-1e-9}" --floor "${GOLDEN_FLOOR:-1e-12}" || true
+  if ! report=$(python3 .ci/golden_compare.py "$golden/$(basename "$g")" "$g" --rel "${GOLDEN_REL:-1e-9}" --floor "${GOLDEN_FLOOR:-1e-12}" 2>&1); then
+    echo "$report" >&2
     echo "FAIL: $golden/$(basename "$g") differs from what FMPy produces now" >&2
     fail=1
   else

@@ -157,19 +157,11 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
     lat
 }
 
-/// One frame from `bus` without parking the bench's thread: its (cancel-safe) `recv` polled with a no-op
-/// waker until it is ready.
+/// One frame from `bus` without parking the bench's thread: its `recv` polled without a waker until it is
+/// ready (`navd::service::spin`, what the loop's `busy_poll` does, with no time limit).
 fn spin_recv(bus: &mut MemoryBus) {
-    use std::future::Future;
-    let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
-    loop {
-        let fut = std::pin::pin!(bus.recv());
-        if let std::task::Poll::Ready(r) = fut.poll(&mut cx) {
-            r.unwrap().unwrap();
-            return;
-        }
-        std::hint::spin_loop();
-    }
+    let read = std::pin::pin!(bus.recv());
+    navd::service::spin(read, Duration::MAX).unwrap().unwrap().unwrap();
 }
 
 /// CPU time of the whole process so far (user + system, every thread), from /proc/self/stat in clock

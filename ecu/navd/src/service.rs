@@ -299,7 +299,8 @@ impl<I: Transport> Direct<I> {
 /// Polls `read` without a waker until it is ready or `budget` has passed ([`Options::busy_poll`]); `None`
 /// when it is still pending, and the caller then awaits it (that poll registers the real waker: a frame
 /// that arrived in between is found by it, as tokio's channels and sockets look before they register).
-fn spin<F: Future>(mut read: std::pin::Pin<&mut F>, budget: Duration) -> Option<F::Output> {
+/// Public for the service bench, whose reader spins the same way (`Duration::MAX`: until ready).
+pub fn spin<F: Future>(mut read: std::pin::Pin<&mut F>, budget: Duration) -> Option<F::Output> {
     if budget.is_zero() {
         return None;
     }

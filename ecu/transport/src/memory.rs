@@ -26,16 +26,14 @@ struct Message {
 }
 
 impl Message {
-    /// `run` (at most [`FRAMES_PER_MESSAGE`] frames, at least one) as one message.
-    fn new(run: impl ExactSizeIterator<Item = Received>) -> Option<Self> {
-        let mut run = run.peekable();
-        let first = *run.peek()?;
-        let mut m = Self { len: 0, frames: [first; FRAMES_PER_MESSAGE] };
-        for (slot, r) in m.frames.iter_mut().zip(run) {
-            *slot = r;
-            m.len += 1;
+    /// Frames `frame(i)` for `i` in `run` (1..=[`FRAMES_PER_MESSAGE`] indices) as one message; the slots
+    /// past `run.len()` hold copies of the first frame and are never read.
+    fn new(run: std::ops::Range<usize>, frame: &impl Fn(usize) -> Received) -> Self {
+        let mut frames = [frame(run.start); FRAMES_PER_MESSAGE];
+        for (slot, i) in frames.iter_mut().zip(run.clone()) {
+            *slot = frame(i);
         }
-        Some(m)
+        Self { len: run.len(), frames }
     }
 }
 
@@ -95,10 +93,7 @@ impl MemoryBus {
                 return done * FRAMES_PER_MESSAGE;
             };
             for (p, m) in permits.zip(done..done + k) {
-                let run = m * FRAMES_PER_MESSAGE..((m + 1) * FRAMES_PER_MESSAGE).min(n);
-                if let Some(msg) = Message::new(run.map(&frame)) {
-                    p.send(msg);
-                }
+                p.send(Message::new(m * FRAMES_PER_MESSAGE..((m + 1) * FRAMES_PER_MESSAGE).min(n), &frame));
             }
             done += k;
         }
