@@ -24,7 +24,7 @@
 use cosim::bench;
 use cosim::drive::Drive;
 use cosim::sim::{Profile, SimConfig, simulate};
-use ecu::calibration::Calibration;
+use ecu::calibration::{Calibration, CalibrationSource, CalibrationStatus};
 use ecu::{Estimator, Sample};
 
 /// This car's repeatable gyro offset (IMU frame after `to_vehicle`, FRD), rad/s.
@@ -244,6 +244,7 @@ fn a_calibration_that_fits_is_never_dropped() {
     let (learned, d2, s2) = learned_and_drive2();
     let (cold_relearn, cold_rms) = run_misfit(&mut filter(), &d2, &s2);
     assert_eq!(cold_relearn, None, "nothing restored, nothing to drop");
+    assert_eq!(filter().calibration_status(), Some(CalibrationStatus { source: CalibrationSource::Cold, relearns: 0 }));
     let mut ok = filter();
     assert!(ok.restore_learned_calibration(&learned));
     let (ok_relearn, ok_rms) = run_misfit(&mut ok, &d2, &s2);
@@ -254,6 +255,7 @@ fn a_calibration_that_fits_is_never_dropped() {
         m.windows, m.bad_windows, dt.checks, dt.last_ratio, dt.last_dof
     );
     assert_eq!(ok_relearn, None, "a calibration that fits was dropped");
+    assert_eq!(ok.calibration_status(), Some(CalibrationStatus { source: CalibrationSource::Restored, relearns: 0 }));
     assert!(m.windows >= 25, "the monitor ran: {m:?}");
     assert!(dt.checks >= 100 && dt.last_dof > 0, "the drift test ran: {dt:?}");
     assert!(ok_rms <= 1.2 * cold_rms + 0.02, "{ok_rms} vs cold {cold_rms}");
@@ -284,6 +286,7 @@ fn a_calibration_from_another_car_is_detected_and_relearned() {
     let t = bad_relearn.expect("a calibration from another car was not detected");
     assert!(t <= 150.0, "detected only at {t} s");
     assert_eq!(bad.stats().calibration_relearns, 1);
+    assert_eq!(bad.calibration_status(), Some(CalibrationStatus { source: CalibrationSource::Relearned, relearns: 1 }));
     assert!(bad_rms <= 1.2 * cold_rms + 0.02, "{bad_rms} vs cold {cold_rms}");
 }
 

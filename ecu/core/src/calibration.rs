@@ -33,6 +33,40 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Where the calibration an estimator navigates with comes from (NAV_CALIB `SOURCE`, docs/output-frames.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CalibrationSource {
+    /// Learned from the configured priors since this start (nothing restored).
+    Cold = 1,
+    /// Restored from the state file and still being tested against this drive's innovations
+    /// (`fusion::misfit`).
+    Restored = 2,
+    /// A restored calibration did not fit (remounted IMU, another car) and was dropped: learned again from
+    /// the cold-start priors.
+    Relearned = 3,
+}
+
+impl CalibrationSource {
+    /// The source in words, for logs and summaries.
+    pub fn word(self) -> &'static str {
+        match self {
+            Self::Cold => "cold start",
+            Self::Restored => "restored",
+            Self::Relearned => "re-learned",
+        }
+    }
+}
+
+/// What an estimator says of its calibration besides the values ([`Calibration`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CalibrationStatus {
+    /// Where the calibration in use comes from.
+    pub source: CalibrationSource,
+    /// Restored calibrations dropped and re-learned since start.
+    pub relearns: u64,
+}
+
 /// A filter's learned calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

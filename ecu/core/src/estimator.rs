@@ -106,6 +106,11 @@ pub trait Estimator: EstimatorClone + Send + core::fmt::Debug {
     fn calibration(&self) -> Option<crate::calibration::Calibration> {
         None
     }
+    /// Where the calibration in use comes from and how often a restored one was dropped, for estimators
+    /// that learn one (default: none).
+    fn calibration_status(&self) -> Option<crate::calibration::CalibrationStatus> {
+        None
+    }
     /// Starts from a persisted calibration (call before the first sample). `true` when it was taken;
     /// `false` when this estimator learns none or the values are implausible (default: not taken).
     fn restore_calibration(&mut self, _c: &crate::calibration::Calibration) -> bool {

@@ -131,6 +131,9 @@ impl Estimator for PreStaged {
     fn calibration(&self) -> Option<crate::calibration::Calibration> {
         self.inner.calibration()
     }
+    fn calibration_status(&self) -> Option<crate::calibration::CalibrationStatus> {
+        self.inner.calibration_status()
+    }
     fn restore_calibration(&mut self, c: &crate::calibration::Calibration) -> bool {
         self.inner.restore_calibration(c)
     }

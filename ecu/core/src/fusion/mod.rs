@@ -726,6 +726,16 @@ impl Estimator for FusionEkf {
         Some(self.learned_calibration())
     }
 
+    fn calibration_status(&self) -> Option<crate::calibration::CalibrationStatus> {
+        use crate::calibration::CalibrationSource as S;
+        let relearns = self.stats.calibration_relearns;
+        let source = match (&self.restored, relearns) {
+            (Some(_), _) => S::Restored,
+            (None, 0) => S::Cold,
+            (None, _) => S::Relearned,
+        };
+        Some(crate::calibration::CalibrationStatus { source, relearns })
+    }
     fn restore_calibration(&mut self, c: &crate::calibration::Calibration) -> bool {
         self.restore_learned_calibration(c)
     }
