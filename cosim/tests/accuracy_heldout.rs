@@ -8,8 +8,10 @@
 //! Every car: `Profile::default_drive()` (600 s: still, urban, hill, highway, stop), `fusion-ekf` with
 //! its DEFAULT configuration, the protocol of docs/contracts/outage-benchmark.md; printed per car: the
 //! 30/60/90 s medians, the no-outage position RMSE and distance, and the integrity of the sigmas
-//! (`pos_in_95` / `vel_in_95`, the NEES consistency of docs/cosim.md). The simulator has no GNSS
-//! antenna lever arm (the antenna is at the IMU), so lever arms are not part of the split.
+//! (`pos_in_95` / `vel_in_95`, the NEES consistency of docs/cosim.md). The first four cars have the
+//! antenna at the IMU (the simulator had no lever arm when they were written down); the fifth,
+//! `roof-antenna`, added with the simulator's lever arm (2026-12-18, before its first run), has it 1.2 m
+//! behind, 0.3 m right of and 1.1 m above the IMU.
 //!
 //! Asserted (bounds fixed before the first run, a divergence guard, not accuracy figures): with GNSS
 //! on, position RMSE <= 4 x the simulated GNSS horizontal sigma + its bias sigma (4 x 1.5 m = 6 m) and
@@ -34,13 +36,16 @@ struct Car {
     unknown_mount_deg: [f64; 3],
     gnss_latency_s: f64,
     wheels: bool,
+    /// GNSS antenna from the IMU, vehicle FRD, m (not configured: the filter learns the horizontal part).
+    lever_arm_m: [f64; 3],
 }
 
-const CARS: [Car; 4] = [
-    Car { name: "noisy-grade-latency", seed: 7001, grade: 2.5, unknown_mount_deg: [0.0, 1.5, -2.0], gnss_latency_s: 0.1, wheels: true },
-    Car { name: "better-grade", seed: 7002, grade: 0.5, unknown_mount_deg: [1.0, -1.0, 3.0], gnss_latency_s: 0.0, wheels: true },
-    Car { name: "no-wheels", seed: 7003, grade: 1.5, unknown_mount_deg: [0.0, 0.0, 0.0], gnss_latency_s: 0.05, wheels: false },
-    Car { name: "late-gnss", seed: 7004, grade: 1.0, unknown_mount_deg: [-0.5, 2.0, 1.0], gnss_latency_s: 0.2, wheels: true },
+const CARS: [Car; 5] = [
+    Car { name: "noisy-grade-latency", seed: 7001, grade: 2.5, unknown_mount_deg: [0.0, 1.5, -2.0], gnss_latency_s: 0.1, wheels: true, lever_arm_m: [0.0; 3] },
+    Car { name: "better-grade", seed: 7002, grade: 0.5, unknown_mount_deg: [1.0, -1.0, 3.0], gnss_latency_s: 0.0, wheels: true, lever_arm_m: [0.0; 3] },
+    Car { name: "no-wheels", seed: 7003, grade: 1.5, unknown_mount_deg: [0.0, 0.0, 0.0], gnss_latency_s: 0.05, wheels: false, lever_arm_m: [0.0; 3] },
+    Car { name: "late-gnss", seed: 7004, grade: 1.0, unknown_mount_deg: [-0.5, 2.0, 1.0], gnss_latency_s: 0.2, wheels: true, lever_arm_m: [0.0; 3] },
+    Car { name: "roof-antenna", seed: 7005, grade: 1.0, unknown_mount_deg: [0.5, -1.0, 2.0], gnss_latency_s: 0.05, wheels: true, lever_arm_m: [-1.2, 0.3, -1.1] },
 ];
 
 fn sim_config(c: &Car) -> SimConfig {
@@ -54,6 +59,7 @@ fn sim_config(c: &Car) -> SimConfig {
     let [r, p, y] = c.unknown_mount_deg;
     cfg.to_vehicle = c_nb_from_euler(r * DEG, p * DEG, y * DEG) * default_mounting();
     cfg.gnss.latency_s = c.gnss_latency_s;
+    cfg.gnss.lever_arm_m = c.lever_arm_m;
     if !c.wheels {
         cfg.wheels = None;
         cfg.yaw_rate = None;

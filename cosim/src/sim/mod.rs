@@ -107,6 +107,9 @@ pub fn simulate_with_events(
     let mean = |a: [f64; 3]| (a[0] + a[1] + a[2]) / 3.0;
     d.meta.imu.accel_noise_psd = Some(mean(cfg.imu.accel.white_psd));
     d.meta.imu.gyro_noise_psd = Some(mean(cfg.imu.gyro.white_psd));
+    // the drive says where its antenna is, as a real drive's drive.toml does (the benchmark configures
+    // no estimator from it: the lever arm is for the filter to learn or for a per-vehicle file)
+    d.meta.gnss.lever_arm_m = cfg.gnss.lever_arm_m;
     d.meta.notes.text = format!(
         "simulated by cosim: profile `{}` ({:.0} s), seed {seed}, IMU {} Hz (MotionNode Allan terms, thesis \
          Tables 3.1/3.2), GNSS {} Hz, Earth rotation {}",

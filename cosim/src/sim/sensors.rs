@@ -132,7 +132,9 @@ pub struct Window {
 /// bias (`bias_sigma_m`, `bias_tau_s`, the slowly wandering multipath/atmosphere error); velocity error =
 /// white `sigma_vel_mps`. With probability `glitch_prob` per epoch a horizontal jump of `glitch_m` in a
 /// random direction (a multipath glitch, with no change of the reported accuracy). No epoch inside an
-/// outage window.
+/// outage window. The antenna sits at `lever_arm_m` from the IMU (vehicle FRD, m; default 0, the antenna at
+/// the IMU): its position is `p + C_nv l` and its velocity `v + C_nv (w x l)` (w = the vehicle's angular
+/// rate, FRD).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GnssConfig {
@@ -146,6 +148,8 @@ pub struct GnssConfig {
     pub glitch_prob: f64,
     pub glitch_m: f64,
     pub outages: Vec<Window>,
+    #[serde(default)]
+    pub lever_arm_m: [f64; 3],
 }
 
 impl Default for GnssConfig {
@@ -161,6 +165,7 @@ impl Default for GnssConfig {
             glitch_prob: 0.0,
             glitch_m: 15.0,
             outages: Vec::new(),
+            lever_arm_m: [0.0; 3],
         }
     }
 }
@@ -195,8 +200,10 @@ pub fn gnss_samples(truth: &[TruthState], cfg: &GnssConfig, rng: &mut ChaCha20Rn
                 d.x += cfg.glitch_m * a.cos();
                 d.y += cfg.glitch_m * a.sin();
             }
-            let p = geo::displace(&s.pos, &d);
-            let v = s.vel_ned_mps + Vector3::new(gauss(rng), gauss(rng), gauss(rng)) * cfg.sigma_vel_mps;
+            let lever = Vector3::from(cfg.lever_arm_m);
+            let c_nv = geo::c_nb_from_euler(s.roll_rad, s.pitch_rad, s.yaw_rad);
+            let p = geo::displace(&s.pos, &(d + c_nv * lever));
+            let v = s.vel_ned_mps + c_nv * s.gyro_frd_radps.cross(&lever) + Vector3::new(gauss(rng), gauss(rng), gauss(rng)) * cfg.sigma_vel_mps;
             let h_acc = (2.0 * (cfg.sigma_h_m.powi(2) + cfg.bias_sigma_m.powi(2))).sqrt();
             let v_acc = (cfg.sigma_v_m.powi(2) + cfg.bias_sigma_m.powi(2)).sqrt();
             out.push(GnssSample {

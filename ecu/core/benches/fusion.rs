@@ -1,4 +1,4 @@
-//! Criterion benchmarks of the fusion filter: one full IMU-rate step (strapdown + 19-state covariance
+//! Criterion benchmarks of the fusion filter: one full IMU-rate step (strapdown + 22-state covariance
 //! propagation + the scheduled NHC update) for the EKF and the UKF variant, and the replay of a whole drive as a
 //! real-time factor (drive duration / replay time), with the thesis EKF replayed on the same stream in
 //! the same run as the baseline. The synthetic drive always runs; the real drives run when

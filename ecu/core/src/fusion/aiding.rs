@@ -24,7 +24,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{ATT, BG, MNT, Mn, N, ODO, POS, VEL, Vn, YRB, skew};
+use super::state::{ATT, BG, LEV, MNT, Mn, N, ODO, POS, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
@@ -195,7 +195,7 @@ impl FusionEkf {
     /// GNSS position (antenna, lever arm) and horizontal velocity, with glitch detection and reset.
     pub(super) fn gnss_update(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>, vel_down: Option<f64>) {
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
-        let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        let lever_n = c_nb * self.nom.lever_arm_m;
         // GNSS time of validity (stamp minus the receiver latency) vs the filter's (last IMU) time
         let lat = self.cfg.gnss.latency_s;
         let dt = (crate::time::ns_to_s(g.t_ns - self.last_imu_ns()) - lat).clamp(-0.05 - lat, 0.05);
@@ -207,6 +207,7 @@ impl FusionEkf {
         let mut h = SMatrix::<f64, 3, N>::zeros();
         h.fixed_view_mut::<3, 3>(0, POS).copy_from(&Matrix3::identity());
         h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&(-skew(&lever_n)));
+        h.fixed_view_mut::<3, 3>(0, LEV).copy_from(&c_nb);
         let sh = self.gnss_pos_std(g);
         let sv = sh * self.cfg.gnss.vertical_factor;
         // the latency not compensated, mapped through the velocity (fusion::latency, module docs)
@@ -223,7 +224,9 @@ impl FusionEkf {
         }
         if let Some(v) = vel {
             let w_b = self.last_gyro - self.nom.gyro_bias;
-            let v_lever = c_nb * w_b.cross(&Vector3::from(self.cfg.gnss.lever_arm_m));
+            let v_lever = c_nb * w_b.cross(&self.nom.lever_arm_m);
+            // d(C_nb (w x l)) / dl = C_nb [w x]
+            let h_lev = c_nb * skew(&w_b);
             // the velocity at the time of validity: v + a dt (dt < 0 for a late fix)
             let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt;
             let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(self.vel_floor.floor());
@@ -233,6 +236,7 @@ impl FusionEkf {
                     let yv = Vector3::new(v.x - pred.x, v.y - pred.y, vd - pred.z);
                     let mut hv = SMatrix::<f64, 3, N>::zeros();
                     hv.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
+                    hv.fixed_view_mut::<3, 3>(0, LEV).copy_from(&h_lev);
                     let sz = s * self.cfg.gnss.vertical_velocity_factor;
                     let a = self.acc_ned;
                     let rv = Matrix3::from_diagonal(&Vector3::new(s * s, s * s, sz * sz)) + a * a.transpose() * lat_ms;
@@ -245,6 +249,7 @@ impl FusionEkf {
                     let mut hv = SMatrix::<f64, 2, N>::zeros();
                     hv[(0, VEL)] = 1.0;
                     hv[(1, VEL + 1)] = 1.0;
+                    hv.fixed_view_mut::<2, 3>(0, LEV).copy_from(&h_lev.fixed_view::<2, 3>(0, 0));
                     let a = SVector::<f64, 2>::new(self.acc_ned.x, self.acc_ned.y);
                     let rv = SMatrix::<f64, 2, 2>::from_diagonal_element(s * s) + a * a.transpose() * lat_ms;
                     let ok = self.update_full(MeasKind::GnssVel, yv, hv, rv);
@@ -277,7 +282,7 @@ impl FusionEkf {
     /// dropping their correlations with the rest of the state.
     fn glitch_reset(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
-        let lever_n = c_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        let lever_n = c_nb * self.nom.lever_arm_m;
         self.nom.lat_rad = g.lat_rad;
         self.nom.lon_rad = g.lon_rad;
         self.nom.alt_m = g.alt_m;
@@ -300,11 +305,30 @@ impl FusionEkf {
             self.p[(VEL + k, VEL + k)] = (2.0 * sv).powi(2);
         }
         self.p[(POS + 2, POS + 2)] *= self.cfg.gnss.vertical_factor.powi(2);
+        self.couple_position_to_lever_arm();
         self.gnss_gated_run = 0;
         self.gnss_vel_gated_run = 0;
         self.stats.glitch_resets += 1;
         self.last_gnss_update_ns = Some(g.t_ns);
         self.degraded_until_ns = g.t_ns + crate::time::s_to_ns_trunc(self.cfg.integrity.degraded_hold_s);
+    }
+
+    /// After the position was put on a fix minus the lever arm in use (alignment, glitch reset) with its
+    /// own variance and no correlations: its error is then `-n - C_nb dl` (n the fix's error, dl the lever
+    /// arm's, fusion/selfcal.md), so it takes the lever arm's uncertainty and correlations,
+    /// `P_pp = P_nn + C P_ll C^T` and `P_px = -C P_lx` for every other state x.
+    pub(super) fn couple_position_to_lever_arm(&mut self) {
+        let c = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let cross: SMatrix<f64, 3, N> = -c * self.p.fixed_rows::<3>(LEV);
+        let p_ll: Matrix3<f64> = self.p.fixed_view::<3, 3>(LEV, LEV).into_owned();
+        let p_pp: Matrix3<f64> = self.p.fixed_view::<3, 3>(POS, POS).into_owned() + c * p_ll * c.transpose();
+        for j in (0..N).filter(|j| !(POS..POS + 3).contains(j)) {
+            for i in 0..3 {
+                self.p[(POS + i, j)] = cross[(i, j)];
+                self.p[(j, POS + i)] = cross[(i, j)];
+            }
+        }
+        self.p.fixed_view_mut::<3, 3>(POS, POS).copy_from(&p_pp);
     }
 
     /// Vehicle-frame velocity and its Jacobians (vel, phi, mount) at the current state.

@@ -44,7 +44,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{BA, BG, MNT, Mn, ODO, Vn, YRB};
+use super::state::{BA, BG, LEV, MNT, Mn, ODO, Vn, YRB};
 use crate::calibration::{Calibration, CalibrationSigma, LearnedAiding};
 use nalgebra::{Matrix3, Vector3};
 
@@ -158,6 +158,16 @@ impl FusionEkf {
         self.restored = None;
         self.cold_start_latency();
         self.stats.calibration_relearns += 1;
+    }
+
+    /// The GNSS antenna lever arm in use (IMU frame FRD, m) and its 1-sigma per axis, when the filter
+    /// learns it (`gnss.lever_arm_std_m` > 0); None when it is taken as configured.
+    pub fn learned_lever_arm(&self) -> Option<([f64; 3], [f64; 3])> {
+        if self.cfg.gnss.lever_arm_std_m <= 0.0 {
+            return None;
+        }
+        let s = |k: usize| self.p[(LEV + k, LEV + k)].max(0.0).sqrt();
+        Some((self.nom.lever_arm_m.into(), [s(0), s(1), s(2)]))
     }
 
     /// The misfit test's state (windows tested, inconsistent windows, last ratio).

@@ -114,6 +114,12 @@ impl Default for MountingConfig {
 pub struct GnssConfig {
     /// Antenna position from the IMU, vehicle FRD, m.
     pub lever_arm_m: [f64; 3],
+    /// 1-sigma per axis of `lever_arm_m`, m: above 0 the filter learns the lever arm (a state per axis,
+    /// observed by the GNSS position as the heading turns and by the GNSS velocity through `w x l`);
+    /// 0 (default) = the lever arm is known exactly (measured with a tape). Not on by default: with a 1 m
+    /// prior it learns a simulated 1.5 m lever arm within 0.2 m in 90 s, but it costs cars without one
+    /// (docs/fusion/selfcal.md, "GNSS antenna lever arm").
+    pub lever_arm_std_m: f64,
     /// Use the receiver's horizontal velocity when present.
     pub use_velocity: bool,
     /// Also use the receiver's vertical velocity (only for receivers that report one: an importer that
@@ -166,6 +172,7 @@ impl Default for GnssConfig {
     fn default() -> Self {
         Self {
             lever_arm_m: [0.0; 3],
+            lever_arm_std_m: 0.0,
             use_velocity: true,
             use_vertical_velocity: false,
             vertical_velocity_factor: 1.5,
@@ -507,6 +514,7 @@ impl FusionConfig {
         ensure(pos(m.initial_std_deg) && pos(m.still_accel_tolerance_mps2) && pos(m.still_tilt_warning_deg), "fusion.mounting.*", "must be > 0")?;
         let g = &self.gnss;
         ensure(g.lever_arm_m.iter().all(|x| x.is_finite() && x.abs() <= 20.0), "fusion.gnss.lever_arm_m", "must be finite, within 20 m")?;
+        ensure(g.lever_arm_std_m.is_finite() && (0.0..=10.0).contains(&g.lever_arm_std_m), "fusion.gnss.lever_arm_std_m", "must be within 0..10 m")?;
         ensure(g.pos_std_by_fix_m.iter().all(|x| pos(*x)) && pos(g.pos_std_floor_m), "fusion.gnss.pos_std_*", "must be > 0")?;
         ensure(pos(g.vertical_factor) && pos(g.vertical_velocity_factor) && pos(g.vel_std_mps) && pos(g.outage_s), "fusion.gnss.*", "must be > 0")?;
         ensure(g.latency_s.is_finite() && (0.0..=1.0).contains(&g.latency_s), "fusion.gnss.latency_s", "must be within 0..1 s")?;

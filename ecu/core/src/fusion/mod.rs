@@ -43,7 +43,7 @@ use crate::geodesy::{Geodetic, LocalNed};
 use crate::sample::{GnssSample, ImuSample, Sample};
 use aiding::{MeasKind, MeasStats};
 use nalgebra::{UnitQuaternion, Vector3};
-use state::{ATT, BA, BG, MNT, Mn, Nominal, ODO, POS, VEL, Vn, YRB};
+use state::{ATT, BA, BG, LEV, MNT, Mn, Nominal, ODO, POS, VEL, Vn, YRB};
 
 /// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -208,6 +208,7 @@ impl FusionEkf {
             mount_pitch_rad: deg(cfg.mounting.pitch_deg),
             mount_yaw_rad: deg(cfg.mounting.yaw_deg),
             yaw_rate_offset_radps: 0.0,
+            lever_arm_m: Vector3::from(cfg.gnss.lever_arm_m),
         };
         Self {
             cfg,
@@ -312,6 +313,13 @@ impl FusionEkf {
         d[MNT] = mnt * mnt;
         d[MNT + 1] = mnt * mnt;
         d[YRB] = c.yaw_rate.offset_initial_std_radps.powi(2);
+        // the horizontal lever arm is learned when gnss.lever_arm_std_m > 0; the vertical one is always
+        // taken as configured, and a lever arm taken as known keeps a negligible variance (the UKF's
+        // Cholesky needs P > 0; docs/fusion/selfcal.md "GNSS antenna lever arm")
+        let lev = if c.gnss.lever_arm_std_m > 0.0 { c.gnss.lever_arm_std_m } else { 1e-6 };
+        d[LEV] = lev * lev;
+        d[LEV + 1] = lev * lev;
+        d[LEV + 2] = 1e-12;
         self.apply_restored_sigma(&mut d);
         Mn::from_diagonal(&d)
     }
@@ -328,13 +336,14 @@ impl FusionEkf {
         self.nom.lat_rad = fix.lat_rad;
         self.nom.lon_rad = fix.lon_rad;
         self.nom.alt_m = fix.alt_m;
-        let lever = self.nom.q_nb * Vector3::from(self.cfg.gnss.lever_arm_m);
+        let lever = self.nom.q_nb * self.nom.lever_arm_m;
         let mut dx = Vn::zeros();
         dx.fixed_rows_mut::<3>(POS).copy_from(&(-lever));
         self.nom.inject(&dx);
         self.nom.vel_ned = vel_ned;
         let pos_std = self.gnss_pos_std(fix);
         self.p = self.initial_covariance(pos_std, 1.0, heading_std_rad);
+        self.couple_position_to_lever_arm();
         self.init_biases_at_alignment();
         self.init_yaw_rate_offset_from_still();
         self.start_drift_test();

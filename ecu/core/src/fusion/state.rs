@@ -8,14 +8,15 @@
 //! - `d(dv)/dt = -[f^n x] phi - C_nb_hat db_a - [(2 w_ie + w_en) x] dv - C_nb_hat n_a`,
 //! - `d(phi)/dt = -[w_in x] phi - C_nb_hat db_g - C_nb_hat n_g`,
 //! - `d(db)/dt = -db / tau + w_b` (first-order Gauss-Markov, variance 2 sigma^2 / tau),
-//! - odometer scale k, mounting pitch/yaw and the CAN yaw-rate offset: random constants (tiny random walk).
+//! - odometer scale k, mounting pitch/yaw and the CAN yaw-rate offset: random constants (tiny random walk);
+//! - the GNSS antenna lever arm (IMU frame, m): a constant (no process noise).
 
 use super::config::FusionConfig;
 use super::earth;
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state dimension.
-pub const N: usize = 19;
+pub const N: usize = 22;
 /// Position error, NED, m.
 pub const POS: usize = 0;
 /// Velocity error, NED, m/s.
@@ -32,6 +33,8 @@ pub const ODO: usize = 15;
 pub const MNT: usize = 16;
 /// Offset of the vehicle's (CAN) yaw-rate sensor, rad/s (measured = true + offset).
 pub const YRB: usize = 18;
+/// GNSS antenna lever arm error, IMU frame (FRD), m: the antenna is at `C_nb l` from the IMU.
+pub const LEV: usize = 19;
 
 /// Error-state vector.
 pub type Vn = SVector<f64, N>;
@@ -68,6 +71,8 @@ pub struct Nominal {
     pub mount_yaw_rad: f64,
     /// Offset of the CAN yaw-rate sensor, rad/s.
     pub yaw_rate_offset_radps: f64,
+    /// GNSS antenna position from the IMU, IMU frame (FRD), m.
+    pub lever_arm_m: Vector3<f64>,
 }
 
 impl Nominal {
@@ -93,6 +98,7 @@ impl Nominal {
         self.mount_pitch_rad += dx[MNT];
         self.mount_yaw_rad += dx[MNT + 1];
         self.yaw_rate_offset_radps += dx[YRB];
+        self.lever_arm_m += dx.fixed_rows::<3>(LEV);
     }
 
     /// The error state that takes `base` to `self` (the inverse of [`Nominal::inject`] to first
@@ -112,6 +118,7 @@ impl Nominal {
         d[MNT] = self.mount_pitch_rad - base.mount_pitch_rad;
         d[MNT + 1] = self.mount_yaw_rad - base.mount_yaw_rad;
         d[YRB] = self.yaw_rate_offset_radps - base.yaw_rate_offset_radps;
+        d.fixed_rows_mut::<3>(LEV).copy_from(&(self.lever_arm_m - base.lever_arm_m));
         d
     }
 
