@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! frames --(dbc codec)--> decoded signals --(inputs::Mapper)--> samples --(ecu estimator)--> estimates
-//!        --(output::OutputEncoder, events::EventEncoder)--> frames
+//!        --(output::OutputEncoder, calib::CalibEncoder, events::EventEncoder)--> frames
 //! ```
 //!
 //! Sans-IO: no sockets, no files, no clock, no threads. Time is the frames' own receive stamps (integer
@@ -12,6 +12,7 @@
 //! The service (`navd`) owns the transports, the live loop and persistence; the co-simulation, the
 //! hardware-in-the-loop rig and the tests drive this same code, so what they measure is what the car gets.
 
+pub mod calib;
 pub mod config;
 pub mod dbc_text;
 pub mod drive_toml;

@@ -13,6 +13,7 @@ use ecu::events::{EventDetector, EventStats};
 use ecu::sample::{Sample, Stream};
 
 use crate::Error;
+use crate::calib::CalibEncoder;
 use crate::config::inputs::Inputs;
 use crate::events::{EpochEvents, EventEncoder};
 use crate::health::HealthMonitor;
@@ -48,7 +49,7 @@ pub trait PipelineConfig {
     }
 }
 
-/// One output epoch: the estimate, the input health and the six encoded output frames.
+/// One output epoch: the estimate, the input health, the six encoded output frames and, when due, NAV_CALIB.
 #[derive(Debug, Clone, Copy)]
 pub struct Epoch {
     /// Output time (the frame clock).
@@ -77,9 +78,22 @@ pub struct Epoch {
     pub health_changed: [bool; Stream::COUNT],
     /// NAV_POS_LAT, NAV_POS_LON, NAV_VELOCITY, NAV_HEADING, NAV_DISTANCE, NAV_STATUS.
     pub frames: [Frame; crate::output::FRAMES_PER_EPOCH],
+    /// Where the calibration in use comes from and the re-learn count (`None`: the estimator learns none).
+    pub calibration_status: Option<ecu::calibration::CalibrationStatus>,
+    /// NAV_CALIB with this epoch's COUNTER, in the epochs it is due (once per second of output time and
+    /// when `SOURCE` or `RELEARNS` changes, [`crate::calib`]); sent after [`Epoch::frames`].
+    pub calibration_frame: Option<Frame>,
     /// Vehicle event records that came out since the previous epoch, with their NAV_EVENT and
     /// NAV_EVENT_DETAIL frames (docs/events.md); empty without `[events]` or when nothing happened.
     pub events: EpochEvents,
+}
+
+impl Epoch {
+    /// Every output frame of the epoch in sending order: the six of [`Epoch::frames`], NAV_CALIB when due,
+    /// then the event records' NAV_EVENT and NAV_EVENT_DETAIL. The one order every sender uses.
+    pub fn all_frames(&self) -> impl Iterator<Item = &Frame> {
+        self.frames.iter().chain(self.calibration_frame.iter()).chain(self.events.iter().flat_map(|(_, f)| f))
+    }
 }
 
 /// Timeouts per input, indexed by [`Stream`]: configured override, else 5 x `GenMsgCycleTime`, else a
@@ -228,6 +242,7 @@ pub struct Pipeline {
     health: HealthMonitor,
     nmea: Option<NmeaDecoder>,
     encoder: OutputEncoder,
+    calib_encoder: CalibEncoder,
     events: Option<EventDetector>,
     event_encoder: EventEncoder,
     last_gyro: Option<[f64; 3]>,
@@ -272,6 +287,7 @@ impl Pipeline {
             health,
             nmea,
             encoder: OutputEncoder::new()?,
+            calib_encoder: CalibEncoder::new()?,
             last_gyro: None,
             last_yaw_rate: None,
             last_gnss_fix: None,
@@ -418,10 +434,13 @@ impl Pipeline {
             let total_distance_m = self.total_distance_base_m + e.distance_m.max(0.0);
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
             let calibration = self.estimator.calibration();
+            let calibration_status = self.estimator.calibration_status();
+            let calibration_frame =
+                self.calib_encoder.on_epoch(t_ns, self.encoder.epoch_counter(), calibration_status, calibration.as_ref());
             let events = self.take_events();
             let gnss_fix = self.last_gnss_fix;
             let utc_ns = self.receiver_time().map(|r| r.utc_at(t_ns));
-            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, rate_frd_radps, gnss_fix, utc_ns, total_distance_m, calibration, health, health_changed, frames, events });
+            out(&Epoch { t_ns, estimate: e, yaw_rate_radps, rate_frd_radps, gnss_fix, utc_ns, total_distance_m, calibration, calibration_status, calibration_frame, health, health_changed, frames, events });
             self.counters.estimates += 1;
             // Skip instants missed during a gap rather than bursting stale copies.
             let periods = (t_ns - next) / self.output_period_ns + 1;
