@@ -413,10 +413,10 @@ fn cannelloni_bridge_to_navd_and_back() {
         assert!(log.contains(&format!("frames={n_demo}")), "navd received every frame: {log}");
     }
     let frames = frames_of(&all);
-    // navd's output ids (navecu_output.dbc): NAV_POS_LAT 0x400 .. NAV_STATUS 0x405, and the vehicle-event frames
+    // navd's output ids (navecu_output.dbc): NAV_POS_LAT 0x400 .. NAV_STATUS 0x405, the vehicle-event frames
     // NAV_EVENT 0x406 and NAV_EVENT_DETAIL 0x407 (the demo drive has an event: with 0x405 as the end, its two
-    // frames were counted as input, 3142 instead of the drive's 3140).
-    let output_ids = 0x400..=0x407u32;
+    // frames were counted as input, 3142 instead of the drive's 3140), and NAV_CALIB 0x408 (1 Hz).
+    let output_ids = 0x400..=0x408u32;
     let input: Vec<(i64, Frame)> = frames.iter().filter(|(_, _, f)| !output_ids.contains(&f.id)).map(|(t, _, f)| (*t, *f)).collect();
     let output: Vec<(i64, Frame)> = frames.iter().filter(|(_, _, f)| output_ids.contains(&f.id)).map(|(t, _, f)| (*t, *f)).collect();
     assert_eq!(input.len(), n_demo);
@@ -429,9 +429,10 @@ fn cannelloni_bridge_to_navd_and_back() {
     let mut pipe = frames::pipeline::Pipeline::new(&cfg, 10.0).unwrap();
     let mut expected = Vec::new();
     for (t, f) in &input {
-        pipe.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
+        pipe.on_frame(0, *t, f, &mut |e| expected.extend(e.all_frames().copied()));
     }
     let db = dbc::load::load_file(repo().join("dbc/data/navecu_output.dbc")).unwrap();
+    check_nav_calib(&db, &output.iter().map(|(_, f)| *f).collect::<Vec<_>>(), &expected);
     let dist = db.message_index("NAV_DISTANCE").unwrap();
     let trip = db.messages[dist].signal_index("TRIP_DISTANCE").unwrap();
     let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
@@ -466,4 +467,33 @@ fn cannelloni_bridge_to_navd_and_back() {
         output.len(),
         bridge_out.trim()
     );
+}
+
+/// NAV_CALIB on the wire (docs/output-frames.md): about one per ten epochs (1 Hz at 10 Hz output) live as
+/// offline, each with the COUNTER of the NAV_STATUS sent just before it (the same epoch), SOURCE 1 (navd
+/// runs without a state file: a cold start) and RELEARNS 0, as navd's own offline replay has them.
+fn check_nav_calib(db: &dbc::model::Database, live: &[Frame], offline: &[Frame]) {
+    let calib = db.message_index("NAV_CALIB").unwrap();
+    let status = db.message_index("NAV_STATUS").unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
+    let mut sig = |f: &Frame, m: usize, name: &str| -> f64 {
+        assert_eq!(db.decode(f, &mut buf).unwrap().unwrap(), m);
+        buf.value(db.messages[m].signal_index(name).unwrap()).unwrap()
+    };
+    let count = |frames: &[Frame], id: u32| frames.iter().filter(|f| f.id == id).count();
+    let (calib_id, status_id) = (db.messages[calib].id, db.messages[status].id);
+    for (what, frames) in [("live", live), ("offline", offline)] {
+        let (n_calib, n_status) = (count(frames, calib_id), count(frames, status_id));
+        assert!(n_calib >= 9 && n_calib.abs_diff(n_status.div_ceil(10)) <= 1, "{what}: {n_calib} NAV_CALIB for {n_status} epochs");
+        let mut last_status = None;
+        for f in frames {
+            if f.id == status_id {
+                last_status = Some(sig(f, status, "COUNTER"));
+            } else if f.id == calib_id {
+                assert!(frames::output::check_crc(f), "{what}: NAV_CALIB CRC");
+                assert_eq!(Some(sig(f, calib, "COUNTER")), last_status, "{what}: NAV_CALIB carries its epoch's COUNTER");
+                assert_eq!((sig(f, calib, "SOURCE"), sig(f, calib, "RELEARNS")), (1.0, 0.0), "{what}: a cold start");
+            }
+        }
+    }
 }

@@ -81,7 +81,7 @@ pub struct Epoch {
     /// Where the calibration in use comes from and the re-learn count (`None`: the estimator learns none).
     pub calibration_status: Option<ecu::calibration::CalibrationStatus>,
     /// NAV_CALIB with this epoch's COUNTER, in the epochs it is due (once per second of output time and
-    /// when `SOURCE` or `RELEARNS` changes, [`crate::calib`]); sent after [`Epoch::frames`].
+    /// when `SOURCE` or `RELEARNS` changes, [`crate::calib`]); sent last ([`Epoch::all_frames`]).
     pub calibration_frame: Option<Frame>,
     /// Vehicle event records that came out since the previous epoch, with their NAV_EVENT and
     /// NAV_EVENT_DETAIL frames (docs/events.md); empty without `[events]` or when nothing happened.
@@ -89,10 +89,11 @@ pub struct Epoch {
 }
 
 impl Epoch {
-    /// Every output frame of the epoch in sending order: the six of [`Epoch::frames`], NAV_CALIB when due,
-    /// then the event records' NAV_EVENT and NAV_EVENT_DETAIL. The one order every sender uses.
+    /// Every output frame of the epoch in sending order: the six of [`Epoch::frames`], the event records'
+    /// NAV_EVENT and NAV_EVENT_DETAIL, then NAV_CALIB when due. The one order every sender uses: the ids
+    /// ascend within an epoch (0x400 .. 0x408), which is how `hil latency` tells where an epoch starts.
     pub fn all_frames(&self) -> impl Iterator<Item = &Frame> {
-        self.frames.iter().chain(self.calibration_frame.iter()).chain(self.events.iter().flat_map(|(_, f)| f))
+        self.frames.iter().chain(self.events.iter().flat_map(|(_, f)| f)).chain(self.calibration_frame.iter())
     }
 }
 

@@ -19,6 +19,6 @@ pub mod persist;
 pub mod service;
 pub mod vss;
 
-pub use frames::{health, inputs, nmea, output, pipeline, rolling, units};
+pub use frames::{calib, health, inputs, nmea, output, pipeline, rolling, units};
 
 pub use error::Error;

@@ -216,6 +216,8 @@ fn replay(
         None => None,
     };
     let mut io_err = None;
+    // Output frames by message group: NAV_CALIB (1 Hz and on change) and the event records' frames.
+    let (mut calib_frames, mut event_frames) = (0u64, 0u64);
     while let Some(rec) = reader.next_record() {
         let rec = rec?;
         let Some(bus) = ifaces.iter().position(|i| i.as_deref() == Some(rec.iface)) else {
@@ -232,8 +234,10 @@ fn replay(
             for (ev, _) in ep.events.iter() {
                 events.push(ev);
             }
+            calib_frames += u64::from(ep.calibration_frame.is_some());
+            event_frames += 2 * ep.events.len() as u64;
             if let Some(w) = &mut frames_out {
-                for f in ep.frames.iter().chain(ep.events.iter().flat_map(|(_, f)| f)) {
+                for f in ep.all_frames() {
                     if let Err(err) = dbc::candump::write_record(w, ep.t_ns, "can2", f) {
                         io_err.get_or_insert(err);
                     }
@@ -305,6 +309,14 @@ fn replay(
             println!("| {s} | {} | {} times |", navd::output::health_word(h[k]), tr[k]);
         }
     }
+    println!();
+    println!("| output message | frames |");
+    println!("|---|---|");
+    println!("| {} | {} each |", navd::output::MESSAGE_NAMES.join(", "), c.estimates);
+    let calibration = pipe.estimator().calibration_status();
+    let source = calibration.map_or_else(|| "the estimator learns none".to_string(), |s| format!("{} at the end, {} re-learned", s.source.word(), s.relearns));
+    println!("| NAV_CALIB ({source}) | {calib_frames} |");
+    println!("| NAV_EVENT, NAV_EVENT_DETAIL | {event_frames} |");
     if modes.total_s() > 0.0 {
         println!();
         print!("{}", modes.table());

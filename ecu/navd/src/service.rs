@@ -407,6 +407,9 @@ fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &Run
     let (m, n) = (p.map_counters(), p.nmea_counters());
     let health = p.health(now_ns);
     let h = |s: ecu::sample::Stream| crate::output::health_word(health[s as usize]);
+    // Where the calibration in use comes from (NAV_CALIB's SOURCE; "none": the estimator learns none) and
+    // how many restored calibrations were dropped since start.
+    let calibration = p.estimator().calibration_status();
     tracing::info!(
         frames = c.frames,
         unknown_id = c.unknown_id,
@@ -445,6 +448,8 @@ fn log_health(p: &Pipeline, link: &LinkCounters, live: &LiveStatus, report: &Run
         yaw_rate = h(ecu::sample::Stream::YawRate),
         vehicle_speed = h(ecu::sample::Stream::VehicleSpeed),
         mag = h(ecu::sample::Stream::Mag),
+        calibration_source = calibration.map_or("none", |c| c.source.word()),
+        calibration_relearns = calibration.map_or(0, |c| c.relearns),
         "health"
     );
     if n.framer.bytes > 0 {
@@ -592,6 +597,12 @@ async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_
             report.send_errors += refused;
             if !e.events.is_empty() {
                 let (sent, refused) = out.send_all(&e.events.frames()).await;
+                report.frames_sent += sent;
+                report.send_errors += refused;
+            }
+            // NAV_CALIB last, when due (1 Hz and on change; `Epoch::all_frames` is the order).
+            if let Some(f) = &e.calibration_frame {
+                let (sent, refused) = out.send_all(std::slice::from_ref(f)).await;
                 report.frames_sent += sent;
                 report.send_errors += refused;
             }

@@ -21,15 +21,14 @@ fn demo() -> (Config, Vec<(i64, Frame)>) {
     (Config::load(&here().join("config/demo.toml")).unwrap(), demo_frames())
 }
 
-/// The offline replay: the pipeline fed directly, every output frame in order (an epoch's six frames, then
-/// its vehicle event frames, as the service sends them).
+/// The offline replay: the pipeline fed directly, every output frame in order (an epoch's six frames, its
+/// vehicle event frames, then NAV_CALIB when due, as the service sends them).
 fn offline(cfg: &Config, input: &[(i64, Frame)]) -> Vec<Frame> {
     let mut p = Pipeline::new(cfg, 10.0).unwrap();
     let mut out = Vec::new();
     for (t, f) in input {
         p.on_frame(0, *t, f, &mut |e| {
-            out.extend_from_slice(&e.frames);
-            out.extend(e.events.frames());
+            out.extend(e.all_frames().copied());
         });
     }
     out
@@ -39,10 +38,10 @@ fn offline(cfg: &Config, input: &[(i64, Frame)]) -> Vec<Frame> {
 async fn in_memory_bus_output_equals_offline_replay() {
     let (cfg, input) = demo();
     let expected = offline(&cfg, &input);
-    assert_eq!(expected.len(), 600, "10 Hz x 10 s x 6 frames");
+    assert_eq!(expected.len(), 610, "10 Hz x 10 s x 6 frames, and NAV_CALIB at 1 Hz");
 
     let (got, report, epochs) = through_memory_bus(&cfg, input).await;
-    assert_eq!((report.frames_sent, report.send_errors, epochs), (600, 0, 100));
+    assert_eq!((report.frames_sent, report.send_errors, epochs), (610, 0, 100));
     assert_eq!(got, expected);
 }
 
@@ -56,7 +55,7 @@ async fn busy_polling_output_equals_offline_replay() {
     let expected = offline(&cfg, &input);
     let opts = Options { busy_poll: std::time::Duration::from_micros(200), ..Options::default() };
     let (got, report, epochs) = through_memory_bus_with(&cfg, input, opts).await;
-    assert_eq!((report.frames_sent, report.send_errors, epochs), (600, 0, 100));
+    assert_eq!((report.frames_sent, report.send_errors, epochs), (610, 0, 100));
     assert_eq!(got, expected);
 }
 
@@ -189,8 +188,7 @@ async fn rav4_can_log_with_imu_and_gnss_through_memory_and_udp_equals_offline_re
     let mut expected = Vec::new();
     for (t, f) in &input {
         p.on_frame(0, *t, f, &mut |e| {
-            expected.extend_from_slice(&e.frames);
-            expected.extend(e.events.frames());
+            expected.extend(e.all_frames().copied());
         });
     }
     let c = p.counters;

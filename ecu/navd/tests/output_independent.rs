@@ -2,8 +2,9 @@
 //! demo drive, then `scripts/check_output_frames.py` decodes every frame with cantools (the output DBC,
 //! strict) and recomputes every CRC byte with crccheck's `Crc8SaeJ1850` (docs/output-frames.md's integrity
 //! profile): no CRC may differ, the rolling counter steps by one per message, the periodic frames of one
-//! epoch share it, each event record's NAV_EVENT and NAV_EVENT_DETAIL share theirs, and cantools' decoded values equal navd's own decoder (the dbc crate) on the first and last frame of
-//! each message. Needs python3 with cantools and crccheck (`.ci/run` installs them): says SKIPPED loudly
+//! epoch share it, each event record's NAV_EVENT and NAV_EVENT_DETAIL share theirs, NAV_CALIB comes once
+//! per second with the COUNTER of the epoch it is sent with, and cantools' decoded values equal navd's own
+//! decoder (the dbc crate) on the first and last frame of each message. Needs python3 with cantools and crccheck (`.ci/run` installs them): says SKIPPED loudly
 //! without them, and fails under NAVECU_REQUIRE_SHARED=1 (CI), where they must be there.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -45,6 +46,17 @@ fn output_frames_pass_cantools_and_crccheck() {
     assert_eq!(v["counter_jumps"], 0, "{v}");
     assert_eq!(v["epoch_counter_mismatch"], 0, "{v}");
     assert_eq!(v["record_counter_mismatch"], 0, "{v}");
+    // NAV_CALIB (docs/output-frames.md): with the first epoch and once per second of output time after it,
+    // each with the COUNTER of an epoch it shares the timestamp with; the demo drive starts cold.
+    let calib = &v["messages"]["NAV_CALIB"];
+    let epochs = v["messages"]["NAV_STATUS"]["frames"].as_u64().unwrap();
+    assert_eq!(v["sparse_without_epoch"], 0, "{v}");
+    assert_eq!(calib["frames"].as_u64(), Some(epochs.div_ceil(10)), "one NAV_CALIB per 10 epochs at 10 Hz: {calib}");
+    assert!((calib["max_gap_s"].as_f64().unwrap() - 1.0).abs() < 1e-3, "{calib}");
+    assert_eq!(calib["sources"], serde_json::json!([1]), "cold start, no state file: {calib}");
+    assert!(calib["relearns"].as_array().unwrap().iter().all(|r| r == 0), "{calib}");
+    assert_eq!(calib["last"]["SOURCE"], 1, "{calib}");
+    assert!(calib["last"]["ODO_SCALE_STD"].as_f64().unwrap() < 0.0255, "the filter learns the odometer scale: {calib}");
 
     // cantools' values equal the dbc crate's, signal by signal, on the first and last frame of each message.
     let db = dbc::load::load_file(&dbc_path).unwrap();
@@ -53,6 +65,7 @@ fn output_frames_pass_cantools_and_crccheck() {
     for (_, f) in &frames {
         *seen.entry(f.id).or_default() += 1;
     }
+    assert!(seen.contains_key(&navd::calib::MESSAGE_ID), "no NAV_CALIB among navd's output frames");
     for m in &db.messages {
         let Some(&n) = seen.get(&m.id) else { continue };
         let py = &v["messages"][&m.name];

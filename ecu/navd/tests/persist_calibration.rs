@@ -88,6 +88,50 @@ fn run_persist_restart_restores_the_calibration_and_a_corrupt_file_gives_default
     assert_eq!(lkf.total_distance_base_m, e.total_distance_m);
 }
 
+/// SOURCE and RELEARNS of every NAV_CALIB frame `pipe` sends over the demo drive, decoded with the output DBC.
+fn nav_calib_over_demo(pipe: &mut Pipeline) -> Vec<(f64, f64)> {
+    let db = dbc::load::load_file(here().join("../../dbc/data/navecu_output.dbc")).unwrap();
+    let m = db.message_index("NAV_CALIB").unwrap();
+    let mut buf = dbc::codec::DecodeBuf::with_capacity(db.max_signals());
+    let mut out = Vec::new();
+    for (t, f) in demo_frames() {
+        pipe.on_frame(0, t, &f, &mut |e| {
+            for fr in e.all_frames().filter(|fr| fr.id == db.messages[m].id) {
+                assert!(navd::output::check_crc(fr));
+                assert_eq!(db.decode(fr, &mut buf).unwrap().unwrap(), m);
+                let sig = |name: &str| buf.value(db.messages[m].signal_index(name).unwrap()).unwrap();
+                out.push((sig("SOURCE"), sig("RELEARNS")));
+            }
+        });
+    }
+    out
+}
+
+/// NAV_CALIB says where the calibration comes from (docs/output-frames.md): with no state file a cold
+/// start (SOURCE 1), with navd's state file holding this car's calibration restored (SOURCE 2, still
+/// under the misfit tests: the 10 s demo drive is far too short to drop it), and SOURCE 0 for an
+/// estimator that learns none; RELEARNS 0 in all three, one frame per second of the 10 s drive. (A
+/// calibration that does not fit, dropped and re-learned: cosim/tests/calib_replay.rs, on a simulated
+/// drive long enough for the misfit tests.)
+#[test]
+fn nav_calib_reports_cold_restored_and_none() {
+    let cfg = fusion_config();
+    let dir = tmp_dir("cal-frame");
+    let path = dir.join("state.json");
+    let mut cold = Pipeline::new(&cfg, 10.0).unwrap();
+    assert!(matches!(persist::restore(&path, &mut cold), Restored::Fresh));
+    let frames = nav_calib_over_demo(&mut cold);
+    assert_eq!(frames, vec![(1.0, 0.0); 10], "cold start, 1 Hz over 10 s");
+    let learned = cold.estimator().calibration().unwrap();
+    persist::save(&path, &PersistedState { version: persist::VERSION, total_distance_m: 5.0, calibration: Some(learned), saved_at_ns: 0 }).unwrap();
+    let mut warm = Pipeline::new(&cfg, 10.0).unwrap();
+    assert!(matches!(persist::restore(&path, &mut warm), Restored::State { calibration_taken: true, .. }));
+    assert_eq!(nav_calib_over_demo(&mut warm), vec![(2.0, 0.0); 10], "restored, not dropped");
+    let mut lkf = Pipeline::new(&Config { estimator: ecu::EstimatorKind::Lkf, ..cfg.clone() }, 10.0).unwrap();
+    assert!(matches!(persist::restore(&path, &mut lkf), Restored::State { calibration_taken: false, .. }));
+    assert_eq!(nav_calib_over_demo(&mut lkf), vec![(0.0, 0.0); 10], "learns none");
+}
+
 /// Runs `navd run` on `config`, feeds it 4 s of the demo drive's moving part over cannelloni at 4x, stops it with
 /// SIGTERM, and returns its stderr.
 fn run_navd(config: &Path, rig: &UdpSocket, navd_port: u16, frames: &[(i64, Frame)]) -> String {

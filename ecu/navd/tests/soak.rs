@@ -197,6 +197,8 @@ struct Wire {
     frames: u64,
     /// Of them, vehicle-event records (NAV_EVENT, NAV_EVENT_DETAIL: GenMsgCycleTime 0, not per epoch).
     event_frames: u64,
+    /// Of them, NAV_CALIB (1 Hz and on change, with the COUNTER of its epoch).
+    calib_frames: u64,
     bad_crc: u64,
     non_finite: u64,
     out_of_range: u64,
@@ -224,6 +226,8 @@ async fn read_wire(mut out: MemoryBus) -> Wire {
         if !msg.cycle_time_ms.is_some_and(|c| c > 0) {
             w.event_frames += 1;
         }
+        let calib = r.frame.id == navd::calib::MESSAGE_ID;
+        w.calib_frames += u64::from(calib);
         for (i, v) in buf.iter() {
             let s = &msg.signals[i];
             if !v.is_finite() {
@@ -232,6 +236,12 @@ async fn read_wire(mut out: MemoryBus) -> Wire {
                 w.out_of_range += 1;
             }
             match s.name.as_str() {
+                // NAV_CALIB carries the COUNTER of its epoch: that of the NAV_STATUS sent before it.
+                "COUNTER" if calib => {
+                    if counters.get(&0x405) != Some(&(v as u8)) {
+                        w.counter_breaks += 1;
+                    }
+                }
                 "COUNTER" => {
                     let c = v as u8;
                     if counters.insert(r.frame.id, c).is_some_and(|p| (p + 1) % 16 != c) {
@@ -340,6 +350,7 @@ impl Totals {
         let x = &mut self.wire;
         (x.frames, x.event_frames, x.bad_crc, x.non_finite, x.out_of_range, x.counter_breaks, x.total_km) =
             (x.frames + w.frames, x.event_frames + w.event_frames, x.bad_crc + w.bad_crc, x.non_finite + w.non_finite, x.out_of_range + w.out_of_range, x.counter_breaks + w.counter_breaks, w.total_km);
+        x.calib_frames += w.calib_frames;
         self.frames_sent_by_navd += r.frames_sent;
         self.send_errors += r.send_errors;
         self.input_errors += r.input_errors;
@@ -557,7 +568,11 @@ impl Outcome {
         assert!(c.max_gap_ns <= MAX_EPOCH_GAP_NS, "output epochs stalled: {} ms", c.max_gap_ns / 1_000_000);
         assert_eq!((c.non_finite, t.wire.non_finite, t.wire.out_of_range), (0, 0, 0), "non-finite or out-of-range output");
         assert_eq!((t.wire.bad_crc, t.wire.counter_breaks), (0, 0), "output frames damaged");
-        assert_eq!(t.wire.frames - t.wire.event_frames, 6 * c.epochs, "six navigation frames on the wire per epoch (besides {} event frames)", t.wire.event_frames);
+        assert_eq!(t.wire.frames - t.wire.event_frames - t.wire.calib_frames, 6 * c.epochs, "six navigation frames on the wire per epoch (besides {} event frames and {} NAV_CALIB)", t.wire.event_frames, t.wire.calib_frames);
+        // NAV_CALIB at 1 Hz of output time: one per ten epochs at 10 Hz, one more after each restart, and a
+        // few more where the injected gaps and clock shifts left fewer than ten epochs in a second (measured
+        // on the default seed: 1.1 % above one per ten epochs; 5 % allowed).
+        assert!(t.wire.calib_frames >= c.epochs / 10 && t.wire.calib_frames <= c.epochs / 10 + c.epochs / 200 + n.clean_restarts + n.crash_restarts + 2, "{} NAV_CALIB for {} epochs", t.wire.calib_frames, c.epochs);
         assert_eq!((t.send_errors, t.input_errors), (0, 0));
         assert_eq!((c.decreases, c.jumps), (0, 0), "the lifetime distance went back or jumped");
         // Every rejection under its reason: the counts equal what was injected (ids, kinds, lengths) and

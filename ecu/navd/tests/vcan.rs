@@ -248,19 +248,19 @@ fn navd_run_on_vcan_equals_offline_replay_of_the_recording() {
         // navd's first tick comes when it starts, before any frame (the silence counts from it); the
         // leading status-only epochs come once that silence is longer than two periods.
         let start = input[0].0 - (leading + 3) * PERIOD_NS;
-        pipe.tick(start, &mut |e| expected.extend_from_slice(&e.frames));
+        pipe.tick(start, &mut |e| expected.extend(e.all_frames().copied()));
         for k in 0..leading {
-            pipe.tick(start + (3 + k) * PERIOD_NS, &mut |e| expected.extend_from_slice(&e.frames));
+            pipe.tick(start + (3 + k) * PERIOD_NS, &mut |e| expected.extend(e.all_frames().copied()));
         }
         let mut ticks = tick_at.iter().peekable();
         for (t, f) in &input {
             while let Some(tk) = ticks.next_if(|tk| **tk < *t) {
-                pipe.tick(*tk, &mut |e| expected.extend_from_slice(&e.frames));
+                pipe.tick(*tk, &mut |e| expected.extend(e.all_frames().copied()));
             }
-            pipe.on_frame(0, *t, f, &mut |e| expected.extend_from_slice(&e.frames));
+            pipe.on_frame(0, *t, f, &mut |e| expected.extend(e.all_frames().copied()));
         }
         for tk in ticks {
-            pipe.tick(*tk, &mut |e| expected.extend_from_slice(&e.frames));
+            pipe.tick(*tk, &mut |e| expected.extend(e.all_frames().copied()));
         }
         expected
     };
