@@ -8,7 +8,7 @@
 //!   (`MemoryBus`, one per drive bus). One feeder task per bus sends that bus's frames in order; the
 //!   receiver merges the buses by `(time, bus)`, the order of [`crate::drive::frames::FrameLog::sort`],
 //!   so the run is deterministic and equals the pipeline fed directly ([`run_offline`]) frame for frame;
-//!   each epoch's six frames go out, then its vehicle event frames (NAV_EVENT, NAV_EVENT_DETAIL), as
+//!   each epoch's six frames go out, then its vehicle event frames (NAV_EVENT, NAV_EVENT_DETAIL), then NAV_CALIB when due, as
 //!   navd's service sends them;
 //! - [`realtime`]: in real time (or `speed` times faster) through cannelloni UDP or SocketCAN, with navd's
 //!   own service loop (`navd::service::run`) reading the transports; receive times are the host's.
@@ -93,6 +93,9 @@ pub struct ReplayResult {
     /// The output frames of the epochs (the six messages of navecu_output.dbc each epoch) as the receiver
     /// got them, with their receive times.
     pub outputs: Vec<(i64, Frame)>,
+    /// The NAV_CALIB frames the receiver got (once per second of output time and when the calibration's
+    /// source or re-learn count changes, docs/output-frames.md), with their receive times.
+    pub calib: Vec<(i64, Frame)>,
     /// The vehicle event frames (NAV_EVENT, NAV_EVENT_DETAIL) the receiver got after them, and the
     /// records decoded from them (docs/events.md).
     pub events: output::ReceivedEvents,
@@ -138,7 +141,9 @@ impl EpochSink {
 /// The result of a run; `received`: every output frame the receiver got (epoch and event frames).
 fn result(pipe: &Pipeline, sink: &EpochSink, received: Vec<(i64, Frame)>, p: &Prepared, wall_s: f64) -> Result<ReplayResult> {
     let (outputs, events) = output::split_events(received)?;
+    let (calib, outputs) = output::split_calib(outputs);
     Ok(ReplayResult {
+        calib,
         events,
         event_stats: pipe.event_stats(),
         counters: pipe.counters,
@@ -164,7 +169,7 @@ pub fn run_offline(p: &Prepared) -> Result<ReplayResult> {
     for f in &p.log.frames {
         pipe.on_frame(f.bus, f.t_ns, &f.frame, &mut |e: &Epoch| {
             sink.on(e);
-            out.extend(e.frames.iter().chain(e.events.iter().flat_map(|(_, f)| f)).map(|fr| (e.t_ns, *fr)));
+            out.extend(e.all_frames().map(|fr| (e.t_ns, *fr)));
         });
     }
     result(&pipe, &sink, out, p, t0.elapsed().as_secs_f64())
@@ -224,7 +229,7 @@ async fn virtual_async(p: &Prepared) -> Result<ReplayResult> {
         for e in &epochs {
             sink.on(e);
             out_tx.set_time_ns(e.t_ns);
-            for f in e.frames.iter().chain(e.events.iter().flat_map(|(_, f)| f)) {
+            for f in e.all_frames() {
                 out_tx.send(f).await.map_err(bus_err)?;
             }
         }
@@ -243,9 +248,9 @@ pub fn summary(p: &Prepared, r: &ReplayResult, how: &str) -> String {
     let mut s = String::new();
     let c = &r.counters;
     let _ = writeln!(s, "cosim replay: {} via {how}, estimator {:?}, {:.1} s of log in {:.3} s ({:.0} x real time)\n", p.name, p.cfg.estimator, r.log_s, r.wall_s, r.real_time_factor());
-    let _ = writeln!(s, "| frames in | unknown id | decode errors | short frames | estimates | output frames |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
-    let _ = writeln!(s, "| {} | {} | {} | {} | {} | {} |\n", r.frames_in, c.unknown_id, c.decode_errors, c.short_frames, c.estimates, r.outputs.len());
+    let _ = writeln!(s, "| frames in | unknown id | decode errors | short frames | estimates | output frames | NAV_CALIB frames |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| {} | {} | {} | {} | {} | {} | {} |\n", r.frames_in, c.unknown_id, c.decode_errors, c.short_frames, c.estimates, r.outputs.len(), r.calib.len());
     let f = &r.faults;
     if *f != FaultCounters::default() {
         let _ = writeln!(s, "| faults | dropped | bit flips | wrong DLC | garbage | clock shifted |");

@@ -119,6 +119,17 @@ pub fn split_events(received: Vec<(i64, Frame)>) -> Result<(Vec<(i64, Frame)>, R
     Ok((outputs, ReceivedEvents { frames, records, counters: dec.counters() }))
 }
 
+/// Whether `f` is a NAV_CALIB frame (id 1032, standard).
+pub fn is_calib(f: &Frame) -> bool {
+    f.id == frames::calib::MESSAGE_ID && !f.extended
+}
+
+/// Splits the epochs' frames into the NAV_CALIB frames and the six navigation messages' frames, each in
+/// the order received.
+pub fn split_calib(received: Vec<(i64, Frame)>) -> (Vec<(i64, Frame)>, Vec<(i64, Frame)>) {
+    received.into_iter().partition(|(_, f)| is_calib(f))
+}
+
 impl ReceivedEvents {
     /// The records as one list (a long event's start record replaced by its end record).
     pub fn list(&self) -> EventList {

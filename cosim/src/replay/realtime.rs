@@ -21,7 +21,7 @@ use transport::Transport;
 use transport::socketcan::SocketCan;
 use transport::udp::Cannelloni;
 
-use super::output::OutputDecoder;
+use super::output::{OutputDecoder, is_calib};
 use super::{EpochSink, Prepared, ReplayResult, bus_err, pipeline, result};
 use crate::error::{CosimError, Result};
 
@@ -109,7 +109,7 @@ pub async fn realtime<T: Transport + Send + 'static>(
             tokio::select! {
                 _ = &mut stop_rx => break,
                 r = collector.recv() => match r {
-                    Ok(Some(r)) if dec.is_output(&r.frame) || events.is_event(&r.frame) => got.push((r.t_ns, r.frame)),
+                    Ok(Some(r)) if dec.is_output(&r.frame) || events.is_event(&r.frame) || is_calib(&r.frame) => got.push((r.t_ns, r.frame)),
                     Ok(Some(_)) => {}
                     Ok(None) | Err(_) => break,
                 }
