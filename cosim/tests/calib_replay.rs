@@ -14,7 +14,8 @@
 //!
 //! On both runs the rate rule of docs/output-frames.md is checked over every epoch: a NAV_CALIB with the
 //! first epoch, in every epoch where `SOURCE` or `RELEARNS` changed, and otherwise exactly 1 s after the
-//! previous one; each carries its epoch's COUNTER and a good CRC.
+//! previous one; each is the last frame of its epoch, with a good CRC and a COUNTER one step on from the
+//! previous NAV_CALIB's.
 //!
 //! Here and not in navd's tests because the drive comes from cosim's simulator (navd's tests have only the
 //! 10 s demo drive and the 60 s RAV4 segment, both too short for the misfit tests), and through the
@@ -80,7 +81,8 @@ fn run(p: &Prepared, state: &Path, until_s: f64) -> Run {
             if let Some(fr) = e.calibration_frame {
                 assert!(frames::output::check_crc(&fr), "NAV_CALIB CRC");
                 let c = Calib { t_ns: e.t_ns, counter: sig(&fr, calib_msg, "COUNTER"), source: sig(&fr, calib_msg, "SOURCE"), relearns: sig(&fr, calib_msg, "RELEARNS") };
-                assert_eq!(c.counter, status_counter, "NAV_CALIB carries its epoch's COUNTER");
+                let want = out.calib.last().map_or(0.0, |p| (p.counter + 1.0) % 16.0);
+                assert_eq!(c.counter, want, "NAV_CALIB's own COUNTER steps by one");
                 out.calib.push(c);
             }
             out.last_calibration = e.calibration;

@@ -138,9 +138,9 @@ fn cantools_agrees(frames: &[(i64, dbc::Frame)], records: &[Event]) {
 }
 
 /// The replay's NAV_CALIB frames (docs/output-frames.md), split from the six navigation messages by
-/// `cosim replay`: one per second of the replay's epochs (a cold start: nothing changes), each received
-/// right after the NAV_STATUS of its epoch with its COUNTER, SOURCE 1 (no state file in a replay),
-/// RELEARNS 0, CRC good.
+/// `cosim replay`: one per second of the replay's epochs (a cold start: nothing changes), each at the
+/// time of an epoch, its own COUNTER stepping by one, SOURCE 1 (no state file in a replay), RELEARNS 0,
+/// CRC good.
 fn nav_calib_comes_with_the_epochs(seed: u64, r: &cosim::replay::ReplayResult) {
     let db = dbc::load::load_str(frames::dbc_text::OUTPUT_DBC, "navecu_output.dbc").unwrap();
     let (calib, status) = (db.message_index("NAV_CALIB").unwrap(), db.message_index("NAV_STATUS").unwrap());
@@ -152,10 +152,10 @@ fn nav_calib_comes_with_the_epochs(seed: u64, r: &cosim::replay::ReplayResult) {
     let statuses: Vec<(i64, f64)> = r.outputs.iter().filter(|(_, f)| f.id == db.messages[status].id).map(|(t, f)| (*t, sig(f, status, "COUNTER"))).collect();
     assert_eq!(statuses.len() as u64, r.counters.estimates);
     assert_eq!(r.calib.len(), statuses.len().div_ceil(10), "seed {seed}: NAV_CALIB at 1 Hz over {} epochs", statuses.len());
-    for (t, f) in &r.calib {
+    for (k, (t, f)) in r.calib.iter().enumerate() {
         assert!(frames::output::check_crc(f), "seed {seed}: NAV_CALIB CRC");
-        let epoch = statuses.iter().find(|(ts, _)| ts == t).unwrap_or_else(|| panic!("seed {seed}: NAV_CALIB at {t} ns without its epoch"));
-        assert_eq!(sig(f, calib, "COUNTER"), epoch.1, "seed {seed}: its epoch's COUNTER");
+        assert!(statuses.iter().any(|(ts, _)| ts == t), "seed {seed}: NAV_CALIB at {t} ns without its epoch");
+        assert_eq!(sig(f, calib, "COUNTER"), (k % 16) as f64, "seed {seed}: its own COUNTER, one step per NAV_CALIB");
         assert_eq!((sig(f, calib, "SOURCE"), sig(f, calib, "RELEARNS")), (1.0, 0.0), "seed {seed}");
     }
     let gaps: Vec<i64> = r.calib.windows(2).map(|w| w[1].0 - w[0].0).collect();

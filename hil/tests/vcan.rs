@@ -470,8 +470,9 @@ fn cannelloni_bridge_to_navd_and_back() {
 }
 
 /// NAV_CALIB on the wire (docs/output-frames.md): about one per ten epochs (1 Hz at 10 Hz output) live as
-/// offline, each with the COUNTER of the NAV_STATUS sent just before it (the same epoch), SOURCE 1 (navd
-/// runs without a state file: a cold start) and RELEARNS 0, as navd's own offline replay has them.
+/// offline, each right after its epoch's NAV_STATUS (or that epoch's event frames), its own COUNTER
+/// stepping by one, SOURCE 1 (navd runs without a state file: a cold start) and RELEARNS 0, as navd's own
+/// offline replay has them.
 fn check_nav_calib(db: &dbc::model::Database, live: &[Frame], offline: &[Frame]) {
     let calib = db.message_index("NAV_CALIB").unwrap();
     let status = db.message_index("NAV_STATUS").unwrap();
@@ -485,15 +486,15 @@ fn check_nav_calib(db: &dbc::model::Database, live: &[Frame], offline: &[Frame])
     for (what, frames) in [("live", live), ("offline", offline)] {
         let (n_calib, n_status) = (count(frames, calib_id), count(frames, status_id));
         assert!(n_calib >= 9 && n_calib.abs_diff(n_status.div_ceil(10)) <= 1, "{what}: {n_calib} NAV_CALIB for {n_status} epochs");
-        let mut last_status = None;
-        for f in frames {
-            if f.id == status_id {
-                last_status = Some(sig(f, status, "COUNTER"));
-            } else if f.id == calib_id {
-                assert!(frames::output::check_crc(f), "{what}: NAV_CALIB CRC");
-                assert_eq!(Some(sig(f, calib, "COUNTER")), last_status, "{what}: NAV_CALIB carries its epoch's COUNTER");
-                assert_eq!((sig(f, calib, "SOURCE"), sig(f, calib, "RELEARNS")), (1.0, 0.0), "{what}: a cold start");
-            }
+        let mut last_counter: Option<f64> = None;
+        for (k, f) in frames.iter().enumerate().filter(|(_, f)| f.id == calib_id) {
+            assert!(frames::output::check_crc(f), "{what}: NAV_CALIB CRC");
+            let prev = frames[..k].iter().rev().find(|p| p.id < 0x406).map(|p| p.id);
+            assert_eq!(prev, Some(status_id), "{what}: NAV_CALIB ends an epoch");
+            let c = sig(f, calib, "COUNTER");
+            assert!(last_counter.is_none_or(|l| c == (l + 1.0) % 16.0), "{what}: NAV_CALIB COUNTER {c} after {last_counter:?}");
+            last_counter = Some(c);
+            assert_eq!((sig(f, calib, "SOURCE"), sig(f, calib, "RELEARNS")), (1.0, 0.0), "{what}: a cold start");
         }
     }
 }

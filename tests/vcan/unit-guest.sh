@@ -59,7 +59,7 @@ check "systemctl stop navd" systemctl stop navd.service
 sleep 0.3; kill -INT "$dump" 2>/dev/null || true; wait "$dump" 2>/dev/null || true
 journalctl -u navd.service -o cat --no-pager > "$w/journal.txt" 2>&1 || true
 demo_frames=$(grep -c '^(' dbc/data/demo_drive.log)
-out_frames=$(grep -c ' can0 40[0-5]#' "$w/can0.log" || true)
+out_frames=$(grep -c ' can0 40[0-8]#' "$w/can0.log" || true)
 stopped() { # the JSON journal line of `navd stopped`: every demo frame received, the output frames sent
   python3 - "$w/journal.txt" "$demo_frames" "$out_frames" <<'PY'
 import json, sys

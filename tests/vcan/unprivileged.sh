@@ -114,7 +114,7 @@ else
   kill -TERM "$navd_pid"; navd_rc=0; wait "$navd_pid" || navd_rc=$?
   sleep 0.3
   demo_frames=$(grep -c '^(' dbc/data/demo_drive.log)
-  out_frames=$(grep -c ' vcan1 40[0-5]#' "$w/out.log" || true)
+  out_frames=$(grep -c ' vcan1 40[0-8]#' "$w/out.log" || true)
   stop=$(grep 'navd stopped' "$w/navd.stderr" || true)
   field() { sed -n "s/.* $1=\([0-9]*\) .*/\1/p" <<< "$stop"; }
   # navd also reads its output bus, where vcan loops the frames it sends back to its receiving socket: it
@@ -123,7 +123,7 @@ else
   if [ "$navd_rc" = 0 ] && [ "$received" -ge "$demo_frames" ] && [ "$received" -le $((demo_frames + sent)) ] \
      && [ "$(field unknown_id)" = 0 ] && [ "$(field decode_errors)" = 0 ] && [ "$(field send_errors)" = 0 ] \
      && [ "$out_frames" = "$sent" ] && [ "$out_frames" -ge 500 ]; then
-    ok "unprivileged navd: received $received frames (the $demo_frames of the demo drive on vcan0 + its own output looped back on vcan1), sent $out_frames NAV_* frames (0x400-0x405) that candump saw on vcan1, no unknown id, decode or send error, exit 0"
+    ok "unprivileged navd: received $received frames (the $demo_frames of the demo drive on vcan0 + its own output looped back on vcan1), sent $out_frames NAV_* frames (0x400-0x408) that candump saw on vcan1, no unknown id, decode or send error, exit 0"
   else
     fail "unprivileged navd: exit $navd_rc, $out_frames NAV_* frames on vcan1 (want >= 500), log:"
     tail -3 "$w/navd.stderr" | sed 's/^/      /'

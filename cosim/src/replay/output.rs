@@ -124,9 +124,12 @@ pub fn is_calib(f: &Frame) -> bool {
     f.id == frames::calib::MESSAGE_ID && !f.extended
 }
 
+/// Frames with their receive times, ns.
+pub type TimedFrames = Vec<(i64, Frame)>;
+
 /// Splits the epochs' frames into the NAV_CALIB frames and the six navigation messages' frames, each in
 /// the order received.
-pub fn split_calib(received: Vec<(i64, Frame)>) -> (Vec<(i64, Frame)>, Vec<(i64, Frame)>) {
+pub fn split_calib(received: TimedFrames) -> (TimedFrames, TimedFrames) {
     received.into_iter().partition(|(_, f)| is_calib(f))
 }
 

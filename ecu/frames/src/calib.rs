@@ -4,8 +4,13 @@
 //! calibration that no longer fits (issue #19) being detected and re-learned.
 //!
 //! Profile as every output message ([`crate::output`]): byte 0 the CRC ([`crate::output::frame_crc`]),
-//! bits 8-11 the COUNTER of the output epoch the frame is sent with (it does not step per NAV_CALIB: the
-//! frame is not sent every epoch, and a receiver pairs it with that epoch's NAV_STATUS by it).
+//! bits 8-11 a COUNTER of its own that steps by one (mod 16) per NAV_CALIB frame, as the DBC's profile
+//! says of every message ("steps by one per transmission of that message") and as NAV_EVENT's does. Not
+//! the epoch's counter: NAV_CALIB is sent with every tenth epoch, so the epoch's counter would jump by about
+//! ten between two of them, and a receiver's per-message rolling-counter check (navd's own
+//! [`crate::rolling`], which checks every message with a COUNTER on a bus it reads, navd's own output
+//! looped back included) would count every NAV_CALIB as lost frames. A receiver pairs NAV_CALIB with its
+//! epoch by time: it is the last frame of that epoch ([`crate::pipeline::Epoch::all_frames`]).
 //!
 //! Rate ([`CalibEncoder::on_epoch`]): with the first output epoch, then with the first epoch at least 1 s
 //! (output time) after the previous NAV_CALIB, and at once in the epoch where `SOURCE` or `RELEARNS`
@@ -71,6 +76,8 @@ pub struct CalibEncoder {
     msg: usize,
     /// Output time of the last NAV_CALIB, with the `SOURCE` and `RELEARNS` it carried.
     last: Option<(i64, u8, u64)>,
+    /// COUNTER of the next NAV_CALIB (0..15).
+    counter: u8,
 }
 
 impl CalibEncoder {
@@ -84,12 +91,13 @@ impl CalibEncoder {
         if db.messages[msg].id != MESSAGE_ID {
             return Err(Error::Config { key: "output dbc".into(), reason: format!("{MESSAGE_NAME} is not id {MESSAGE_ID}") });
         }
-        Ok(Self { db, msg, last: None })
+        Ok(Self { db, msg, last: None, counter: 0 })
     }
 
-    /// The output epoch at `t_ns` (output time) with COUNTER `counter`: the NAV_CALIB frame when one is due
-    /// (the first epoch, 1 s after the last one, or `SOURCE` / `RELEARNS` changed; module doc), else None.
-    pub fn on_epoch(&mut self, t_ns: i64, counter: u8, status: Option<CalibrationStatus>, cal: Option<&Calibration>) -> Option<Frame> {
+    /// The output epoch at `t_ns` (output time): the NAV_CALIB frame when one is due (the first epoch, 1 s
+    /// after the last one, or `SOURCE` / `RELEARNS` changed; module doc), its COUNTER one step on from the
+    /// previous NAV_CALIB's; else None.
+    pub fn on_epoch(&mut self, t_ns: i64, status: Option<CalibrationStatus>, cal: Option<&Calibration>) -> Option<Frame> {
         let key = (source_code(status.map(|s| s.source)), status.map_or(0, |s| s.relearns.min(RELEARNS_MAX)));
         let due = match self.last {
             None => true,
@@ -99,6 +107,8 @@ impl CalibEncoder {
             return None;
         }
         self.last = Some((t_ns, key.0, key.1));
+        let counter = self.counter;
+        self.counter = (self.counter + 1) % 16;
         Some(self.encode(counter, status, cal))
     }
 
@@ -232,16 +242,21 @@ mod tests {
         for k in 0..31i64 {
             let t = 5_000_000_000 + k * 100_000_000;
             let s = if k < 12 { restored } else { st(CalibrationSource::Relearned, 1) };
-            if let Some(f) = enc.on_epoch(t, (k % 16) as u8, s, Some(&calibration())) {
+            if let Some(f) = enc.on_epoch(t, s, Some(&calibration())) {
                 let v = decode(&enc, &f);
-                assert_eq!(v["COUNTER"], (k % 16) as f64, "the counter of the epoch it is sent with");
-                sent.push((k, v["SOURCE"], v["RELEARNS"]));
+                sent.push((k, v["COUNTER"], v["SOURCE"], v["RELEARNS"]));
             }
         }
-        assert_eq!(sent, [(0, 2.0, 0.0), (10, 2.0, 0.0), (12, 3.0, 1.0), (22, 3.0, 1.0)], "first, 1 s, change, 1 s after it");
+        // First, 1 s, the change, 1 s after it; COUNTER one step per NAV_CALIB.
+        assert_eq!(sent, [(0, 0.0, 2.0, 0.0), (10, 1.0, 2.0, 0.0), (12, 2.0, 3.0, 1.0), (22, 3.0, 3.0, 1.0)]);
         // An epoch grid that misses the second (a gap): the first epoch at least 1 s after the last one.
         let mut enc = CalibEncoder::new().unwrap();
-        let got: Vec<i64> = [0, 700, 1300, 1900, 2400].iter().filter(|&&ms| enc.on_epoch(ms * 1_000_000, 0, restored, None).is_some()).copied().collect();
+        let got: Vec<i64> = [0, 700, 1300, 1900, 2400].iter().filter(|&&ms| enc.on_epoch(ms * 1_000_000, restored, None).is_some()).copied().collect();
         assert_eq!(got, [0, 1300, 2400]);
+        // The counter wraps at 16.
+        let mut enc = CalibEncoder::new().unwrap();
+        let frames: Vec<Frame> = (0..18i64).filter_map(|k| enc.on_epoch(k * PERIOD_NS, restored, None)).collect();
+        let counters: Vec<f64> = frames.iter().map(|f| decode(&enc, f)["COUNTER"]).collect();
+        assert_eq!(counters, (0..18).map(|k| f64::from(k % 16)).collect::<Vec<_>>());
     }
 }

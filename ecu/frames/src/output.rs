@@ -163,12 +163,6 @@ impl OutputEncoder {
         self.service = s;
     }
 
-    /// The COUNTER of the latest epoch [`OutputEncoder::encode`] made, which NAV_CALIB
-    /// carries when it is sent with that epoch ([`crate::calib`]); 15 before the first.
-    pub fn epoch_counter(&self) -> u8 {
-        (self.counter + 15) % 16
-    }
-
     /// The output database (for receivers and tests).
     pub fn database(&self) -> &Database {
         &self.db

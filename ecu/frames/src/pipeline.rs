@@ -436,8 +436,7 @@ impl Pipeline {
             let frames = self.encoder.encode(t_ns, &e, yaw_rate_radps, total_distance_m, &status);
             let calibration = self.estimator.calibration();
             let calibration_status = self.estimator.calibration_status();
-            let calibration_frame =
-                self.calib_encoder.on_epoch(t_ns, self.encoder.epoch_counter(), calibration_status, calibration.as_ref());
+            let calibration_frame = self.calib_encoder.on_epoch(t_ns, calibration_status, calibration.as_ref());
             let events = self.take_events();
             let gnss_fix = self.last_gnss_fix;
             let utc_ns = self.receiver_time().map(|r| r.utc_at(t_ns));

@@ -11,9 +11,9 @@ COUNTER did not advance by exactly one (mod 16) from its previous frame; an epoc
 timestamp whose periodic frames (GenMsgCycleTime > 0) do not all carry the same COUNTER; a record counter
 mismatch is a position where the event messages (GenMsgCycleTime 0: NAV_EVENT and NAV_EVENT_DETAIL, one
 pair per event record with one COUNTER) disagree. A periodic message with a longer GenMsgCycleTime than the
-epoch's (NAV_CALIB, 1000 ms) is sent with some epochs and carries that epoch's COUNTER: it is not checked
-for steps of one but must share the timestamp of an every-epoch frame ("sparse_without_epoch" counts those
-that do not). Per message, "max_gap_s" is the longest time between two of its frames and "sources" (for
+epoch's (NAV_CALIB, 1000 ms) is sent with some epochs, with a COUNTER of its own (checked for steps of one
+like the others, not against the epoch's), and must share the timestamp of an every-epoch frame
+("sparse_without_epoch" counts those that do not). Per message, "max_gap_s" is the longest time between two of its frames and "sources" (for
 NAV_CALIB) the SOURCE values in the order they first appear, with the RELEARNS of each frame in "relearns".
 Exit 0 when every frame decoded, else 1.
 """
@@ -43,15 +43,14 @@ def main() -> int:
                 out["crc_bad"] += 1
             c = sig["COUNTER"]
             sparse = msg.cycle_time and msg.cycle_time > epoch_ms
-            if sparse:
-                sparse_stamps.append(stamp)
-            elif msg.name in last_counter and c != (last_counter[msg.name] + 1) % 16:
+            if msg.name in last_counter and c != (last_counter[msg.name] + 1) % 16:
                 out["counter_jumps"] += 1
             last_counter[msg.name] = c
-            if msg.cycle_time:
+            if sparse:
+                sparse_stamps.append(stamp)
+            elif msg.cycle_time:
                 epoch.setdefault(stamp, set()).add(c)
-                if not sparse:
-                    every_stamps.add(stamp)
+                every_stamps.add(stamp)
             else:
                 records.setdefault(msg.name, []).append(c)
             m = out["messages"].setdefault(msg.name, {"frames": 0, "first": sig, "max_gap_s": 0.0})

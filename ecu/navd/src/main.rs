@@ -310,13 +310,7 @@ fn replay(
         }
     }
     println!();
-    println!("| output message | frames |");
-    println!("|---|---|");
-    println!("| {} | {} each |", navd::output::MESSAGE_NAMES.join(", "), c.estimates);
-    let calibration = pipe.estimator().calibration_status();
-    let source = calibration.map_or_else(|| "the estimator learns none".to_string(), |s| format!("{} at the end, {} re-learned", s.source.word(), s.relearns));
-    println!("| NAV_CALIB ({source}) | {calib_frames} |");
-    println!("| NAV_EVENT, NAV_EVENT_DETAIL | {event_frames} |");
+    print!("{}", replay_summary::output_table(c.estimates, calib_frames, event_frames, pipe.estimator().calibration_status()));
     if modes.total_s() > 0.0 {
         println!();
         print!("{}", modes.table());

@@ -113,6 +113,17 @@ pub fn warnings(anomaly: Option<StillForceAnomaly>, to_vehicle: Option<[[f64; 3]
 /// The events of a replay: the frames layer's one table of records (`frames::events::EventList`).
 pub use navd::events::EventList;
 
+/// The output frames of a replay by message (Markdown): the six navigation messages, one each per epoch;
+/// NAV_CALIB (1 Hz and on change) with where the calibration came from at the end (`status`: the
+/// estimator's `calibration_status()`); the event records' two frames.
+pub fn output_table(epochs: u64, calib_frames: u64, event_frames: u64, status: Option<ecu::calibration::CalibrationStatus>) -> String {
+    let source = status.map_or_else(|| "the estimator learns none".to_string(), |s| format!("{} at the end, {} re-learned", s.source.word(), s.relearns));
+    format!(
+        "| output message | frames |\n|---|---|\n| {} | {epochs} each |\n| NAV_CALIB ({source}) | {calib_frames} |\n| NAV_EVENT, NAV_EVENT_DETAIL | {event_frames} |\n",
+        frames::output::MESSAGE_NAMES.join(", ")
+    )
+}
+
 /// Whether an estimate is worth a row: nothing is known before the first IMU sample (time 0, no state).
 pub fn has_state(e: &Estimate) -> bool {
     e.t_ns != 0 || e.lat_lon_alt.is_some()

@@ -3,7 +3,7 @@
 //! strict) and recomputes every CRC byte with crccheck's `Crc8SaeJ1850` (docs/output-frames.md's integrity
 //! profile): no CRC may differ, the rolling counter steps by one per message, the periodic frames of one
 //! epoch share it, each event record's NAV_EVENT and NAV_EVENT_DETAIL share theirs, NAV_CALIB comes once
-//! per second with the COUNTER of the epoch it is sent with, and cantools' decoded values equal navd's own
+//! per second at the time of an epoch, its own counter stepping by one, and cantools' decoded values equal navd's own
 //! decoder (the dbc crate) on the first and last frame of each message. Needs python3 with cantools and crccheck (`.ci/run` installs them): says SKIPPED loudly
 //! without them, and fails under NAVECU_REQUIRE_SHARED=1 (CI), where they must be there.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -47,7 +47,7 @@ fn output_frames_pass_cantools_and_crccheck() {
     assert_eq!(v["epoch_counter_mismatch"], 0, "{v}");
     assert_eq!(v["record_counter_mismatch"], 0, "{v}");
     // NAV_CALIB (docs/output-frames.md): with the first epoch and once per second of output time after it,
-    // each with the COUNTER of an epoch it shares the timestamp with; the demo drive starts cold.
+    // each at the time of an epoch, its COUNTER stepping by one (counter_jumps above); the demo starts cold.
     let calib = &v["messages"]["NAV_CALIB"];
     let epochs = v["messages"]["NAV_STATUS"]["frames"].as_u64().unwrap();
     assert_eq!(v["sparse_without_epoch"], 0, "{v}");

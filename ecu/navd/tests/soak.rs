@@ -197,7 +197,7 @@ struct Wire {
     frames: u64,
     /// Of them, vehicle-event records (NAV_EVENT, NAV_EVENT_DETAIL: GenMsgCycleTime 0, not per epoch).
     event_frames: u64,
-    /// Of them, NAV_CALIB (1 Hz and on change, with the COUNTER of its epoch).
+    /// Of them, NAV_CALIB (1 Hz and on change, its own COUNTER).
     calib_frames: u64,
     bad_crc: u64,
     non_finite: u64,
@@ -236,12 +236,6 @@ async fn read_wire(mut out: MemoryBus) -> Wire {
                 w.out_of_range += 1;
             }
             match s.name.as_str() {
-                // NAV_CALIB carries the COUNTER of its epoch: that of the NAV_STATUS sent before it.
-                "COUNTER" if calib => {
-                    if counters.get(&0x405) != Some(&(v as u8)) {
-                        w.counter_breaks += 1;
-                    }
-                }
                 "COUNTER" => {
                     let c = v as u8;
                     if counters.insert(r.frame.id, c).is_some_and(|p| (p + 1) % 16 != c) {
