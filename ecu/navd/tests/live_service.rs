@@ -355,6 +355,8 @@ fn a_failing_save_is_logged_once_and_shows_in_nav_status() {
     let failed_lines = log.lines().filter(|l| l.contains("saving state") && l.contains("ERROR")).count();
     let h = last_health_line(&log);
     let failures: u64 = field(&h, "save_failures").unwrap().parse().unwrap();
+    // Nothing was restored (the state file cannot be written): the health line says a cold start, as NAV_CALIB.
+    assert!(h.contains(" calibration_source=\"cold start\"") && field(&h, "calibration_relearns").as_deref() == Some("0"), "{h}");
     let flagged = got.iter().filter(|(t, _)| *t > start + Duration::from_millis(500)).filter(|(_, f)| status(f, "SAVE_FAILING") == 1.0).count();
     let later = got.iter().filter(|(t, _)| *t > start + Duration::from_millis(500)).count();
     eprintln!("{failures} failed saves in 3 s: {failed_lines} ERROR lines (the periodic one and the one at the stop); SAVE_FAILING in {flagged} of {later} NAV_STATUS");
