@@ -14,7 +14,11 @@
 //!
 //! Rate ([`CalibEncoder::on_epoch`]): with the first output epoch, then with the first epoch at least 1 s
 //! (output time) after the previous NAV_CALIB, and at once in the epoch where `SOURCE` or `RELEARNS`
-//! changes. The rule is the DBC's `GenMsgCycleTime` of 1000 ms: a receiver calls the message stale after
+//! changes. The pipeline also starts the schedule anew ([`CalibEncoder::restart`]) where it starts the
+//! output phase anew (the first input, and the first after a silence of the inputs): from there the
+//! epochs follow the input stamps alone, and so does NAV_CALIB, so a live run and the offline replay of
+//! its recording send it in the same epochs (the status-only epochs of the service's tick before, on its
+//! own clock, cannot be replayed to the nanosecond). The rule is the DBC's `GenMsgCycleTime` of 1000 ms: a receiver calls the message stale after
 //! 2 s without one.
 //!
 //! Unknown values (the DBC's comments): a 1-sigma the estimator does not give (`sigma: None`, as in a
@@ -92,6 +96,11 @@ impl CalibEncoder {
             return Err(Error::Config { key: "output dbc".into(), reason: format!("{MESSAGE_NAME} is not id {MESSAGE_ID}") });
         }
         Ok(Self { db, msg, last: None, counter: 0 })
+    }
+
+    /// Starts the schedule anew: the next epoch sends NAV_CALIB (its COUNTER goes on stepping).
+    pub fn restart(&mut self) {
+        self.last = None;
     }
 
     /// The output epoch at `t_ns` (output time): the NAV_CALIB frame when one is due (the first epoch, 1 s
@@ -253,6 +262,10 @@ mod tests {
         let mut enc = CalibEncoder::new().unwrap();
         let got: Vec<i64> = [0, 700, 1300, 1900, 2400].iter().filter(|&&ms| enc.on_epoch(ms * 1_000_000, restored, None).is_some()).copied().collect();
         assert_eq!(got, [0, 1300, 2400]);
+        // A restart (the pipeline's new output phase) sends it with the next epoch.
+        enc.restart();
+        assert!(enc.on_epoch(2500 * 1_000_000, restored, None).is_some());
+        assert!(enc.on_epoch(2600 * 1_000_000, restored, None).is_none());
         // The counter wraps at 16.
         let mut enc = CalibEncoder::new().unwrap();
         let frames: Vec<Frame> = (0..18i64).filter_map(|k| enc.on_epoch(k * PERIOD_NS, restored, None)).collect();

@@ -407,6 +407,8 @@ impl Pipeline {
     fn input_at(&mut self, t_ns: i64) {
         if self.last_input_ns.is_none_or(|last| t_ns.saturating_sub(last) > 2 * self.output_period_ns) {
             self.next_output_ns = None;
+            // NAV_CALIB's 1 s follows the new phase too (crate::calib), so live and replay agree.
+            self.calib_encoder.restart();
         }
         self.last_input_ns = Some(t_ns);
     }
