@@ -32,7 +32,7 @@ use dbc::model::Database;
 use ecu::calibration::{Calibration, CalibrationSource, CalibrationStatus};
 
 use crate::Error;
-use crate::output::{OUTPUT_DBC, frame_crc};
+use crate::output::{OUTPUT_DBC, sealed, unreachable_frame};
 
 /// The message name in the output DBC.
 pub const MESSAGE_NAME: &str = "NAV_CALIB";
@@ -144,19 +144,8 @@ impl CalibEncoder {
         let m = &self.db.messages[self.msg];
         // Every value is finite and within its signal's range, and the CRC (index 0) is a placeholder:
         // encoding cannot fail (an empty frame of id 0 would be sent if it did, and fail every check).
-        let Ok(f) = m.encode(&values, opts) else { return empty_frame() };
-        let mut data = [0u8; 8];
-        data.copy_from_slice(&f.data()[..8]);
-        data[0] = frame_crc(f.id, &data);
-        Frame::new(f.id, f.extended, &data, false).unwrap_or(f)
-    }
-}
-
-/// Id 0 without data: always a valid classic frame.
-fn empty_frame() -> Frame {
-    match Frame::new(0, false, &[], false) {
-        Some(f) => f,
-        None => unreachable!("id 0 without data is a valid classic frame"),
+        let Ok(f) = m.encode(&values, opts) else { return unreachable_frame() };
+        sealed(f)
     }
 }
 

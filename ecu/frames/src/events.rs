@@ -16,7 +16,7 @@ use dbc::Frame;
 use ecu::events::{Event, EventKind, EventStats};
 
 use crate::Error;
-use crate::output::{OUTPUT_DBC, frame_crc};
+use crate::output::OUTPUT_DBC;
 
 /// Records carried by one output epoch at most; the rest wait in the detector's queue for the next one.
 pub const MAX_PER_EPOCH: usize = 8;
@@ -133,10 +133,7 @@ impl EventEncoder {
         for (k, v) in values.iter().enumerate() {
             let m = &self.db.messages[self.msgs[k]];
             let f = m.encode(v, opts).map_err(|err| Error::Config { key: "output dbc".into(), reason: format!("encoding {}: {err}", m.name) })?;
-            let mut data = [0u8; 8];
-            data.copy_from_slice(&f.data()[..8]);
-            data[0] = frame_crc(f.id, &data);
-            out.push(Frame::new(f.id, f.extended, &data, false).unwrap_or(f));
+            out.push(crate::output::sealed(f));
         }
         Ok([out[0], out[1]])
     }

@@ -40,6 +40,17 @@ pub fn frame_crc(id: u32, data: &[u8]) -> u8 {
     crc8_j1850(idb.into_iter().chain(data.iter().skip(1).copied()))
 }
 
+/// An encoded 8-byte output frame with its CRC byte (byte 0, a placeholder from the encoder) filled in:
+/// the one place every output message (the epoch's six, NAV_EVENT*, NAV_CALIB) is sealed. A frame that
+/// is not 8 bytes long is returned as it is (the output DBC has none).
+pub(crate) fn sealed(f: Frame) -> Frame {
+    let Some(bytes) = f.data().get(..8) else { return f };
+    let mut data = [0u8; 8];
+    data.copy_from_slice(bytes);
+    data[0] = frame_crc(f.id, &data);
+    Frame::new(f.id, f.extended, &data, false).unwrap_or(f)
+}
+
 /// Whether a received output frame's CRC is right.
 pub fn check_crc(frame: &Frame) -> bool {
     frame.data().first().is_some_and(|&c| c == frame_crc(frame.id, frame.data()))
@@ -216,11 +227,7 @@ impl OutputEncoder {
         for k in 0..N {
             let m = &self.db.messages[self.msgs[k]];
             // Every value is finite and clamped, and the CRC (index 0) is a placeholder: encoding cannot fail.
-            let f = m.encode(values[k], opts).unwrap_or_else(|_| unreachable_frame());
-            let mut data = [0u8; 8];
-            data.copy_from_slice(&f.data()[..8]);
-            data[0] = frame_crc(f.id, &data);
-            frames[k] = Frame::new(f.id, f.extended, &data, false).unwrap_or(f);
+            frames[k] = sealed(m.encode(values[k], opts).unwrap_or_else(|_| unreachable_frame()));
         }
         frames
     }
@@ -228,7 +235,7 @@ impl OutputEncoder {
 
 /// An empty frame with id 0: the placeholder for an encode that cannot fail (its inputs are finite and
 /// clamped). Id 0 with no data is always a valid frame.
-fn unreachable_frame() -> Frame {
+pub(crate) fn unreachable_frame() -> Frame {
     match Frame::new(0, false, &[], false) {
         Some(f) => f,
         None => unreachable!("id 0 without data is a valid classic frame"),
