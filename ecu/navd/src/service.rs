@@ -592,17 +592,14 @@ async fn send_epochs<O: Transport>(epochs: &[Epoch], output: &mut Option<O>, on_
     for e in epochs {
         // The frames first: on_epoch and the event log lines run after they are handed over.
         if let Some(out) = output {
-            let (sent, refused) = out.send_all(&e.frames).await;
-            report.frames_sent += sent;
-            report.send_errors += refused;
-            if !e.events.is_empty() {
-                let (sent, refused) = out.send_all(&e.events.frames()).await;
-                report.frames_sent += sent;
-                report.send_errors += refused;
-            }
-            // NAV_CALIB last, when due (1 Hz and on change; `Epoch::all_frames` is the order).
-            if let Some(f) = &e.calibration_frame {
-                let (sent, refused) = out.send_all(std::slice::from_ref(f)).await;
+            // in `Epoch::all_frames`'s order, one batch each: the six, the event records' (an empty Vec
+            // without events allocates nothing), NAV_CALIB when due
+            let events = e.events.frames();
+            for batch in [&e.frames[..], &events[..], e.calibration_frame.as_slice()] {
+                if batch.is_empty() {
+                    continue;
+                }
+                let (sent, refused) = out.send_all(batch).await;
                 report.frames_sent += sent;
                 report.send_errors += refused;
             }
