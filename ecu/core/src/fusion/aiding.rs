@@ -24,7 +24,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{ATT, BG, LEV, MNT, Mn, N, ODO, POS, VEL, Vn, YRB, skew};
+use super::state::{ATT, BG, LEV, MNT, N, ODO, POS, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
@@ -102,6 +102,21 @@ impl MeasStats {
     }
 }
 
+/// The Joseph-form covariance update `(I - K H) P (I - K H)^T + K R K^T`, expanded: with `P H^T` = `pht`
+/// and `S = H P H^T + R` it is `P - K (H P) - (K (H P))^T + K S K^T`, exact for any gain K as the product
+/// form is (a test checks it with a gain that is not Kalman's), in N^2 M multiplications where the product
+/// form takes 2 N^3. Symmetrised.
+pub(super) fn joseph<const M: usize>(
+    p: &SMatrix<f64, N, N>,
+    k: &SMatrix<f64, N, M>,
+    pht: &SMatrix<f64, N, M>,
+    s: &SMatrix<f64, M, M>,
+) -> SMatrix<f64, N, N> {
+    let khp = k * pht.transpose();
+    let out = p - khp - khp.transpose() + (k * s) * k.transpose();
+    0.5 * (out + out.transpose())
+}
+
 /// Two-sided 95 % chi-square interval for m = 1, 2, 3 (scipy.stats.chi2.ppf(0.025 / 0.975, m)).
 const CHI2_95: [(f64, f64); 3] = [(0.000_982, 5.024), (0.050_64, 7.378), (0.215_8, 9.348)];
 
@@ -161,9 +176,7 @@ impl FusionEkf {
         st.accepted += 1;
         let k = pht * s_inv;
         let dx: Vn = k * y;
-        let ikh = Mn::identity() - k * h;
-        self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
-        self.p = 0.5 * (self.p + self.p.transpose());
+        self.p = joseph(&self.p, &k, &pht, &s);
         self.nom.inject(&dx);
         if self.cfg.integrity.adaptive_r {
             let ic = &self.cfg.integrity;
@@ -500,5 +513,33 @@ impl FusionEkf {
         let tilt_var = self.p[(ATT, ATT)].max(self.p[(ATT + 1, ATT + 1)]);
         let s = self.cfg.mag.heading_std_deg.to_radians();
         self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s + tan_i * tan_i * tilt_var));
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::rng::Xoshiro256pp;
+
+    #[test]
+    fn expanded_joseph_equals_the_product_form_for_any_gain() {
+        let mut rng = Xoshiro256pp::seed(14);
+        for _ in 0..20 {
+            let a = SMatrix::<f64, N, N>::from_fn(|_, _| rng.normal());
+            let p = a * a.transpose() + SMatrix::<f64, N, N>::identity() * 0.1;
+            let h = SMatrix::<f64, 3, N>::from_fn(|_, _| rng.normal());
+            let r = SMatrix::<f64, 3, 3>::from_diagonal(&SVector::<f64, 3>::from_fn(|_, _| 0.5 + rng.uniform()));
+            let pht = p * h.transpose();
+            let s = h * pht + r;
+            // Kalman's gain and one 30 % off it: the Joseph form holds for both.
+            let k_opt = pht * s.try_inverse().unwrap();
+            for k in [k_opt, k_opt * 1.3] {
+                let ikh = SMatrix::<f64, N, N>::identity() - k * h;
+                let product = ikh * p * ikh.transpose() + k * r * k.transpose();
+                let err = (product - joseph(&p, &k, &pht, &s)).abs().max() / product.abs().max();
+                assert!(err < 1e-11, "relative difference {err:e}");
+            }
+        }
     }
 }

@@ -420,13 +420,14 @@ impl FusionEkf {
         self.distance_std_m += std * dt;
     }
 
-    /// The EKF time update: mechanisation, then `P <- Phi P Phi^T + Q_d` with `Phi = I + F dt`.
+    /// The EKF time update: mechanisation, then `P <- Phi P Phi^T + Q_d` with `Phi = I + F dt` (only F's
+    /// dynamic block is non-zero: `state::propagate_covariance`).
     fn ekf_time_update(&mut self, dt: f64, f: &Vector3<f64>, w: &Vector3<f64>) -> Vector3<f64> {
         let f_n = self.nom.propagate(dt, f, w);
         let fc = state::error_dynamics(&self.nom, &f_n, &self.cfg);
-        let phi = Mn::identity() + fc * dt;
+        let phi_dyn = state::Mdyn::identity() + fc * dt;
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
-        self.p = phi * self.p * phi.transpose() + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
+        self.p = state::propagate_covariance(&self.p, &phi_dyn) + state::process_noise(&self.cfg, &c_nb, self.accel_q_scale, dt);
         f_n
     }
 

@@ -35,6 +35,12 @@ pub const MNT: usize = 16;
 pub const YRB: usize = 18;
 /// GNSS antenna lever arm error, IMU frame (FRD), m: the antenna is at `C_nb l` from the IMU.
 pub const LEV: usize = 19;
+/// The states with dynamics are `0..DYN` (position to gyro bias); `DYN..N` (odometer scale, mounting,
+/// yaw-rate offset, lever arm) are random constants: their rows and columns of `Phi = I + F dt` are the
+/// identity's, so [`error_dynamics`] gives only the `DYN x DYN` block and the time update multiplies only it.
+pub const DYN: usize = ODO;
+/// The random constants' count, `N - DYN`.
+pub const CONST: usize = N - DYN;
 
 /// Error-state vector.
 pub type Vn = SVector<f64, N>;
@@ -148,12 +154,15 @@ impl Nominal {
     }
 }
 
-/// Continuous-time error dynamics F (see the module doc).
-pub fn error_dynamics(nom: &Nominal, f_n: &Vector3<f64>, cfg: &FusionConfig) -> Mn {
+/// The dynamic block of the error dynamics.
+pub type Mdyn = SMatrix<f64, DYN, DYN>;
+
+/// Continuous-time error dynamics F (see the module doc): its `DYN x DYN` block, the rest of F is zero.
+pub fn error_dynamics(nom: &Nominal, f_n: &Vector3<f64>, cfg: &FusionConfig) -> Mdyn {
     let c = nom.q_nb.to_rotation_matrix().into_inner();
     let w_ie = earth::omega_ie_ned(nom.lat_rad);
     let w_en = earth::omega_en_ned(nom.lat_rad, nom.alt_m, &nom.vel_ned);
-    let mut f = Mn::zeros();
+    let mut f = Mdyn::zeros();
     f.fixed_view_mut::<3, 3>(POS, VEL).copy_from(&Matrix3::identity());
     f.fixed_view_mut::<3, 3>(VEL, VEL).copy_from(&(-skew(&(2.0 * w_ie + w_en))));
     f.fixed_view_mut::<3, 3>(VEL, ATT).copy_from(&(-skew(f_n)));
@@ -167,6 +176,19 @@ pub fn error_dynamics(nom: &Nominal, f_n: &Vector3<f64>, cfg: &FusionConfig) -> 
         f[(BG + i, BG + i)] = tg;
     }
     f
+}
+
+/// `Phi P Phi^T` for `Phi = [[phi_dyn, 0], [0, I]]` (block rows `0..DYN`, `DYN..N`): the dynamic block
+/// `phi_dyn P_dd phi_dyn^T`, the cross block `phi_dyn P_dc` (and its transpose), the constants' block
+/// unchanged. Equal to the dense product (a test checks it) at about a third of its multiplications.
+pub fn propagate_covariance(p: &Mn, phi_dyn: &Mdyn) -> Mn {
+    let p_dd = phi_dyn * p.fixed_view::<DYN, DYN>(0, 0) * phi_dyn.transpose();
+    let p_dc = phi_dyn * p.fixed_view::<DYN, CONST>(0, DYN);
+    let mut out = *p;
+    out.fixed_view_mut::<DYN, DYN>(0, 0).copy_from(&p_dd);
+    out.fixed_view_mut::<DYN, CONST>(0, DYN).copy_from(&p_dc);
+    out.fixed_view_mut::<CONST, DYN>(DYN, 0).copy_from(&p_dc.transpose());
+    out
 }
 
 /// Random-walk densities of the odometer scale (1/sqrt(s)) and of the mounting angles (rad/sqrt(s)).
@@ -198,4 +220,31 @@ pub fn process_noise(cfg: &FusionConfig, c_nb: &Matrix3<f64>, accel_scale: f64, 
     q[(MNT + 1, MNT + 1)] = MNT_RW * MNT_RW * dt_s;
     q[(YRB, YRB)] = YRB_RW * YRB_RW * dt_s;
     q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Xoshiro256pp;
+
+    /// A random symmetric positive-definite covariance with correlations between every pair of states.
+    fn random_covariance(rng: &mut Xoshiro256pp) -> Mn {
+        let a = Mn::from_fn(|_, _| rng.normal());
+        a * a.transpose() + Mn::identity() * 0.1
+    }
+
+    #[test]
+    fn block_time_update_equals_the_dense_product() {
+        let mut rng = Xoshiro256pp::seed(19);
+        for _ in 0..20 {
+            let p = random_covariance(&mut rng);
+            let phi_dyn = Mdyn::identity() + Mdyn::from_fn(|_, _| 0.05 * rng.normal());
+            let mut phi = Mn::identity();
+            phi.fixed_view_mut::<DYN, DYN>(0, 0).copy_from(&phi_dyn);
+            let dense = phi * p * phi.transpose();
+            let block = propagate_covariance(&p, &phi_dyn);
+            let err = (dense - block).abs().max() / dense.abs().max();
+            assert!(err < 1e-13, "relative difference {err:e}");
+        }
+    }
 }
