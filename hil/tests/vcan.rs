@@ -354,7 +354,17 @@ fn latency_through_navd_on_vcan() {
     // than the epochs.
     // (navd's own 10 Hz tick can fit 401 epochs into the 40 s: the bound is the epochs it sent)
     assert!(answered >= 320 && answered <= responses / 6, "answered {answered} of {} epochs\n{text}", responses / 6);
-    assert!(r["split_epochs"].as_u64().unwrap() <= 40, "{text}");
+    // A split epoch is one whose last frame came after the next stimulus (at least the 4 ms gyro delay
+    // later): their count is the guest's speed (30-36 of 400 in a TCG guest on the development machine, 1
+    // before the filter grew; more on a loaded CI machine), so the test checks what the matcher promises:
+    // split epochs are the ones that outlasted their window (each counted once per stimulus it spans, so
+    // at least as many splits as such epochs, and none without one), and at most half (it still sees epochs).
+    let split = r["split_epochs"].as_u64().unwrap();
+    let ns = |k: &str| -> Vec<Option<i64>> { r[k].as_array().unwrap().iter().map(serde_json::Value::as_i64).collect() };
+    let (epoch_ns, next_ns) = (ns("latencies_epoch_ns"), ns("next_stimulus_ns"));
+    assert_eq!((epoch_ns.len() as u64, next_ns.len() as u64), (answered, answered), "{text}");
+    let outlasted = epoch_ns.iter().zip(&next_ns).filter(|(e, n)| matches!((e, n), (Some(e), Some(n)) if e > n)).count() as u64;
+    assert!(outlasted <= split && (split > 0) == (outlasted > 0) && split <= answered / 2, "{split} split epochs, {outlasted} outlasted their window\n{text}");
     let f = &r["first"];
     let (p50, p99, max) = (f["p50_ns"].as_i64().unwrap(), f["p99_ns"].as_i64().unwrap(), f["max_ns"].as_i64().unwrap());
     assert!(0 < p50 && p50 <= p99 && p99 <= max, "{f}");

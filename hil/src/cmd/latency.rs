@@ -102,7 +102,13 @@ struct Report {
     /// Stimulus to the last output frame of the epoch.
     epoch: Option<Stats>,
     histogram_first: Histogram,
+    /// Stimulus to first output frame, ns, one per answered stimulus in time order.
     latencies_first_ns: Vec<i64>,
+    /// Stimulus to the epoch's last output frame, ns, in the same order.
+    latencies_epoch_ns: Vec<i64>,
+    /// Stimulus to the next stimulus, ns, in the same order (null after the last): a split epoch's
+    /// `latencies_epoch_ns` exceeds it.
+    next_stimulus_ns: Vec<Option<i64>>,
 }
 
 fn kernel() -> String {
@@ -210,6 +216,8 @@ pub async fn run(a: Args) -> Result<()> {
         epoch,
         histogram_first: hist.clone(),
         latencies_first_ns: m.first_ns.clone(),
+        latencies_epoch_ns: m.last_ns.clone(),
+        next_stimulus_ns: m.next_gap_ns.iter().map(|&g| (g != i64::MAX).then_some(g)).collect(),
     };
     println!(
         "hil latency on {} -> {} ({}): {} frames sent, {} stimuli seen, {} answered, {} unanswered ({} inside an epoch), {} output frames ({} before any stimulus)",
