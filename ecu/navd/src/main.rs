@@ -89,7 +89,17 @@ enum Cmd {
 }
 
 fn main() -> Result<std::process::ExitCode> {
-    match Cli::parse().cmd {
+    // `navd replay | head` closes the pipe early: that is not an error (as in dbc's CLI).
+    match run(Cli::parse()) {
+        Err(e) if e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)) => {
+            Ok(std::process::ExitCode::SUCCESS)
+        }
+        r => r,
+    }
+}
+
+fn run(cli: Cli) -> Result<std::process::ExitCode> {
+    match cli.cmd {
         Cmd::Run { config, log_json, log_journald } => {
             init_logging(log_json, log_journald);
             let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
@@ -279,68 +289,70 @@ fn replay(
     }
     let c = pipe.counters;
     let dur = first_t.map_or(0.0, |t| ecu::time::ns_to_s(last_t - t));
-    println!("navd replay: {name}, estimator {}, {dur:.1} s of log", pipe.estimator().name());
-    println!();
-    println!("| frames | on other interfaces | unknown id | decode errors | bad lines | estimates |");
-    println!("|---|---|---|---|---|---|");
-    println!("| {} | {other_iface} | {} | {} | {} | {} |", c.frames, c.unknown_id, c.decode_errors, reader.bad_lines(), c.estimates);
-    println!();
-    println!("| input | samples | ");
-    println!("|---|---|");
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "navd replay: {name}, estimator {}, {dur:.1} s of log", pipe.estimator().name())?;
+    writeln!(out)?;
+    writeln!(out, "| frames | on other interfaces | unknown id | decode errors | bad lines | estimates |")?;
+    writeln!(out, "|---|---|---|---|---|---|")?;
+    writeln!(out, "| {} | {other_iface} | {} | {} | {} | {} |", c.frames, c.unknown_id, c.decode_errors, reader.bad_lines(), c.estimates)?;
+    writeln!(out)?;
+    writeln!(out, "| input | samples | ")?;
+    writeln!(out, "|---|---|")?;
     for (n, k) in SAMPLE_NAMES.iter().zip(c.samples) {
-        println!("| {n} | {k} |");
+        writeln!(out, "| {n} | {k} |")?;
     }
     let m = pipe.map_counters();
-    println!("| (imu halves unpaired) | {} |", m.imu_unpaired);
-    println!("| (gnss epochs incomplete) | {} |", m.gnss_incomplete);
-    println!();
-    println!("| rejected because | samples |");
-    println!("|---|---|");
+    writeln!(out, "| (imu halves unpaired) | {} |", m.imu_unpaired)?;
+    writeln!(out, "| (gnss epochs incomplete) | {} |", m.gnss_incomplete)?;
+    writeln!(out)?;
+    writeln!(out, "| rejected because | samples |")?;
+    writeln!(out, "|---|---|")?;
     for (r, k) in Rejection::ALL.iter().zip(c.rejected) {
-        println!("| {r} | {k} |");
+        writeln!(out, "| {r} | {k} |")?;
     }
     if let Some(h) = last_health {
-        println!();
-        println!("| input health at the end | state | went bad |");
-        println!("|---|---|---|");
+        writeln!(out)?;
+        writeln!(out, "| input health at the end | state | went bad |")?;
+        writeln!(out, "|---|---|---|")?;
         let tr = pipe.health_transitions();
         for s in ecu::sample::Stream::ALL {
             let k = s as usize;
-            println!("| {s} | {} | {} times |", navd::output::health_word(h[k]), tr[k]);
+            writeln!(out, "| {s} | {} | {} times |", navd::output::health_word(h[k]), tr[k])?;
         }
     }
-    println!();
-    print!("{}", replay_summary::output_table(c.estimates, calib_frames, event_frames, pipe.estimator().calibration_status()));
+    writeln!(out)?;
+    write!(out, "{}", replay_summary::output_table(c.estimates, calib_frames, event_frames, pipe.estimator().calibration_status()))?;
     if modes.total_s() > 0.0 {
-        println!();
-        print!("{}", modes.table());
+        writeln!(out)?;
+        write!(out, "{}", modes.table())?;
     }
     let event_table = events.table(pipe.event_stats().as_ref());
     if !event_table.is_empty() {
-        println!();
-        print!("{event_table}");
+        writeln!(out)?;
+        write!(out, "{event_table}")?;
     }
     let to_vehicle = cfg.inputs.imu.as_ref().map(|i| i.to_vehicle);
     let warnings = replay_summary::warnings(pipe.estimator().still_force_anomaly(), to_vehicle, &modes);
     if !warnings.is_empty() {
-        println!();
+        writeln!(out)?;
         for w in &warnings {
-            println!("warning: {w}");
+            writeln!(out, "warning: {w}")?;
         }
     }
     if let Some(e) = last {
-        println!();
-        println!("| final estimate | value |");
-        println!("|---|---|");
-        println!("| time | {:.3} s |", ecu::time::ns_to_s(e.t_ns));
-        println!("| mode | {} |", e.mode.name());
+        writeln!(out)?;
+        writeln!(out, "| final estimate | value |")?;
+        writeln!(out, "|---|---|")?;
+        writeln!(out, "| time | {:.3} s |", ecu::time::ns_to_s(e.t_ns))?;
+        writeln!(out, "| mode | {} |", e.mode.name())?;
         if let Some(p) = e.lat_lon_alt {
-            println!("| position | {:.7} deg, {:.7} deg, {:.2} m |", p.lat_rad.to_degrees(), p.lon_rad.to_degrees(), p.alt_m);
+            writeln!(out, "| position | {:.7} deg, {:.7} deg, {:.2} m |", p.lat_rad.to_degrees(), p.lon_rad.to_degrees(), p.alt_m)?;
         }
-        println!("| velocity N, E | {:.3}, {:.3} m/s |", e.vel_ned_mps[0], e.vel_ned_mps[1]);
-        println!("| speed | {:.3} m/s ({:.2} km/h) +- {:.3} m/s |", e.speed_mps, e.speed_mps * 3.6, e.std.speed_mps);
-        println!("| heading | {:.2} deg |", e.heading_rad.to_degrees());
-        println!("| distance | {:.2} m +- {:.2} m |", e.distance_m, e.std.distance_m);
+        writeln!(out, "| velocity N, E | {:.3}, {:.3} m/s |", e.vel_ned_mps[0], e.vel_ned_mps[1])?;
+        writeln!(out, "| speed | {:.3} m/s ({:.2} km/h) +- {:.3} m/s |", e.speed_mps, e.speed_mps * 3.6, e.std.speed_mps)?;
+        writeln!(out, "| heading | {:.2} deg |", e.heading_rad.to_degrees())?;
+        writeln!(out, "| distance | {:.2} m +- {:.2} m |", e.distance_m, e.std.distance_m)?;
     }
     Ok(())
 }

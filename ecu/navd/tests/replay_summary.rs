@@ -89,3 +89,21 @@ fn a_correct_mounting_gives_no_warning_and_time_per_mode() {
     // the demo drive is 10 s: still, then moving with GNSS
     assert!(secs > 3.0, "{line}");
 }
+
+/// `navd replay | head`: a reader that closes the pipe before the summary is written is not an error
+/// (exit 0, no panic on stderr), as with `dbc decode` and can-utils; the pipe is closed before navd
+/// writes its first byte, so the write fails every time, not only when the summary outgrows the pipe.
+#[test]
+fn a_closed_stdout_pipe_ends_replay_quietly() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_navd"))
+        .arg("replay")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status.code());
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
