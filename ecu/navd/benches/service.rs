@@ -65,6 +65,10 @@ enum Loop {
     /// As `Busy`, and the bench reads its six frames by polling its bus without parking either: no thread
     /// wake-up on the path at all (what is left is navd's own time and the machine's preemptions).
     BusyBoth(Duration),
+    /// As `OwnThread` (parked while it waits, navd's default), the bench reading its six frames by polling:
+    /// the one wake-up on the path is navd's, as on a car, where a frame's arrival wakes navd and its
+    /// output is a socket write that wakes no thread on the path.
+    ParkedPolled,
 }
 
 /// Latencies of one run of [`bus_latency`]: send to sixth output frame (`total`), split at the moment the
@@ -111,7 +115,7 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
     };
     let (svc, thread) = match where_ {
         Loop::Spawned => (Some(tokio::spawn(service)), None),
-        Loop::OwnThread | Loop::Forwarded | Loop::Busy(_) | Loop::BusyBoth(_) => {
+        Loop::OwnThread | Loop::Forwarded | Loop::Busy(_) | Loop::BusyBoth(_) | Loop::ParkedPolled => {
             let t = std::thread::spawn(move || tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(service));
             (None, Some(t))
         }
@@ -129,7 +133,7 @@ async fn bus_latency_settled(cfg: &Config, frames: &[(i64, Frame)], triggers: &[
         feeder.send_at(*t, f).await.unwrap();
         if next < triggers.len() && triggers[next] == i {
             for _ in 0..6 {
-                if matches!(where_, Loop::BusyBoth(_)) {
+                if matches!(where_, Loop::BusyBoth(_) | Loop::ParkedPolled) {
                     spin_recv(&mut out);
                 } else {
                     out.recv().await.unwrap().unwrap();
@@ -307,6 +311,7 @@ fn main() {
     let busy = rt.block_on(bus_latency_settled(&cfg, &long, &triggers, quiet(), Loop::Busy(busy_for), settle));
     let (c2, w2) = (cpu_s(), Instant::now());
     let busy_both = rt.block_on(bus_latency_settled(&cfg, &long, &triggers, quiet(), Loop::BusyBoth(busy_for), settle));
+    let parked_polled = rt.block_on(bus_latency_settled(&cfg, &long, &triggers, quiet(), Loop::ParkedPolled, settle));
     // Saving on the event loop waits for an fsync per epoch: one lap only (it is the "before" figure).
     let inline_path = dir.join("inline.json");
     let inline = rt.block_on(bus_latency(&cfg, &frames, &one_lap, Box::new(move |e: &Epoch| persist::save(&inline_path, &state(e)).unwrap()), Loop::OwnThread));
@@ -326,6 +331,8 @@ fn main() {
     println!("  RATIO busy / parked p99 {:.2}x", busy_p99.as_secs_f64() / parked_p99.as_secs_f64());
     let both_p99 = report_lat(&format!("one frame at a time, the loop busy polling {busy_for:?} and the bench reading without parking (no wake-up on the path)"), busy_both, d50, d99);
     println!("  RATIO both busy / parked p99 {:.2}x", both_p99.as_secs_f64() / parked_p99.as_secs_f64());
+    let pp_p99 = report_lat("one frame at a time, the loop parked (default) and the bench reading without parking (navd's wake-up only, as on a car; goal p99 <= 50us)", parked_polled, d50, d99);
+    println!("  RATIO navd's wake-up only / parked p99 {:.2}x", pp_p99.as_secs_f64() / parked_p99.as_secs_f64());
     if let (Some(c0), Some(c1), Some(c2)) = (c0, c1, c2) {
         let (cp, cb) = (c1 - c0, c2 - c1);
         let (wp, wb) = ((w1 - w0).as_secs_f64(), (w2 - w1).as_secs_f64());
