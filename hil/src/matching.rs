@@ -47,9 +47,9 @@ pub struct Matched {
     pub first_ns: Vec<i64>,
     /// Stimulus to the last response frame in its window (the epoch complete), ns.
     pub last_ns: Vec<i64>,
-    /// Stimulus to the next stimulus, ns, per answered stimulus (`i64::MAX` for the last): an epoch is
-    /// split exactly when its `last_ns` exceeds this.
-    pub next_gap_ns: Vec<i64>,
+    /// Stimulus to the next stimulus, ns, per answered stimulus (`None` for the last): an epoch is split
+    /// exactly when its `last_ns` exceeds this.
+    pub next_gap_ns: Vec<Option<i64>>,
     /// Stimuli seen.
     pub stimuli: u64,
     /// Stimuli with no response in their window.
@@ -81,7 +81,7 @@ pub fn match_events(events: &mut [Event]) -> Matched {
                     *answered = Some(ts);
                     m.first_ns.push(f - ts);
                     m.last_ns.push(last - ts);
-                    m.next_gap_ns.push(next.map_or(i64::MAX, |n| n - ts));
+                    m.next_gap_ns.push(next.map(|n| n - ts));
                     if let Some(n) = next
                         && n > ts
                     {
@@ -180,7 +180,7 @@ mod tests {
         let m = match_events(&mut ev);
         assert_eq!(m.first_ns, vec![1_000]);
         assert_eq!(m.last_ns, vec![1_500]);
-        assert_eq!(m.next_gap_ns, vec![1_150]);
+        assert_eq!(m.next_gap_ns, vec![Some(1_150)]);
         assert_eq!((m.stimuli, m.unanswered, m.responses, m.split_epochs, m.unsolicited), (3, 2, 6, 1, 0));
         // A continuation with nothing before it is unsolicited.
         let m = match_events(&mut [Event::Continuation(5), Event::Stimulus(10)]);
@@ -224,7 +224,7 @@ mod tests {
             prop_assert_eq!(m.unanswered as usize, gaps.len() - want.len());
             prop_assert_eq!(m.unsolicited, 0);
             prop_assert_eq!(m.split_epochs, 0);
-            prop_assert!(m.last_ns.iter().zip(&m.next_gap_ns).all(|(l, g)| l < g));
+            prop_assert!(m.last_ns.iter().zip(&m.next_gap_ns).all(|(l, g)| g.is_none_or(|g| *l < g)));
             prop_assert!(m.max_gap_share < 1.0);
         }
     }

@@ -217,7 +217,7 @@ pub async fn run(a: Args) -> Result<()> {
         histogram_first: hist.clone(),
         latencies_first_ns: m.first_ns.clone(),
         latencies_epoch_ns: m.last_ns.clone(),
-        next_stimulus_ns: m.next_gap_ns.iter().map(|&g| (g != i64::MAX).then_some(g)).collect(),
+        next_stimulus_ns: m.next_gap_ns.clone(),
     };
     println!(
         "hil latency on {} -> {} ({}): {} frames sent, {} stimuli seen, {} answered, {} unanswered ({} inside an epoch), {} output frames ({} before any stimulus)",
