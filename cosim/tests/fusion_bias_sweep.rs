@@ -10,10 +10,12 @@
 //! beside it for every case: the same drive (same seed, same noise) with zero turn-on biases, so the cost
 //! of the biases shows. NOT asserted, because it fails: (1) against the filter's own velocity 1-sigma the
 //! errors reach 4-14 sigma with AND without biases (the velocity over-confidence of docs/fusion.md,
-//! "Consistency"); (2) known failures, ignored with their reason: with the magnetometer enabled, 2 of
-//! the 6 training corner cases (still starts) exceed the velocity bound (docs/fusion.md "Turn-on
-//! biases"). The 30 m/s starts with corner biases, a known failure until the moving alignment waited for
-//! a GNSS course rate, are in the short form since. The GNSS horizontal sigma per axis is
+//! "Consistency"); (2) the long form's held-out split, where two 30 m/s starts without wheels exceed the
+//! position bound (docs/fusion.md "Turn-on biases"). Two known failures of before are in the short form
+//! since they were fixed: the 30 m/s starts with corner biases (until the moving alignment waited for a
+//! GNSS course rate) and, with the magnetometer enabled, the still starts with corner biases (until a
+//! still levelling's tilt was coupled to the accelerometer bias and the magnetometer update's H took the
+//! tilt: `fusion::turn_on`, `fusion::aiding::mag_update`). The GNSS horizontal sigma per axis is
 //! hypot(white 0.8 m, bias 0.7 m) = 1.06 m (cosim::sim::GnssConfig::default()).
 //!
 //! Splits (issue #19, item 7): no filter value was chosen on either; the defaults come from datasheets
@@ -27,8 +29,8 @@
 //!
 //! The short form (one bias draw per case: 3 start speeds x wheels or not = 6 cases per split, each with
 //! its zero-bias twin) always runs; the long form (8 draws per case, 48 runs per split) is `#[ignore]`:
-//! `cargo test -p cosim --test fusion_bias_sweep -- --ignored --nocapture` (it also runs the known
-//! magnetometer failures).
+//! `cargo test -p cosim --test fusion_bias_sweep -- --ignored --nocapture` (with the magnetometer long
+//! forms).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use cosim::bench::{self, NavFactory, ecu_adapter::EcuFactory};
@@ -327,7 +329,6 @@ fn no_divergence_held_out_split_long() {
 }
 
 #[test]
-#[ignore = "KNOWN FAILURE: with the magnetometer enabled, 2 of 6 corner-bias cases (still starts) exceed the velocity bound (1.4 and 2.5 m/s; docs/fusion.md, Turn-on biases)"]
 fn no_divergence_training_split_magnetometer_short() {
     sweep(false, 1, true, &ALL_SPEEDS);
 }
@@ -335,6 +336,18 @@ fn no_divergence_training_split_magnetometer_short() {
 #[test]
 fn no_divergence_held_out_split_magnetometer_short() {
     sweep(true, 1, true, &ALL_SPEEDS);
+}
+
+#[test]
+#[ignore = "long form: 8 bias draws per case with the magnetometer, training split"]
+fn no_divergence_training_split_magnetometer_long() {
+    sweep(false, 8, true, &ALL_SPEEDS);
+}
+
+#[test]
+#[ignore = "long form: 8 bias draws per case with the magnetometer, held-out split"]
+fn no_divergence_held_out_split_magnetometer_long() {
+    sweep(true, 8, true, &ALL_SPEEDS);
 }
 
 #[test]

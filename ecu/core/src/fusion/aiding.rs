@@ -15,8 +15,10 @@
 //!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
 //! - ZARU `z = w_meas = C_nb^T w_ie + b_g`: `H_bg = I`;
 //! - CAN yaw rate `z = (C_vb (w_meas - b_g))_z + o` with its own offset state o: `H_bg = -(C_vb)_z`, `H_o = 1`;
-//! - magnetometer heading (IMU yaw): `H_phi,D = 1`; R = sigma_mag^2 + tan(I)^2 sigma_tilt^2 (the tilt
-//!   compensation uses the estimated roll/pitch; I = the field's inclination, from the levelled field).
+//! - magnetometer heading (IMU yaw), tilt-compensated with the estimated roll/pitch:
+//!   `y = psi_m - psi_hat = (d psi - J d tilt)(phi)` with `J = d psi_m / d(roll, pitch)` (about tan(I),
+//!   I = the field's inclination), so H carries the tilt and the heading error a tilt error causes stays
+//!   correlated with it; R = sigma_mag^2 (`FusionEkf::mag_update`).
 //!
 //! Gating: `NIS = y^T S^-1 y` above the chi-square quantile of `integrity.gate_probability` with
 //! m degrees of freedom = rejected and counted. Adaptive R: per kind, a scale s on R follows the
@@ -481,38 +483,54 @@ impl FusionEkf {
         self.update(MeasKind::YawRate, y, h, SVector::<f64, 1>::new(s * s));
     }
 
-    /// Magnetometer: tilt-compensated heading + declination; before alignment it is kept for a
-    /// still magnetometer alignment, after it one heading update per `mag.update_period_s`.
+    /// Magnetometer: tilt-compensated heading + declination; before alignment it is kept (with the field
+    /// it came from) for a still magnetometer alignment, after it one heading update per
+    /// `mag.update_period_s`.
     pub(super) fn on_mag(&mut self, t_ns: i64, mag_frd: &Vector3<f64>) {
         if !self.cfg.mag.enabled {
             return;
         }
-        let (roll, pitch, yaw) = if self.aligned {
-            self.nom.q_nb.euler_angles()
-        } else {
-            let (r, p) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
-            (r, p, 0.0)
-        };
-        let heading_imu = crate::attitude::tilt_compensated_heading(mag_frd, roll, pitch) + self.cfg.mag.declination_deg.to_radians();
         if !self.aligned {
-            self.mag_heading_pending = Some(heading_imu + self.nom.mount_yaw_rad);
+            let (r, p) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
+            let heading_imu = crate::attitude::tilt_compensated_heading(mag_frd, r, p) + self.cfg.mag.declination_deg.to_radians();
+            self.mag_pending = Some((heading_imu + self.nom.mount_yaw_rad, *mag_frd));
             return;
         }
         if self.mag_last_ns != i64::MIN && crate::time::ns_to_s(t_ns - self.mag_last_ns) < self.cfg.mag.update_period_s {
             return;
         }
         self.mag_last_ns = t_ns;
-        let y = SVector::<f64, 1>::new(crate::estimate::wrap_pi(heading_imu - yaw));
+        self.mag_update(mag_frd);
+    }
+
+    /// One magnetometer heading update. The heading is tilt-compensated with the filter's own roll and
+    /// pitch, so a tilt error moves it: measured `z = psi_m(m; tilt_hat) ~ psi - J dtilt` with
+    /// `J = d psi_m / d(roll, pitch)` (about `tan(I)`, I the field's inclination: 72.5 deg in Riga, 3.2 deg
+    /// of heading per deg of tilt). So `y = z - psi_hat = (d psi - J d tilt)(phi)`: H carries the tilt,
+    /// and the error that the tilt puts into the heading stays correlated with the tilt (and through it
+    /// with the accelerometer bias, `FusionEkf::couple_tilt_to_accel_bias`) instead of being
+    /// averaged down as white noise update after update. Both derivatives are taken numerically (central
+    /// differences of the Euler angles under a nav-frame rotation `exp(phi) C_nb`, the error convention
+    /// of [`super::state`]).
+    pub(super) fn mag_update(&mut self, mag_frd: &Vector3<f64>) -> bool {
+        let (roll, pitch, yaw) = self.nom.q_nb.euler_angles();
+        let decl = self.cfg.mag.declination_deg.to_radians();
+        let heading = |r: f64, p: f64| crate::attitude::tilt_compensated_heading(mag_frd, r, p) + decl;
+        let y = SVector::<f64, 1>::new(crate::estimate::wrap_pi(heading(roll, pitch) - yaw));
+        const EPS: f64 = 1e-6;
+        let j_r = crate::estimate::wrap_pi(heading(roll + EPS, pitch) - heading(roll - EPS, pitch)) / (2.0 * EPS);
+        let j_p = crate::estimate::wrap_pi(heading(roll, pitch + EPS) - heading(roll, pitch - EPS)) / (2.0 * EPS);
         let mut h = SMatrix::<f64, 1, N>::zeros();
-        h[(0, ATT + 2)] = 1.0;
-        // tilt compensation with the filter's own roll/pitch: a tilt error d moves the heading by about
-        // d tan(I) (I = inclination of the field, 72.5 deg in Riga: 3.2 d), so the tilt uncertainty
-        // (large while turn-on gyro biases are being learnt) adds to the heading variance
-        let m_level = UnitQuaternion::from_euler_angles(roll, pitch, 0.0) * mag_frd;
-        let tan_i = m_level.z.abs() / m_level.xy().norm().max(1e-9);
-        let tilt_var = self.p[(ATT, ATT)].max(self.p[(ATT + 1, ATT + 1)]);
+        for i in 0..3 {
+            let e = Vector3::ith(i, EPS);
+            let (rp, pp, yp) = (UnitQuaternion::from_scaled_axis(e) * self.nom.q_nb).euler_angles();
+            let (rm, pm, ym) = (UnitQuaternion::from_scaled_axis(-e) * self.nom.q_nb).euler_angles();
+            let d_yaw = crate::estimate::wrap_pi(yp - ym);
+            let (d_roll, d_pitch) = (crate::estimate::wrap_pi(rp - rm), pp - pm);
+            h[(0, ATT + i)] = (d_yaw - j_r * d_roll - j_p * d_pitch) / (2.0 * EPS);
+        }
         let s = self.cfg.mag.heading_std_deg.to_radians();
-        self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s + tan_i * tan_i * tilt_var));
+        self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s))
     }
 }
 

@@ -157,7 +157,8 @@ pub struct FusionEkf {
     nhc_last_ns: i64,
     zupt_last_ns: i64,
     mag_last_ns: i64,
-    mag_heading_pending: Option<f64>,
+    /// Before alignment: the latest magnetometer heading (vehicle, rad) and the field it came from.
+    mag_pending: Option<(f64, Vector3<f64>)>,
     distance_m: f64,
     distance_std_m: f64,
     adapt: [f64; MeasKind::COUNT],
@@ -259,7 +260,7 @@ impl FusionEkf {
             nhc_last_ns: i64::MIN,
             zupt_last_ns: i64::MIN,
             mag_last_ns: i64::MIN,
-            mag_heading_pending: None,
+            mag_pending: None,
             distance_m: 0.0,
             distance_std_m: 0.0,
             adapt: [1.0; MeasKind::COUNT],
@@ -582,11 +583,18 @@ impl FusionEkf {
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
             }
+        // a still alignment levels on the standstill's mean specific force: its tilt error is the
+        // horizontal accelerometer bias over g (`couple_tilt_to_accel_bias`)
         if self.still {
-            if let Some(h) = self.mag_heading_pending {
-                self.align(g, Vector3::zeros(), h, deg(self.cfg.mag.heading_std_deg));
+            if let Some((h, m)) = self.mag_pending {
+                // aligned with an unknown heading, then one magnetometer update: its H gives the heading
+                // its variance and its correlation with the tilt (`mag_update`)
+                self.align(g, Vector3::zeros(), h, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
+                self.couple_tilt_to_accel_bias();
+                self.mag_update(&m);
             } else if self.cfg.align.still_unknown_heading {
                 self.align(g, Vector3::zeros(), 0.0, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
+                self.couple_tilt_to_accel_bias();
             }
         }
     }

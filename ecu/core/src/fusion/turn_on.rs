@@ -33,7 +33,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{BA, BG, Vn, YRB};
+use super::state::{ATT, BA, BG, Mn, Vn, YRB};
 use nalgebra::{Matrix3, Vector3};
 
 /// Sums over one standstill before alignment (IMU frame): specific force and rate integrated over
@@ -111,6 +111,29 @@ impl FusionEkf {
             }
         }
         self.stats.still_bias_inits += 1;
+    }
+
+    /// At alignment, after the biases: the levelled tilt carries the horizontal accelerometer bias error.
+    /// Levelling solves `C_nb_hat (f - b_hat) = -g_n`; with the true bias `b_hat + db`, the attitude error
+    /// `phi` (`C_nb = (I + [phi x]) C_nb_hat`) satisfies `phi x g_n = -C_nb_hat db` to first order, i.e.
+    /// `phi_N = (C db)_E / g`, `phi_E = -(C db)_N / g` (the velocity error dynamics
+    /// `d(dv)/dt = -[f^n x] phi - C db` vanish for that combination at rest: it is the one a standstill
+    /// cannot see; Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Navigation Systems*,
+    /// 2nd ed., chapter 5, attitude initialisation: the levelling error is the accelerometer bias over g). So the tilt error is `T db + n_l`
+    /// (`n_l` the levelling's own error, `align.tilt_std_deg`), and the covariance gets `x <- A x` with
+    /// `A = I + T` in the (tilt, accelerometer bias) block: `P_tt += T P_bb T^T`, `P_tb = T P_bb`. Without
+    /// it an 80 mg turn-on offset (4.6 deg of tilt) sat behind a 2 deg tilt prior, and the first ZUPTs
+    /// shrank both the tilt and the bias sigma to a third of their errors (turn-on bias sweep,
+    /// magnetometer corner cases: a 4.3 deg tilt error moved the magnetometer heading 15 deg).
+    pub(super) fn couple_tilt_to_accel_bias(&mut self) {
+        let g = earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m);
+        let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
+        let s = Matrix3::new(0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let t = s * c_nb / g;
+        let mut a = Mn::identity();
+        a.fixed_view_mut::<3, 3>(ATT, BA).copy_from(&t);
+        let p = a * self.p * a.transpose();
+        self.p = 0.5 * (p + p.transpose());
     }
 }
 
@@ -232,5 +255,53 @@ mod tests {
             }
         }
         assert!(f.is_aligned());
+    }
+
+    /// A level IMU facing north, still for 40 s with an 80 mg accelerometer offset on x (the consumer
+    /// datasheet bound) and the magnetometer on: levelling takes the offset for a 4.6 deg pitch, and the
+    /// tilt-compensated magnetometer heading inherits it times ~tan(inclination) (12 deg here). Both
+    /// are unobservable at rest, so what the filter reports must cover them: the pitch, the x bias and
+    /// the heading errors each within 3 of their reported sigmas (before the tilt-bias coupling and the
+    /// magnetometer's tilt Jacobian: heading 12 deg off with a 5 deg sigma, bias sigma shrunk to a third
+    /// of its error).
+    #[test]
+    fn a_still_alignment_reports_the_tilt_and_heading_an_accelerometer_offset_hides() {
+        use crate::estimator::Estimator;
+        use crate::sample::{GnssFix, GnssSample, ImuSample, MagSample, Sample};
+        use super::super::state::{ATT, BA};
+        let mut cfg = FusionConfig::default();
+        cfg.mag.enabled = true;
+        let mut f = FusionEkf::new(cfg, CommonConfig::default());
+        let lat = 0.99_f64; // 56.7 deg
+        let g = earth::gravity_mps2(lat, 0.0);
+        let b_x = 0.080 * crate::sample::STANDARD_GRAVITY_MPS2;
+        // field of inclination 72.5 deg, 50 uT, level and facing north: FRD = NED
+        let (bh, bz) = (50e-6 * 72.5_f64.to_radians().cos(), 50e-6 * 72.5_f64.to_radians().sin());
+        let w_ie = earth::omega_ie_ned(lat);
+        for k in 0..4000 {
+            let t_ns = crate::time::s_to_ns(f64::from(k) * 0.01);
+            let imu = ImuSample { t_ns, accel_frd_mps2: [b_x, 0.0, -g], gyro_frd_radps: [w_ie.x, w_ie.y, w_ie.z] };
+            f.process(&Sample::Imu(imu)).unwrap();
+            if k % 10 == 0 {
+                f.process(&Sample::Mag(MagSample { t_ns, mag_frd_t: [bh, 0.0, bz] })).unwrap();
+            }
+            if k % 100 == 50 {
+                let fix = GnssSample { vel_ned_mps: Some([0.0, 0.0, 0.0]), fix: GnssFix::Fix3d, ..GnssSample::position(t_ns, lat, 0.0, 0.0) };
+                f.process(&Sample::Gnss(fix)).unwrap();
+            }
+        }
+        assert!(f.is_aligned(), "aligned at the standstill from the magnetometer");
+        let (_, pitch, yaw) = f.nom.q_nb.euler_angles();
+        let sig = |k: usize| f.p[(k, k)].sqrt();
+        // facing north, pitch is a rotation about east: phi_E; true pitch and heading are 0
+        let checks = [
+            ("pitch", pitch, sig(ATT + 1)),
+            ("heading", crate::estimate::wrap_pi(yaw), sig(ATT + 2)),
+            ("x accelerometer bias", f.nom.accel_bias.x - b_x, sig(BA)),
+        ];
+        for (name, err, s) in checks {
+            assert!(err.abs() < 3.0 * s, "{name}: error {err:.4} against a 1-sigma of {s:.4}");
+        }
+        assert!(pitch.to_degrees().abs() > 2.0, "the offset is unobservable at rest: pitch {} deg", pitch.to_degrees());
     }
 }
