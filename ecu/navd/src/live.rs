@@ -169,9 +169,11 @@ pub async fn run(config: &Path) -> Result<u8> {
     let mut last_save_ns: Option<i64> = None;
     let mut last_state: Option<PersistedState> = None;
     let on_epoch = |e: &Epoch| {
-        // the sentences' UTC is the wall clock's label of this monotonic-clock epoch
-        nmea_out.on_epoch_at(e, clock::wall_ns());
-        vss.on_epoch_at(e, clock::wall_ns());
+        // the sentences' UTC is the wall clock's label of this monotonic-clock epoch: its time plus the
+        // clocks' offset, not the wall clock when it is published (that would add the processing delay)
+        let label = clock::wall_at(e.t_ns);
+        nmea_out.on_epoch_at(e, label);
+        vss.on_epoch_at(e, label);
         // Saved at the epoch's time on the monotonic clock; labelled with the wall clock. A calibration
         // outside its plausible bounds (a filter that has not converged or has diverged) is not saved: the
         // distance still is, and the restore would refuse it anyway.

@@ -33,6 +33,17 @@ pub fn wall_ns() -> i64 {
     }
 }
 
+/// The wall clock's label of the monotonic instant `mono_ns` (an epoch's time): `mono_ns` plus the two
+/// clocks' offset `wall - monotonic`, both read now, back to back. Labelling an epoch with the wall clock
+/// read when it is *published* would add the service's processing delay to every label (under load tens of
+/// ms, different for each epoch); the offset of two simultaneous reads does not depend on when it is taken,
+/// until the wall clock steps.
+pub fn wall_at(mono_ns: i64) -> i64 {
+    let mono = monotonic_ns();
+    let wall = wall_ns();
+    mono_ns.saturating_add(wall.saturating_sub(mono))
+}
+
 /// Moves wall-clock stamps taken just before now (kernel receive timestamps, `SO_TIMESTAMPNS`, are
 /// `CLOCK_REALTIME`) onto the monotonic clock by one constant offset, `wall - monotonic`, taken at the
 /// first stamp: the stamps keep their exact spacing (a recording of the bus replays with the same
@@ -111,5 +122,20 @@ mod tests {
         // the previous one.
         let late = at(&mut c, 72, 5_000, 30_000);
         assert_eq!(late, mono0 + 4_000_000_000);
+    }
+
+    /// The wall-clock label of a monotonic instant: now is labelled now, and an instant 2 s ago 2 s before,
+    /// however late the label is asked for (the delay between the instant and the call is not in it).
+    #[test]
+    fn an_instant_is_labelled_by_the_clocks_offset_not_by_when_it_is_asked() {
+        let then = monotonic_ns();
+        let label_now = wall_at(monotonic_ns());
+        let wall = wall_ns();
+        assert!((label_now - wall).abs() < 50_000_000, "now: {label_now} against {wall}");
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let (a, b) = (wall_at(then), wall_at(then - 2_000_000_000));
+        assert!((a - b - 2_000_000_000).abs() < 5_000_000, "2 s apart: {}", a - b);
+        // asked 30 ms later, the label of `then` is still before the wall clock of now by >= 30 ms
+        assert!(wall_ns() - a >= 30_000_000, "the label does not move with the asking");
     }
 }

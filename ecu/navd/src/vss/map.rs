@@ -225,8 +225,9 @@ pub struct EpochView<'a> {
     /// Epoch time, ns on the pipeline's clock (monotonic in `navd run`, the log's in a replay): rate limits.
     pub t_ns: i64,
     /// The UTC label of the epoch, Unix ns: the receiver's UTC when known (`Epoch::utc_ns`, from
-    /// `[inputs.gnss.time]` or the NMEA input's RMC), else the wall clock in `navd run` and the epoch time
-    /// in a replay: `Vehicle.CurrentLocation.Timestamp` and the datapoints' timestamps.
+    /// `[inputs.gnss.time]` or the NMEA input's RMC), else the wall clock's label of the epoch's instant
+    /// in `navd run` (`transport::clock::wall_at`) and the epoch time in a replay:
+    /// `Vehicle.CurrentLocation.Timestamp` and the datapoints' timestamps.
     pub utc_ns: i64,
     /// The estimate.
     pub estimate: &'a Estimate,

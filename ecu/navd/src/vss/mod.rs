@@ -222,8 +222,9 @@ impl VssOut {
         self.on_events(e.events.iter().map(|(ev, _)| ev), v.t_ns, v.utc_ns);
     }
 
-    /// [`Self::on_epoch`] with the epoch labelled `utc_ns` (the wall clock, Unix ns: the live service's
-    /// epochs are on the monotonic clock) until the receiver's UTC is known.
+    /// [`Self::on_epoch`] with the epoch labelled `utc_ns` (the wall clock's label of the epoch's instant,
+    /// Unix ns, `transport::clock::wall_at`: the live service's epochs are on the monotonic clock) until
+    /// the receiver's UTC is known.
     pub fn on_epoch_at(&mut self, e: &Epoch, utc_ns: i64) {
         // the receiver's UTC wins once known (Epoch::utc_ns); the wall clock labels the epochs before it
         let v = EpochView { utc_ns: e.utc_ns.unwrap_or(utc_ns), ..EpochView::from(e) };
