@@ -492,8 +492,7 @@ impl FusionEkf {
         }
         if !self.aligned {
             let (r, p) = crate::attitude::roll_pitch_from_accel(&self.acc_mean);
-            let heading_imu = crate::attitude::tilt_compensated_heading(mag_frd, r, p) + self.cfg.mag.declination_deg.to_radians();
-            self.mag_pending = Some((heading_imu + self.nom.mount_yaw_rad, *mag_frd));
+            self.mag_pending = Some((self.mag_heading_imu(mag_frd, r, p) + self.nom.mount_yaw_rad, *mag_frd));
             return;
         }
         if self.mag_last_ns != i64::MIN && crate::time::ns_to_s(t_ns - self.mag_last_ns) < self.cfg.mag.update_period_s {
@@ -514,8 +513,7 @@ impl FusionEkf {
     /// of [`super::state`]).
     pub(super) fn mag_update(&mut self, mag_frd: &Vector3<f64>) -> bool {
         let (roll, pitch, yaw) = self.nom.q_nb.euler_angles();
-        let decl = self.cfg.mag.declination_deg.to_radians();
-        let heading = |r: f64, p: f64| crate::attitude::tilt_compensated_heading(mag_frd, r, p) + decl;
+        let heading = |r: f64, p: f64| self.mag_heading_imu(mag_frd, r, p);
         let y = SVector::<f64, 1>::new(crate::estimate::wrap_pi(heading(roll, pitch) - yaw));
         const EPS: f64 = 1e-6;
         let j_r = crate::estimate::wrap_pi(heading(roll + EPS, pitch) - heading(roll - EPS, pitch)) / (2.0 * EPS);
@@ -531,6 +529,11 @@ impl FusionEkf {
         }
         let s = self.cfg.mag.heading_std_deg.to_radians();
         self.update(MeasKind::Mag, y, h, SVector::<f64, 1>::new(s * s))
+    }
+
+    /// The IMU's true heading from the field, tilt-compensated with `roll`, `pitch`, plus the declination.
+    fn mag_heading_imu(&self, mag_frd: &Vector3<f64>, roll: f64, pitch: f64) -> f64 {
+        crate::attitude::tilt_compensated_heading(mag_frd, roll, pitch) + self.cfg.mag.declination_deg.to_radians()
     }
 }
 

@@ -583,19 +583,19 @@ impl FusionEkf {
                 self.align(g, v, course, deg(self.cfg.align.heading_std_deg));
                 return;
             }
-        // a still alignment levels on the standstill's mean specific force: its tilt error is the
-        // horizontal accelerometer bias over g (`couple_tilt_to_accel_bias`)
-        if self.still {
-            if let Some((h, m)) = self.mag_pending {
-                // aligned with an unknown heading, then one magnetometer update: its H gives the heading
-                // its variance and its correlation with the tilt (`mag_update`)
-                self.align(g, Vector3::zeros(), h, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
-                self.couple_tilt_to_accel_bias();
-                self.mag_update(&m);
-            } else if self.cfg.align.still_unknown_heading {
-                self.align(g, Vector3::zeros(), 0.0, 2.0 * deg(self.cfg.align.realign_heading_std_deg));
-                self.couple_tilt_to_accel_bias();
-            }
+        // still: from the magnetometer, else (`align.still_unknown_heading`) with no heading source
+        let pending = self.mag_pending;
+        if !self.still || (pending.is_none() && !self.cfg.align.still_unknown_heading) {
+            return;
+        }
+        // aligned with an unknown heading; a still alignment levels on the standstill's mean specific
+        // force, so its tilt error is the horizontal accelerometer bias over g (`couple_tilt_to_accel_bias`);
+        // then one magnetometer update, whose H gives the heading its variance and its correlation with the
+        // tilt (`mag_update`)
+        self.align(g, Vector3::zeros(), pending.map_or(0.0, |(h, _)| h), 2.0 * deg(self.cfg.align.realign_heading_std_deg));
+        self.couple_tilt_to_accel_bias();
+        if let Some((_, m)) = pending {
+            self.mag_update(&m);
         }
     }
 

@@ -119,12 +119,13 @@ impl FusionEkf {
     /// `phi_N = (C db)_E / g`, `phi_E = -(C db)_N / g` (the velocity error dynamics
     /// `d(dv)/dt = -[f^n x] phi - C db` vanish for that combination at rest: it is the one a standstill
     /// cannot see; Groves, *Principles of GNSS, Inertial, and Multisensor Integrated Navigation Systems*,
-    /// 2nd ed., chapter 5, attitude initialisation: the levelling error is the accelerometer bias over g). So the tilt error is `T db + n_l`
-    /// (`n_l` the levelling's own error, `align.tilt_std_deg`), and the covariance gets `x <- A x` with
-    /// `A = I + T` in the (tilt, accelerometer bias) block: `P_tt += T P_bb T^T`, `P_tb = T P_bb`. Without
-    /// it an 80 mg turn-on offset (4.6 deg of tilt) sat behind a 2 deg tilt prior, and the first ZUPTs
-    /// shrank both the tilt and the bias sigma to a third of their errors (turn-on bias sweep,
-    /// magnetometer corner cases: a 4.3 deg tilt error moved the magnetometer heading 15 deg).
+    /// 2nd ed., chapter 5, attitude initialisation: the levelling error is the accelerometer bias over g).
+    /// So the tilt error is `T db + n_l` (`n_l` the levelling's own error, `align.tilt_std_deg`), and the
+    /// covariance gets `x <- A x` with `A = I + T` in the (tilt, accelerometer bias) block:
+    /// `P_tt += T P_bb T^T`, `P_tb = T P_bb`. Without it an 80 mg turn-on offset (4.6 deg of tilt) sat
+    /// behind a 2 deg tilt prior, and the first ZUPTs shrank both the tilt and the bias sigma to a third
+    /// of their errors (turn-on bias sweep, magnetometer corner cases: a 4.3 deg tilt error moved the
+    /// magnetometer heading 15 deg).
     pub(super) fn couple_tilt_to_accel_bias(&mut self) {
         let g = earth::gravity_mps2(self.nom.lat_rad, self.nom.alt_m);
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
@@ -268,7 +269,6 @@ mod tests {
     fn a_still_alignment_reports_the_tilt_and_heading_an_accelerometer_offset_hides() {
         use crate::estimator::Estimator;
         use crate::sample::{GnssFix, GnssSample, ImuSample, MagSample, Sample};
-        use super::super::state::{ATT, BA};
         let mut cfg = FusionConfig::default();
         cfg.mag.enabled = true;
         let mut f = FusionEkf::new(cfg, CommonConfig::default());

@@ -181,8 +181,8 @@ impl NmeaOut {
     }
 
     /// One pipeline epoch, labelled `utc_ns` (the wall clock's label of the epoch's instant, Unix ns,
-    /// `transport::clock::wall_at`: the live service's epochs are on the monotonic clock) until the receiver's own time is known ([`Epoch::utc_ns`], which then wins):
-    /// encodes and sends a set when one is due, and the epoch's event sentences. Never waits.
+    /// `transport::clock::wall_at`: the live service's epochs are on the monotonic clock) until the
+    /// receiver's own time is known ([`Epoch::utc_ns`], which then wins): encodes and sends a set when one is due, and the epoch's event sentences. Never waits.
     pub fn on_epoch_at(&mut self, e: &Epoch, utc_ns: i64) {
         let utc_ns = Self::utc_of(e, utc_ns);
         let Some(a) = &mut self.inner else { return };
