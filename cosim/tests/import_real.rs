@@ -67,7 +67,8 @@ fn motion_checks(d: &Drive, m: &Matrix3<f64>, off_s: f64) -> (f64, f64, f64) {
     let (mut ry, mut rx) = (Vec::new(), Vec::new());
     for i in 1..tr.len() - 1 {
         let (a, b) = (&tr[i - 1], &tr[i + 1]);
-        let (va, vb, v) = (a.vel_ned_mps.unwrap(), b.vel_ned_mps.unwrap(), tr[i].vel_ned_mps.unwrap());
+        // the rtk truth's last epoch has no velocity (import_rtk.rs)
+        let (Some(va), Some(vb), Some(v)) = (a.vel_ned_mps, b.vel_ned_mps, tr[i].vel_ned_mps) else { continue };
         let sp = v[0].hypot(v[1]);
         if sp < 3.0 {
             continue;
@@ -84,6 +85,39 @@ fn motion_checks(d: &Drive, m: &Matrix3<f64>, off_s: f64) -> (f64, f64, f64) {
         rx.push(([dv, sp * r], acc.x));
     }
     ((e2 / n).sqrt(), lsq3(&ry)[0], lsq3(&rx)[1])
+}
+
+/// RMS of the horizontal difference between `v` and the difference of the truth positions over epochs
+/// `[i + a, i + b]`, over moving epochs (above 2 m/s).
+fn vel_vs_position_difference(d: &Drive, v: &dyn Fn(usize) -> Option<[f64; 3]>, a: isize, b: isize) -> f64 {
+    let tr = &d.truth;
+    let ll = cosim::geo::LocalLevel::new(&cosim::geo::Lla::from_deg(tr[0].lat_deg, tr[0].lon_deg, tr[0].alt_m));
+    let ned = |t: &cosim::drive::TruthSample| ll.ned(&cosim::geo::Lla::from_deg(t.lat_deg, t.lon_deg, t.alt_m));
+    let (mut e2, mut n) = (0.0, 0.0);
+    for i in 2..tr.len() - 2 {
+        let Some(v) = v(i) else { continue };
+        if v[0].hypot(v[1]) < 2.0 {
+            continue;
+        }
+        let (p, q) = (&tr[(i as isize + a) as usize], &tr[(i as isize + b) as usize]);
+        let dv = (ned(q) - ned(p)) / ((q.t_ns - p.t_ns) as f64 * 1e-9);
+        e2 += (v[0] - dv.x).powi(2) + (v[1] - dv.y).powi(2);
+        n += 1.0;
+    }
+    (e2 / n).sqrt()
+}
+
+/// The solution's velocity is the backward difference of its positions (valid 0.125 s before its stamp);
+/// the truth velocity, moved there, is their central difference (import_rtk.rs module doc).
+fn velocity_timing(d: &Drive) {
+    let gnss = |i: usize| d.gnss[i].vel_ned_mps;
+    let (back, central, fwd) =
+        (vel_vs_position_difference(d, &gnss, -1, 0), vel_vs_position_difference(d, &gnss, -1, 1), vel_vs_position_difference(d, &gnss, 0, 1));
+    assert!(back < 0.05 && central > 0.1 && fwd > 0.15, "reported velocity against the position differences: backward {back}, central {central}, forward {fwd} m/s");
+    let truth = |i: usize| d.truth[i].vel_ned_mps;
+    let t_central = vel_vs_position_difference(d, &truth, -1, 1);
+    assert!(t_central < 0.04 && t_central < 0.3 * central, "truth velocity against the central difference {t_central} m/s (the reported one {central})");
+    assert!(d.truth.last().unwrap().vel_ned_mps.is_none(), "the last epoch has no retimed velocity");
 }
 
 #[test]
@@ -120,10 +154,12 @@ fn rtklibexplorer_import() {
     let other = r([180.0, 0.0, 180.0]) * r([0.0, -6.79, 5.35]);
     let (_, c_dv_other, _) = motion_checks(&d, &other, d.meta.imu.time_offset_s);
     assert!(c_dv_other.abs() > 0.15, "{c_dv_other}");
-    // the IMU time offset -0.125 s fits the course rate better than 0 or -0.25 s
-    let (rms_0, _, _) = motion_checks(&d, &m, 0.0);
-    let (rms_25, _, _) = motion_checks(&d, &m, -0.25);
-    assert!(rms_z < rms_0 && rms_z < rms_25, "{rms_z} {rms_0} {rms_25}");
+    // the IMU time offset -0.2 s fits the truth's course rate better than upstream's -0.125 s or -0.275 s
+    assert_eq!(d.meta.imu.time_offset_s, -0.2);
+    let (rms_125, _, _) = motion_checks(&d, &m, -0.125);
+    let (rms_275, _, _) = motion_checks(&d, &m, -0.275);
+    assert!(rms_z < rms_125 && rms_z < rms_275, "{rms_z} {rms_125} {rms_275}");
+    velocity_timing(&d);
     round_trip(&d, "rtk");
 }
 

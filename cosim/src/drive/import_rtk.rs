@@ -8,12 +8,25 @@
 //!   `M = R(residual) R(mount)` (v_vehicle = M v_sensor). Checked on the data (tests/import_real.rs): the
 //!   still IMU reads ~[0, 0, -g]; in motion the lateral specific force does not correlate with the
 //!   along-track acceleration (the other composition order leaves a -0.23 coefficient, no residual -0.13).
-//! - `time_offset_s = -0.125`: the IMU stamps lag by ~0.125 s (upstream; the gyro z agrees best with the
-//!   solution's course rate at this shift).
 //! - GNSS and truth: `gnss_1934_sf.pos` (RTKLIB, GPST, 4 Hz): lat, lon, ellipsoidal height, vn/ve/vu;
 //!   `h_acc = sqrt(sdn^2 + sde^2)`, `v_acc = sdu`, Q 1 (fix) -> 4, Q 2 (float) -> 2, Q 4 (DGPS) -> 2,
-//!   Q 5 (single) -> 1. The truth is the same solution (cm class); its heading is the course of the
-//!   velocity where the horizontal speed exceeds 1 m/s (no side slip assumed), else empty.
+//!   Q 5 (single) -> 1. The GNSS velocity is the solution's as it is, at its stamp (what a receiver gives).
+//! - The solution's velocity is the **backward difference** of its positions: stamped `t_k`, it is
+//!   `(p_k - p_(k-1)) / (t_k - t_(k-1))` to 0.035 m/s RMS (the positions' 1e-7 deg = 1.1 cm quantisation
+//!   over 0.25 s), against 0.19 m/s for the forward difference and 0.15 m/s for the central one, so it is
+//!   the velocity at the middle of the last interval, `t_k - 0.125 s` (tests/import_real.rs). The truth
+//!   velocity is therefore moved there and interpolated linearly at the stamps (= the central difference
+//!   of the positions); the last epoch has none (the benchmark then differences the positions). Before
+//!   2026-12-18 the truth took it at its stamp: every truth velocity lagged the positions by 0.125 s (a
+//!   filter right in time read `a x 0.125 s` of velocity error, 0.12 m/s at 1 m/s^2). The truth position
+//!   is the solution's (cm class); the heading is the course of the truth velocity where the horizontal
+//!   speed exceeds 1 m/s (no side slip assumed), else empty.
+//! - `time_offset_s = -0.2`: the IMU stamps lag the GPST of the solution by 0.2 s: the gyro z agrees best
+//!   with the course rate of the truth velocity at this shift (RMS 0.0141 rad/s, 0.0155 at -0.125 s and
+//!   0.0224 at 0), as do the lateral and along-track specific forces with `v r` and `dv/dt` (best at
+//!   -0.25 and -0.225 s). Upstream's -0.125 s matched the course of the RTKLIB velocity at its stamp, which
+//!   lags by the 0.125 s above (against it the best shift is -0.075 s): so -0.125 s left the IMU 0.075 s
+//!   late, 0.75 m along track at 10 m/s (used until 2026-12-18).
 
 use std::path::Path;
 
@@ -25,6 +38,41 @@ use crate::geo;
 
 const G0: f64 = ecu::sample::STANDARD_GRAVITY_MPS2;
 const WEEK_S: i64 = 604_800;
+/// Added to the IMU stamps (module doc: the IMU lags the solution's GPST by 0.2 s).
+pub const IMU_TIME_OFFSET_S: f64 = -0.2;
+
+fn ned_of_enu(v: &[f64; 3]) -> [f64; 3] {
+    [v[1], v[0], -v[2]]
+}
+
+/// The truth velocity at each epoch's stamp (module doc): the reported velocity of epoch `k` is valid at
+/// the middle of the interval before it, `(t_(k-1) + t_k) / 2` (the first one half the next interval
+/// earlier); interpolated linearly between the two validity times around each stamp. None for an epoch
+/// after the last validity time (the last one) or across a gap of more than 1 s.
+fn retimed_velocities(pos: &[PosEpoch]) -> Vec<Option<[f64; 3]>> {
+    let n = pos.len();
+    let valid_ns: Vec<i64> = (0..n)
+        .map(|k| match (k.checked_sub(1).map(|j| pos[j].gpst_ns), pos.get(1)) {
+            (Some(prev), _) => prev + (pos[k].gpst_ns - prev) / 2,
+            (None, Some(next)) => pos[0].gpst_ns - (next.gpst_ns - pos[0].gpst_ns) / 2,
+            (None, None) => pos[0].gpst_ns,
+        })
+        .collect();
+    pos.iter()
+        .map(|p| {
+            let j = valid_ns.partition_point(|&v| v <= p.gpst_ns);
+            let (Some(&a), Some(&b)) = (j.checked_sub(1).and_then(|i| valid_ns.get(i)), valid_ns.get(j)) else {
+                return None;
+            };
+            if b - a > ecu::time::NS_PER_S {
+                return None;
+            }
+            let w = (p.gpst_ns - a) as f64 / (b - a) as f64;
+            let (va, vb) = (ned_of_enu(&pos[j - 1].v_enu), ned_of_enu(&pos[j].v_enu));
+            Some([0, 1, 2].map(|i| va[i] + w * (vb[i] - va[i])))
+        })
+        .collect()
+}
 
 /// Days from 1970-01-01 of a proleptic Gregorian date (H. Hinnant's `days_from_civil`).
 pub fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
@@ -110,9 +158,10 @@ pub fn import(src: &Path) -> Result<Drive> {
     let week0 = first.gpst_ns.div_euclid(WEEK_S * ecu::time::NS_PER_S);
     let base_ns = week0 * WEEK_S * ecu::time::NS_PER_S;
     let mut d = Drive::empty("rtklibexplorer-drive0708");
-    for p in &pos {
+    let truth_vel = retimed_velocities(&pos);
+    for (p, tv) in pos.iter().zip(truth_vel) {
         let t_ns = p.gpst_ns - base_ns;
-        let vel_ned = [p.v_enu[1], p.v_enu[0], -p.v_enu[2]];
+        let vel_ned = ned_of_enu(&p.v_enu);
         d.gnss.push(GnssSample {
             t_ns,
             lat_deg: p.lat,
@@ -123,16 +172,17 @@ pub fn import(src: &Path) -> Result<Drive> {
             v_acc_m: Some(p.sd[2]),
             fix: Some(fix_of_q(p.q)),
         });
-        let sp = vel_ned[0].hypot(vel_ned[1]);
         d.truth.push(TruthSample {
             t_ns,
             lat_deg: p.lat,
             lon_deg: p.lon,
             alt_m: p.h,
-            vel_ned_mps: Some(vel_ned),
+            vel_ned_mps: tv,
             roll_deg: None,
             pitch_deg: None,
-            heading_deg: (sp > 1.0).then(|| geo::wrap_deg_360(vel_ned[1].atan2(vel_ned[0]).to_degrees())),
+            heading_deg: tv
+                .filter(|v| v[0].hypot(v[1]) > 1.0)
+                .map(|v| geo::wrap_deg_360(v[1].atan2(v[0]).to_degrees())),
         });
     }
     // IMU
@@ -158,15 +208,17 @@ pub fn import(src: &Path) -> Result<Drive> {
         });
     }
     d.meta.set_to_vehicle(&to_vehicle());
-    d.meta.imu.time_offset_s = -0.125;
+    d.meta.imu.time_offset_s = IMU_TIME_OFFSET_S;
     d.meta.imu.accel_noise_psd = Some(70e-6 * G0);
     d.meta.imu.gyro_noise_psd = Some(0.0038f64.to_radians());
     d.meta.gnss.lever_arm_m = [0.0, 0.0, -0.65];
     d.meta.notes.text = format!(
         "Imported from rtklibexplorer/GNSS_IMU data/drive_0708 (BSD-3-Clause). t_s = GPST seconds of GPS week \
          {week0}. IMU: imu_1934_gpst.csv (g, deg/s converted), to_vehicle = R(0,-6.79,5.35) R(180,0,180) \
-         (aerospace ZYX, deg), IMU stamps lag ~0.125 s. GNSS and truth: gnss_1934_sf.pos (RTKLIB RTK \
-         solution, 4 Hz); truth heading = velocity course above 1 m/s. No wheel speed, no magnetometer."
+         (aerospace ZYX, deg), IMU stamps lag 0.2 s. GNSS and truth: gnss_1934_sf.pos (RTKLIB RTK \
+         solution, 4 Hz); the solution's velocity is the backward difference of its positions, so the truth \
+         velocity is it moved 0.125 s back (the central difference); truth heading = its course above 1 m/s. \
+         No wheel speed, no magnetometer."
     );
     Ok(d)
 }

@@ -3,7 +3,7 @@
 //! importer (`cosim/src/drive/import_rtk.rs`, checked there on the data):
 //! - IMU `imu_1934_gpst.csv` (`gps_week,gps_tow_s,ax_g,ay_g,az_g,gx_dps,gy_dps,gz_dps`): g x 9.80665,
 //!   deg/s -> rad/s, time = GPS seconds of the week; sensor -> vehicle `M = R(0, -6.79, 5.35) R(180, 0, 180)`
-//!   (aerospace ZYX, deg), stamps shifted by -0.125 s;
+//!   (aerospace ZYX, deg), stamps shifted by -0.2 s (the importer's `IMU_TIME_OFFSET_S`, checked there);
 //! - GNSS and truth `gnss_1934_sf.pos` (RTKLIB, `% GPST` header, 4 Hz): lat, lon, height, Q, sdn, sde,
 //!   vn, ve, vu; `h_acc = sqrt(sdn^2 + sde^2)`, Q 1 (fix) -> 4, Q 2/4 -> 2, Q 5 -> 1; antenna lever arm
 //!   [0, 0, -0.65] m.
@@ -102,5 +102,5 @@ pub fn load(dir: &Path, until_tow_s: f64) -> Drive {
     }
     let truth = gnss.clone();
     let rows = DriveRows { imu, gnss, wheels: None, yaw_rate: None, mag: None, truth };
-    assemble("rtklibexplorer-drive0708".into(), &to_vehicle(), -125_000_000, [0.0, 0.0, -0.65], rows)
+    assemble("rtklibexplorer-drive0708".into(), &to_vehicle(), -200_000_000, [0.0, 0.0, -0.65], rows)
 }
