@@ -50,6 +50,9 @@ pub struct SimConfig {
     pub mag: Option<MagConfig>,
     /// Rate of the truth written to the drive (Hz, divides the IMU rate).
     pub truth_rate_hz: f64,
+    /// Body pitch per along-track acceleration (suspension squat and dive), rad per m/s^2
+    /// ([`TrajConfig::squat_rad_per_mps2`]; 0 = a rigid body).
+    pub squat_rad_per_mps2: f64,
 }
 
 impl Default for SimConfig {
@@ -63,6 +66,7 @@ impl Default for SimConfig {
             gnss: GnssConfig::default(),
             mag: Some(MagConfig::default()),
             truth_rate_hz: 20.0,
+            squat_rad_per_mps2: 0.0,
         }
     }
 }
@@ -100,7 +104,7 @@ pub fn simulate_with_events(
     seed: u64,
     events: Option<&events_model::EventScript>,
 ) -> Drive {
-    let traj_cfg = TrajConfig { rate_hz: cfg.imu.rate_hz, earth_rotation: cfg.earth_rotation };
+    let traj_cfg = TrajConfig { rate_hz: cfg.imu.rate_hz, earth_rotation: cfg.earth_rotation, squat_rad_per_mps2: cfg.squat_rad_per_mps2 };
     let truth = trajectory::generate(profile, &traj_cfg);
     let mut d = Drive::empty(&format!("sim-{}-seed{seed}", profile.name));
     d.meta.set_to_vehicle(&cfg.to_vehicle);

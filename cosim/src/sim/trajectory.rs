@@ -1,7 +1,8 @@
 //! The true trajectory of a motion profile on WGS-84, and the ideal IMU signals consistent with it.
 //!
-//! Vehicle model: a car on a road, no side slip, no roll: velocity along the body x axis, body pitch = road
-//! grade `theta`, heading `psi`. With speed `v`, `v_ned = v [cos(theta) cos(psi), cos(theta) sin(psi),
+//! Vehicle model: a car on a road, no side slip, no roll: velocity along the road, body pitch = road
+//! grade `theta` plus the suspension's squat and dive `kappa a` (`TrajConfig::squat_rad_per_mps2`, 0 = a
+//! rigid body: velocity along the body x axis), heading `psi`. With speed `v`, `v_ned = v [cos(theta) cos(psi), cos(theta) sin(psi),
 //! -sin(theta)]`. `v`, `psi`, `theta` and their rates are closed-form in each segment (see
 //! [`super::profile`]); position (lat, lon, h) is integrated by RK4 from the closed-form velocity:
 //! `lat' = v_N / (R_M + h)`, `lon' = v_E / ((R_N + h) cos(lat))`, `h' = -v_D`.
@@ -10,7 +11,9 @@
 //! - specific force `f_b = C_bn^T (a_n + (2 w_ie + w_en) x v_n - g_n)`, `a_n = d v_n / dt`,
 //!   `g_n = [0, 0, gamma(lat, h)]` normal gravity (gravitation + centrifugal);
 //! - angular rate `w_ib_b = w_nb_b + C_bn^T (w_ie_n + w_en_n)`, with for zero roll
-//!   `w_nb_b = [-psi' sin(theta), theta', psi' cos(theta)]`.
+//!   `w_nb_b = [-psi' sin(theta_b), theta_b', psi' cos(theta_b)]`, `theta_b = theta + kappa a` the body
+//!   pitch and `theta_b' = theta' + kappa a'` (the profile's jerk is closed-form too), `C_nb` of
+//!   `(0, theta_b, psi)`: the body is pitched against its velocity by `kappa a`, nose up accelerating.
 //!
 //! With `earth_rotation = false` the Earth rate and transport rate terms are dropped (the flat, non-rotating
 //! Earth approximation the thesis found acceptable for MEMS sensors, section 6 of its conclusions).
@@ -30,11 +33,13 @@ pub struct TrajConfig {
     pub rate_hz: f64,
     /// Include Earth rotation and transport rate in the ideal IMU.
     pub earth_rotation: bool,
+    /// Body pitch per along-track acceleration (suspension squat and dive), rad per m/s^2.
+    pub squat_rad_per_mps2: f64,
 }
 
 impl Default for TrajConfig {
     fn default() -> Self {
-        Self { rate_hz: 100.0, earth_rotation: true }
+        Self { rate_hz: 100.0, earth_rotation: true, squat_rad_per_mps2: 0.0 }
     }
 }
 
@@ -60,11 +65,12 @@ pub struct TruthState {
     pub gyro_frd_radps: Vector3<f64>,
 }
 
-/// Along-track kinematics at time t: (v, v', psi, psi', theta, theta').
+/// Along-track kinematics at time t: (v, v', v'', psi, psi', theta, theta').
 #[derive(Debug, Clone, Copy)]
 struct Kin {
     v: f64,
     dv: f64,
+    ddv: f64,
     psi: f64,
     dpsi: f64,
     th: f64,
@@ -96,7 +102,7 @@ impl Evaluator {
     fn eval(&self, t: f64) -> Kin {
         let idx = self.segs.partition_point(|s| s[0] <= t).saturating_sub(1);
         let Some(s) = self.segs.get(idx) else {
-            return Kin { v: 0.0, dv: 0.0, psi: 0.0, dpsi: 0.0, th: 0.0, dth: 0.0 };
+            return Kin { v: 0.0, dv: 0.0, ddv: 0.0, psi: 0.0, dpsi: 0.0, th: 0.0, dth: 0.0 };
         };
         let [t0, dur, v0, psi0, th0, dv, dpsi, dth] = *s;
         let tau = (t - t0).clamp(0.0, dur);
@@ -104,12 +110,14 @@ impl Evaluator {
         let w = TAU / dur;
         let frac = (tau - (w * tau).sin() / w) / dur;
         let rate = (1.0 - (w * tau).cos()) / dur;
+        let rate_dot = w * (w * tau).sin() / dur;
         // a segment runs forward (v >= 0) or reversing (v <= 0): the clamp removes the rounding at v = 0
         let v = v0 + dv * frac;
         let v = if v0 >= -1e-9 && v0 + dv >= -1e-9 { v.max(0.0) } else { v.min(0.0) };
         Kin {
             v,
             dv: dv * rate,
+            ddv: dv * rate_dot,
             psi: psi0 + dpsi * frac,
             dpsi: dpsi * rate,
             th: th0 + dth * frac,
@@ -155,10 +163,13 @@ pub fn generate(profile: &Profile, cfg: &TrajConfig) -> Vec<TruthState> {
         let k = ev.eval(t);
         let v = vel_ned(&k);
         let a = accel_ned(&k);
-        let c_nb = geo::c_nb_from_euler(0.0, k.th, k.psi);
+        // the body: the road's grade plus squat and dive
+        let th_b = k.th + cfg.squat_rad_per_mps2 * k.dv;
+        let dth_b = k.dth + cfg.squat_rad_per_mps2 * k.ddv;
+        let c_nb = geo::c_nb_from_euler(0.0, th_b, k.psi);
         let g_n = Vector3::new(0.0, 0.0, geo::normal_gravity(pos.lat_rad, pos.alt_m));
-        let (st, ct) = k.th.sin_cos();
-        let w_nb_b = Vector3::new(-k.dpsi * st, k.dth, k.dpsi * ct);
+        let (st, ct) = th_b.sin_cos();
+        let w_nb_b = Vector3::new(-k.dpsi * st, dth_b, k.dpsi * ct);
         let (f_n, w_in_n) = if cfg.earth_rotation {
             let w_ie = geo::omega_ie_ned(pos.lat_rad);
             let w_en = geo::omega_en_ned(&pos, &v);
@@ -171,7 +182,7 @@ pub fn generate(profile: &Profile, cfg: &TrajConfig) -> Vec<TruthState> {
             pos,
             vel_ned_mps: v,
             roll_rad: 0.0,
-            pitch_rad: k.th,
+            pitch_rad: th_b,
             yaw_rad: k.psi,
             speed_mps: k.v,
             accel_long_mps2: k.dv,
@@ -200,8 +211,9 @@ mod tests {
     /// interpolated between samples: must reproduce the generated trajectory.
     #[test]
     fn integrating_ideal_imu_reproduces_trajectory() {
-        for earth in [true, false] {
-            let cfg = TrajConfig { rate_hz: 100.0, earth_rotation: earth };
+        // rigid, and with 0.5 deg of squat per m/s^2 (the body pitched against its velocity)
+        for (earth, squat) in [(true, 0.0), (false, 0.0), (true, 0.5f64.to_radians())] {
+            let cfg = TrajConfig { rate_hz: 100.0, earth_rotation: earth, squat_rad_per_mps2: squat };
             let truth = generate(&Profile::thesis(), &cfg);
             let s0 = &truth[0];
             let mut c = geo::c_nb_from_euler(s0.roll_rad, s0.pitch_rad, s0.yaw_rad);
@@ -252,6 +264,16 @@ mod tests {
             assert!(max_dp < 0.05, "earth={earth}: position drift {max_dp} m");
             assert!(max_dv < 2e-3, "earth={earth}: velocity drift {max_dv} m/s");
             assert!(max_datt < 1e-4, "earth={earth}: attitude drift {max_datt}");
+            // the body is pitched against its velocity by exactly kappa a (nose up accelerating)
+            let mut max_squat: f64 = 0.0;
+            for s in truth.iter().filter(|s| s.speed_mps > 1.0) {
+                let v = s.vel_ned_mps;
+                let path_pitch = (-v.z).atan2(v.x.hypot(v.y));
+                let d = s.pitch_rad - path_pitch;
+                assert!((d - squat * s.accel_long_mps2).abs() < 1e-9, "squat {squat}: {d} rad at {} m/s^2", s.accel_long_mps2);
+                max_squat = max_squat.max(d.abs());
+            }
+            assert!(squat == 0.0 || max_squat > 0.5 * squat, "squat {squat}: largest body pitch against the path {max_squat} rad");
         }
     }
 

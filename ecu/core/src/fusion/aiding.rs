@@ -8,8 +8,10 @@
 //!   with `gnss.use_vertical_velocity`); R of both adds the uncompensated latency through the velocity
 //!   and acceleration, `E[(L - L_u)^2] v_h v_h^T` and `E[(L - L_u)^2] a a^T` (`gnss.latency_prior_max_s`,
 //!   [`super::latency`]);
-//! - NHC at the rear axle: `z = (v_v - w_v x l)_{y,z} = 0` with `l` = `nhc.imu_from_axle_m` and the
-//!   bias-corrected rate `w_v` taken as known (same H as `v_v`);
+//! - NHC at the rear axle: `z = (v_v - w_v x l)_y = 0` and `(v_v - w_v x l)_z - v_v,x kappa a_x = 0` with
+//!   `l` = `nhc.imu_from_axle_m`, the bias-corrected rate `w_v` and the low-passed vehicle-frame
+//!   acceleration `a_x` taken as known (same H as `v_v`, and on the vertical row `H_kappa = -v_v,x a_x`):
+//!   the body pitched nose-up by `kappa a_x` against its velocity (squat and dive, docs/fusion.md);
 //! - vehicle-frame velocity `v_v = C_vb C_nb^T v` (wheels, NHC, ZUPT): `H_vel = C_vb C_nb^T`,
 //!   `H_phi = C_vb C_nb^T [v x]`, `H_mount = [v_v x]` (pitch, yaw columns), and for the odometer
 //!   `z = (1 + k) v_v,x`: `H_k = v_v,x`;
@@ -26,7 +28,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{ATT, BG, LEV, MNT, N, ODO, POS, VEL, Vn, YRB, skew};
+use super::state::{ATT, BG, LEV, MNT, N, ODO, POS, SQUAT, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
@@ -417,7 +419,12 @@ impl FusionEkf {
         // instantaneous rate does not move the IMU measurably
         let w_v = self.nom.c_bv().transpose() * (self.gyr_mean - self.nom.gyro_bias);
         let v_axle = v_v - w_v.cross(&Vector3::from(n.imu_from_axle_m));
-        let y = SVector::<f64, 2>::new(-v_axle.y, -v_axle.z);
+        // squat and dive: the body pitches by kappa a_x against its wheels (a_x the low-passed kinematic
+        // acceleration along the vehicle x axis), so the velocity of a body pitched nose-up by theta has
+        // v_z = v_x theta in the body frame: the constraint is v_z - v_x kappa a_x = 0
+        let a_x = (a * self.acc_ned).x;
+        let squat = v_v.x * self.nom.squat_rad_per_mps2 * a_x;
+        let y = SVector::<f64, 2>::new(-v_axle.y, -(v_axle.z - squat));
         let mut h = SMatrix::<f64, 2, N>::zeros();
         for (row, ax) in [(0usize, 1usize), (1, 2)] {
             for j in 0..3 {
@@ -428,6 +435,9 @@ impl FusionEkf {
                 h[(row, MNT)] = s_v[(ax, 1)];
                 h[(row, MNT + 1)] = s_v[(ax, 2)];
             }
+        }
+        if n.pitch_per_accel_std_deg_per_mps2 > 0.0 {
+            h[(1, SQUAT)] = -v_v.x * a_x;
         }
         let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();
         let sl = n.lateral_std_mps + n.lateral_std_per_yaw_rate_mps_per_radps * wz;

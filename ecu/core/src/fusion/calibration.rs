@@ -44,7 +44,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{BA, BG, LEV, MNT, Mn, ODO, Vn, YRB};
+use super::state::{BA, BG, LEV, MNT, Mn, ODO, SQUAT, Vn, YRB};
 use crate::calibration::{Calibration, CalibrationSigma, LearnedAiding};
 use nalgebra::{Matrix3, Vector3};
 
@@ -168,6 +168,15 @@ impl FusionEkf {
         }
         let s = |k: usize| self.p[(LEV + k, LEV + k)].max(0.0).sqrt();
         Some((self.nom.lever_arm_m.into(), [s(0), s(1), s(2)]))
+    }
+
+    /// The body's pitch per longitudinal acceleration in use (squat and dive, rad per m/s^2) and its
+    /// 1-sigma, when the filter learns it (`nhc.pitch_per_accel_std_deg_per_mps2` > 0); None otherwise.
+    pub fn learned_squat(&self) -> Option<(f64, f64)> {
+        if self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 <= 0.0 {
+            return None;
+        }
+        Some((self.nom.squat_rad_per_mps2, self.p[(SQUAT, SQUAT)].max(0.0).sqrt()))
     }
 
     /// The misfit test's state (windows tested, inconsistent windows, last ratio).

@@ -282,6 +282,10 @@ pub struct NhcConfig {
     /// velocity error that a turn made lateral): the horizontal velocity variance is inflated by the
     /// squared innovation so the constraint is accepted again (counted in `FusionStats::nhc_resets`).
     pub gated_reset_count: u32,
+    /// Prior 1-sigma of the body's pitch per unit longitudinal acceleration (suspension squat and dive),
+    /// deg per m/s^2, learned online as an error state (docs/fusion.md "Squat and dive"); 0 = not
+    /// estimated (the body taken as rigid on its wheels).
+    pub pitch_per_accel_std_deg_per_mps2: f64,
 }
 
 impl Default for NhcConfig {
@@ -295,6 +299,7 @@ impl Default for NhcConfig {
             update_period_s: 0.1,
             min_speed_mps: 0.5,
             gated_reset_count: 20,
+            pitch_per_accel_std_deg_per_mps2: 0.3,
         }
     }
 }
@@ -539,6 +544,11 @@ impl FusionConfig {
         ensure(n.lateral_std_per_yaw_rate_mps_per_radps >= 0.0 && n.min_speed_mps >= 0.0, "fusion.nhc.*", "must be >= 0")?;
         ensure(n.imu_from_axle_m.iter().all(|x| x.is_finite() && x.abs() <= 10.0), "fusion.nhc.imu_from_axle_m", "must be finite, within 10 m")?;
         ensure(n.gated_reset_count >= 1, "fusion.nhc.gated_reset_count", "must be >= 1")?;
+        ensure(
+            n.pitch_per_accel_std_deg_per_mps2.is_finite() && (0.0..=5.0).contains(&n.pitch_per_accel_std_deg_per_mps2),
+            "fusion.nhc.pitch_per_accel_std_deg_per_mps2",
+            "must be within 0..5 deg per m/s^2",
+        )?;
         let z = &self.zupt;
         ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;
         ensure(pos(z.vel_std_mps) && pos(z.rate_std_radps) && pos(z.update_period_s), "fusion.zupt.*", "must be > 0")?;

@@ -43,7 +43,7 @@ use crate::geodesy::{Geodetic, LocalNed};
 use crate::sample::{GnssSample, ImuSample, Sample};
 use aiding::{MeasKind, MeasStats};
 use nalgebra::{UnitQuaternion, Vector3};
-use state::{ATT, BA, BG, LEV, MNT, Mn, Nominal, ODO, POS, VEL, Vn, YRB};
+use state::{ATT, BA, BG, LEV, MNT, Mn, Nominal, ODO, POS, SQUAT, VEL, Vn, YRB};
 
 /// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -222,6 +222,7 @@ impl FusionEkf {
             mount_yaw_rad: deg(cfg.mounting.yaw_deg),
             yaw_rate_offset_radps: 0.0,
             lever_arm_m: Vector3::from(cfg.gnss.lever_arm_m),
+            squat_rad_per_mps2: 0.0,
         };
         Self {
             cfg,
@@ -334,6 +335,10 @@ impl FusionEkf {
         d[LEV] = lev * lev;
         d[LEV + 1] = lev * lev;
         d[LEV + 2] = 1e-12;
+        // squat and dive: a prior over the cars, learned by the vertical NHC; 0 = a rigid body (the UKF's
+        // Cholesky needs P > 0)
+        let sq = c.nhc.pitch_per_accel_std_deg_per_mps2;
+        d[SQUAT] = if sq > 0.0 { deg(sq).powi(2) } else { 1e-16 };
         self.apply_restored_sigma(&mut d);
         Mn::from_diagonal(&d)
     }

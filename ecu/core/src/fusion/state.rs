@@ -9,14 +9,17 @@
 //! - `d(phi)/dt = -[w_in x] phi - C_nb_hat db_g - C_nb_hat n_g`,
 //! - `d(db)/dt = -db / tau + w_b` (first-order Gauss-Markov, variance 2 sigma^2 / tau),
 //! - odometer scale k, mounting pitch/yaw and the CAN yaw-rate offset: random constants (tiny random walk);
-//! - the GNSS antenna lever arm (IMU frame, m): a constant (no process noise).
+//! - the GNSS antenna lever arm (IMU frame, m): a constant (no process noise);
+//! - the body's pitch per longitudinal acceleration (suspension squat and dive, rad per m/s^2): a random
+//!   constant, seen only by the vertical non-holonomic constraint (`aiding.rs`, docs/fusion.md "Squat and
+//!   dive").
 
 use super::config::FusionConfig;
 use super::earth;
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state dimension.
-pub const N: usize = 22;
+pub const N: usize = 23;
 /// Position error, NED, m.
 pub const POS: usize = 0;
 /// Velocity error, NED, m/s.
@@ -35,8 +38,11 @@ pub const MNT: usize = 16;
 pub const YRB: usize = 18;
 /// GNSS antenna lever arm error, IMU frame (FRD), m: the antenna is at `C_nb l` from the IMU.
 pub const LEV: usize = 19;
+/// Pitch of the body relative to its velocity per unit longitudinal acceleration (squat and dive), rad
+/// per m/s^2: `theta_body - theta_velocity = kappa a_x`.
+pub const SQUAT: usize = 22;
 /// The states with dynamics are `0..DYN` (position to gyro bias); `DYN..N` (odometer scale, mounting,
-/// yaw-rate offset, lever arm) are random constants: their rows and columns of `Phi = I + F dt` are the
+/// yaw-rate offset, lever arm, squat) are random constants: their rows and columns of `Phi = I + F dt` are the
 /// identity's, so [`error_dynamics`] gives only the `DYN x DYN` block and the time update multiplies only it.
 pub const DYN: usize = ODO;
 /// The random constants' count, `N - DYN`.
@@ -79,6 +85,8 @@ pub struct Nominal {
     pub yaw_rate_offset_radps: f64,
     /// GNSS antenna position from the IMU, IMU frame (FRD), m.
     pub lever_arm_m: Vector3<f64>,
+    /// Body pitch per longitudinal acceleration (squat and dive), rad per m/s^2.
+    pub squat_rad_per_mps2: f64,
 }
 
 impl Nominal {
@@ -105,6 +113,7 @@ impl Nominal {
         self.mount_yaw_rad += dx[MNT + 1];
         self.yaw_rate_offset_radps += dx[YRB];
         self.lever_arm_m += dx.fixed_rows::<3>(LEV);
+        self.squat_rad_per_mps2 += dx[SQUAT];
     }
 
     /// The error state that takes `base` to `self` (the inverse of [`Nominal::inject`] to first
@@ -125,6 +134,7 @@ impl Nominal {
         d[MNT + 1] = self.mount_yaw_rad - base.mount_yaw_rad;
         d[YRB] = self.yaw_rate_offset_radps - base.yaw_rate_offset_radps;
         d.fixed_rows_mut::<3>(LEV).copy_from(&(self.lever_arm_m - base.lever_arm_m));
+        d[SQUAT] = self.squat_rad_per_mps2 - base.squat_rad_per_mps2;
         d
     }
 
@@ -196,6 +206,8 @@ pub(super) const ODO_RW: f64 = 1.0e-5;
 pub(super) const MNT_RW: f64 = 1.0e-5;
 /// Random walk of the CAN yaw-rate offset, rad/s/sqrt(s).
 pub(super) const YRB_RW: f64 = 1.0e-5;
+/// Random walk of the squat gain, rad per m/s^2 per sqrt(s) (a load change moves it slowly).
+pub(super) const SQUAT_RW: f64 = 1.0e-6;
 
 /// Discrete process noise over `dt_s` (first order): `Q_d = G Q_c G^T dt`. The accelerometer white
 /// noise is isotropic, so its rotation by C_nb drops out (diagonal); the gyro white noise may differ on
@@ -219,6 +231,9 @@ pub fn process_noise(cfg: &FusionConfig, c_nb: &Matrix3<f64>, accel_scale: f64, 
     q[(MNT, MNT)] = MNT_RW * MNT_RW * dt_s;
     q[(MNT + 1, MNT + 1)] = MNT_RW * MNT_RW * dt_s;
     q[(YRB, YRB)] = YRB_RW * YRB_RW * dt_s;
+    if cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0 {
+        q[(SQUAT, SQUAT)] = SQUAT_RW * SQUAT_RW * dt_s;
+    }
     q
 }
 
