@@ -24,11 +24,14 @@ fn config(std_deg_per_mps2: f64) -> ecu::EstimatorConfig {
     cfg
 }
 
-/// Runs the drive with the default configuration; returns the filter and the time (s from start) from
-/// which the learned gain stays within 0.1 deg per m/s^2 of `truth_deg`.
-fn learn(d: &cosim::drive::Drive, truth_deg: f64) -> (ecu::fusion::FusionEkf, Option<f64>) {
+/// Runs the drive with the default configuration (from `restore` when given); returns the filter and the
+/// time (s from start) from which the learned gain stays within 0.1 deg per m/s^2 of `truth_deg`.
+fn learn(d: &cosim::drive::Drive, truth_deg: f64, restore: Option<&ecu::calibration::Calibration>) -> (ecu::fusion::FusionEkf, Option<f64>) {
     let cfg = ecu::EstimatorConfig::default();
     let mut f = ecu::fusion::FusionEkf::new(cfg.fusion, cfg.common);
+    if let Some(c) = restore {
+        assert!(f.restore_learned_calibration(c));
+    }
     let t0 = d.imu.first().map_or(0, |s| s.t_ns);
     let mut converged = None;
     for s in &bench::input_stream(d) {
@@ -66,7 +69,7 @@ fn squat_and_dive_learned_converge_to_the_simulated_truth() {
             sc.yaw_rate = None;
         }
         let d = simulate(&Profile::default_drive(), &sc, seed);
-        let (f, converged) = learn(&d, truth_deg);
+        let (f, converged) = learn(&d, truth_deg, None);
         let (k, s) = f.learned_squat().unwrap();
         let (k, s) = (k.to_degrees(), s.to_degrees());
         let (on, off) = (median_60s(&d, config(default_std)), median_60s(&d, config(0.0)));
@@ -86,6 +89,23 @@ fn squat_and_dive_learned_converge_to_the_simulated_truth() {
             assert!(on <= 1.05 * off + 0.05, "{on} km/h learning against {off} taken as zero");
         }
     }
+}
+
+/// Persisted (navd's state file, `Calibration::squat`): a second drive of the same car restored from the
+/// first one's learned calibration has the gain within 0.1 deg per m/s^2 from its alignment on, before the
+/// cold start of the same drive gets there.
+#[test]
+fn a_restored_gain_is_right_from_the_start() {
+    let sc = SimConfig { squat_rad_per_mps2: f64::to_radians(0.6), wheels: None, yaw_rate: None, ..SimConfig::default() };
+    let (first, _) = learn(&simulate(&Profile::default_drive(), &sc, 1921), 0.6, None);
+    let saved = first.learned_calibration();
+    assert!(saved.squat.is_some_and(|q| (q.rad_per_mps2.to_degrees() - 0.6).abs() < 0.05), "{:?}", saved.squat);
+    let second = simulate(&Profile::default_drive(), &sc, 1922);
+    let (_, cold) = learn(&second, 0.6, None);
+    let (_, warm) = learn(&second, 0.6, Some(&saved));
+    eprintln!("second drive: within 0.1 deg per m/s^2 from {warm:?} s restored, {cold:?} s cold");
+    let (Some(w), Some(c)) = (warm, cold) else { panic!("not converged: restored {warm:?}, cold {cold:?}") };
+    assert!(w + 10.0 < c, "restored {w} s, cold {c} s");
 }
 
 /// `= 0` keeps the body rigid: nothing is learned, the gain stays zero.

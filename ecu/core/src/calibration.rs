@@ -30,6 +30,12 @@
 //! properties of the sensor and its firmware, not random constants that wander while the car is off, and
 //! a floor is a bound the filter lowers again online when the innovations allow it (its NIS means start
 //! fresh at a restore).
+//!
+//! [`Calibration::squat`] ([`LearnedSquat`], optional: a state file before version 5 has none) is the
+//! body's pitch per longitudinal acceleration (suspension squat and dive, rad per m/s^2) with its 1-sigma.
+//! It does not grow in [`Calibration::aged`] (a suspension does not wander while parked); what changes it
+//! is the load (passengers, luggage), which the filter covers with a floor on the restored sigma
+//! ([`SQUAT_LOAD_STD_RAD_PER_MPS2`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -91,6 +97,41 @@ pub struct Calibration {
     /// then leaves the learners at their cold start).
     #[serde(default)]
     pub aiding: Option<LearnedAiding>,
+    /// The body's squat and dive (`None`: not learned, or a state file before version 5; the restore
+    /// then starts from the configured prior).
+    #[serde(default)]
+    pub squat: Option<LearnedSquat>,
+}
+
+/// The body's pitch per longitudinal acceleration the filter learned (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnedSquat {
+    /// Pitch of the body against its velocity per m/s^2 of longitudinal acceleration, rad per m/s^2
+    /// (nose up accelerating: > 0).
+    pub rad_per_mps2: f64,
+    /// Its 1-sigma, rad per m/s^2.
+    pub std_rad_per_mps2: f64,
+}
+
+/// The smallest 1-sigma a restored squat gain keeps, rad per m/s^2 (0.05 deg per m/s^2): a change of load
+/// between drives moves a pitch gradient by some 10-20 % of its 0.2-0.4 deg per m/s^2.
+pub const SQUAT_LOAD_STD_RAD_PER_MPS2: f64 = 0.05 * std::f64::consts::PI / 180.0;
+
+/// Bound of a believable squat gain and of its sigma, rad per m/s^2 (5 deg per m/s^2, the largest prior
+/// the configuration allows).
+const SQUAT_BOUND_RAD_PER_MPS2: f64 = 5.0 * std::f64::consts::PI / 180.0;
+
+impl LearnedSquat {
+    /// The gain finite and within the bound, its sigma finite, positive and within it too.
+    pub fn is_plausible(&self) -> bool {
+        let b = SQUAT_BOUND_RAD_PER_MPS2;
+        self.rad_per_mps2.is_finite()
+            && self.rad_per_mps2.abs() <= b
+            && self.std_rad_per_mps2.is_finite()
+            && self.std_rad_per_mps2 > 0.0
+            && self.std_rad_per_mps2 <= b
+    }
 }
 
 /// What the filter's online learners found about its aiding, with its uncertainty (module doc).
@@ -217,14 +258,14 @@ pub const DRIFT_YRB_RADPS_PER_SQRT_S: f64 = 1.0e-5;
 /// Bounds a calibration must be within to be believed (a value outside is a damaged file or a diverged
 /// filter, not a sensor): |accel bias| <= 2 m/s^2 (0.2 g), |gyro bias| <= 0.1 rad/s (5.7 deg/s),
 /// |k| <= 0.2, |mounting| <= 0.35 rad (20 deg), |yaw-rate offset| <= 0.1 rad/s; everything finite; the
-/// aiding block within [`LearnedAiding::implausible_term`]'s bounds.
+/// aiding block within [`LearnedAiding::implausible_term`]'s bounds; the squat within [`LearnedSquat::is_plausible`].
 impl Calibration {
     /// Whether every value is finite and within the bounds above.
     pub fn is_plausible(&self) -> bool {
         self.implausible_part().is_none()
     }
 
-    /// Which part is implausible (for an error message): `"values"`, `"sigma"` or the aiding term's
+    /// Which part is implausible (for an error message): `"values"`, `"sigma"`, `"squat"` or the aiding term's
     /// field name; `None` when [`Calibration::is_plausible`].
     pub fn implausible_part(&self) -> Option<&'static str> {
         let v = flat(self.accel_bias_mps2, self.gyro_bias_radps, [self.odometer_scale_error, self.mount_pitch_rad, self.mount_yaw_rad, self.yaw_rate_offset_radps]);
@@ -233,6 +274,9 @@ impl Calibration {
         }
         if !self.sigma.is_none_or(|s| s.is_plausible()) {
             return Some("sigma");
+        }
+        if !self.squat.is_none_or(|s| s.is_plausible()) {
+            return Some("squat");
         }
         self.aiding.and_then(|a| a.implausible_term())
     }

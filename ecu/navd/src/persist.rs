@@ -22,16 +22,18 @@ use ecu::calibration::Calibration;
 use serde::{Deserialize, Serialize};
 
 /// The format version [`encode`] writes.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 
-/// The persisted state, version 4. Version 3 is the same without the calibration's `aiding` block (the
+/// The persisted state, version 5. Version 4 is the same without the calibration's `squat` (the body's
+/// pitch per longitudinal acceleration) and is read as a calibration without one: the filter starts from
+/// its prior. Version 3 is version 4 without the calibration's `aiding` block (the
 /// learned IMU noise, GNSS floors and latency) and is read as a calibration without one: the learners
 /// start cold. Version 2 also lacks the calibration's `sigma`, and is read as a calibration whose sigmas
 /// are unknown: restored with the configured prior sigmas.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct PersistedState {
-    /// Format version (4; 3 and 2 are read too, 1 for its distance).
+    /// Format version (5; 4, 3 and 2 are read too, 1 for its distance).
     pub version: u32,
     /// Lifetime distance travelled, m.
     pub total_distance_m: f64,
@@ -178,19 +180,22 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<PersistedState, PersistError>
             let o: StateV1 = serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?;
             PersistedState { version: o.version, total_distance_m: o.total_distance_m, calibration: None, saved_at_ns: o.saved_at_ns }
         }
-        2 | 3 => {
+        2..=4 => {
             let mut o: PersistedState = serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?;
             if version == 2 && o.calibration.is_some_and(|c| c.sigma.is_some()) {
                 return Err(corrupt("a version-2 file has no calibration sigma".into()));
             }
-            if o.calibration.is_some_and(|c| c.aiding.is_some()) {
+            if version <= 3 && o.calibration.is_some_and(|c| c.aiding.is_some()) {
                 return Err(corrupt(format!("a version-{version} file has no calibration aiding block")));
+            }
+            if o.calibration.is_some_and(|c| c.squat.is_some()) {
+                return Err(corrupt(format!("a version-{version} file has no calibration squat")));
             }
             o.version = version as u32;
             o
         }
         v if v == u64::from(VERSION) => serde_json::from_str(body).map_err(|e| corrupt(e.to_string()))?,
-        other => return Err(corrupt(format!("version {other} is not 1, 2, 3 or {VERSION}"))),
+        other => return Err(corrupt(format!("version {other} is not 1, 2, 3, 4 or {VERSION}"))),
     };
     check_state(&s).map_err(corrupt)?;
     Ok(s)
@@ -533,14 +538,14 @@ mod tests {
         }
     }
 
-    /// Version 4 keeps the aiding block to the bit; a version-3 file (as version 3 wrote it: a
+    /// The current version keeps the aiding block to the bit; a version-3 file (as version 3 wrote it: a
     /// calibration with sigmas and no aiding block) reads as one without; a version-3 file with an aiding
     /// block is not one version 3 wrote.
     #[test]
     fn version_4_keeps_the_aiding_block_and_version_3_files_are_still_read() {
         let cal = Calibration { odometer_scale_error: 0.012, aiding: Some(learned_aiding()), ..Default::default() };
         let s = PersistedState { version: VERSION, total_distance_m: 9.5, calibration: Some(cal), saved_at_ns: 3 };
-        assert_eq!(VERSION, 4);
+        assert_eq!(VERSION, 5);
         let bytes = encode(&s);
         assert_eq!(decode(&bytes, Path::new("v4.json")).unwrap(), s);
         let text = String::from_utf8(bytes).unwrap();
@@ -553,11 +558,46 @@ mod tests {
         assert_eq!(v3.version, 3);
         let c = v3.calibration.unwrap();
         assert!(c.sigma.is_some() && c.aiding.is_none(), "{c:?}");
-        let forged = String::from_utf8(encode(&s)).unwrap().replace("\"version\": 4", "\"version\": 3");
+        let forged = String::from_utf8(encode(&s)).unwrap().replace("\"version\": 5", "\"version\": 3");
         let forged_body = forged.rsplit_once("\nfnv1a64=").unwrap().0;
         let forged = format!("{forged_body}\nfnv1a64={:016x}\n", fnv1a64(forged_body.as_bytes()));
         let e = decode(forged.as_bytes(), Path::new("x")).unwrap_err();
         assert!(e.to_string().contains("a version-3 file has no calibration aiding block"), "{e}");
+    }
+
+    /// Re-signs `body` (the checksum line of [`encode`]).
+    fn signed(body: &str) -> String {
+        format!("{body}\nfnv1a64={:016x}\n", fnv1a64(body.as_bytes()))
+    }
+
+    /// Version 5 keeps the squat gain to the bit; a version-4 file (the same without it) reads as a
+    /// calibration without one; a version-4 file with one is not one version 4 wrote; an implausible gain
+    /// is refused by name.
+    #[test]
+    fn version_5_keeps_the_squat_and_version_4_files_are_still_read() {
+        use ecu::calibration::LearnedSquat;
+        let squat = LearnedSquat { rad_per_mps2: 5.8e-3, std_rad_per_mps2: 2.6e-4 };
+        let cal = Calibration { odometer_scale_error: 0.012, aiding: Some(learned_aiding()), squat: Some(squat), ..Default::default() };
+        let s = PersistedState { version: VERSION, total_distance_m: 9.5, calibration: Some(cal), saved_at_ns: 3 };
+        let text = String::from_utf8(encode(&s)).unwrap();
+        assert_eq!(decode(text.as_bytes(), Path::new("v5.json")).unwrap(), s);
+        assert!(text.contains("\"rad_per_mps2\": 0.0058"), "{text}");
+        let body = text.rsplit_once("\nfnv1a64=").unwrap().0;
+        let v4 = signed(&body.replace("\"version\": 5", "\"version\": 4"));
+        let e = decode(v4.as_bytes(), Path::new("x")).unwrap_err();
+        assert!(e.to_string().contains("a version-4 file has no calibration squat"), "{e}");
+        let plain = Calibration { squat: None, ..cal };
+        let v4_body = String::from_utf8(encode(&PersistedState { calibration: Some(plain), ..s })).unwrap();
+        let v4_body = v4_body.rsplit_once("\nfnv1a64=").unwrap().0.replace("\"version\": 5", "\"version\": 4");
+        assert!(!v4_body.contains("squat\": {"), "{v4_body}");
+        let back = decode(signed(&v4_body).as_bytes(), Path::new("v4.json")).unwrap();
+        assert_eq!((back.version, back.calibration), (4, Some(plain)));
+        // (a NaN is written as null by JSON and refused by the parser: the implausible case is a number)
+        for bad in [LearnedSquat { rad_per_mps2: 0.2, ..squat }, LearnedSquat { std_rad_per_mps2: 0.0, ..squat }, LearnedSquat { std_rad_per_mps2: 1.0, ..squat }] {
+            let s = PersistedState { calibration: Some(Calibration { squat: Some(bad), ..cal }), ..s };
+            let e = decode(&encode(&s), Path::new("x")).unwrap_err();
+            assert!(e.is_corrupt() && e.to_string().contains("calibration squat out of its plausible bounds"), "{e}");
+        }
     }
 
     /// An implausible aiding term behind a valid checksum is refused on reading, and a save refuses to

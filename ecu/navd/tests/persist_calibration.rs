@@ -1,5 +1,5 @@
 //! The learned calibration survives a restart: a run of the fusion filter persists its biases, odometer
-//! scale and mounting and its learned aiding terms (format version 4); at the next start the filter's initial calibration is exactly the
+//! scale and mounting and its learned aiding terms (format version 5: with the squat gain); at the next start the filter's initial calibration is exactly the
 //! persisted one. A corrupt file is reported, moved aside, and the filter starts from its defaults. Once in
 //! process (library) and once through the `navd run` binary with SIGTERM between runs.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -61,6 +61,7 @@ fn run_persist_restart_restores_the_calibration_and_a_corrupt_file_gives_default
             gnss_vel_std_floor_mps: 0.06,
             gnss_latency: Some(LearnedGnssLatency { latency_s: 0.12, latency_std_s: 0.008 }),
         }),
+        squat: Some(ecu::calibration::LearnedSquat { rad_per_mps2: 4.1e-3, std_rad_per_mps2: 3.0e-4 }),
     };
     persist::save(&path, &PersistedState { calibration: Some(crafted), ..state }).unwrap();
     let mut run3 = Pipeline::new(&cfg, 10.0).unwrap();

@@ -20,7 +20,9 @@
 //! kept half of a restored bias that the new power cycle had moved by several of its sigmas.
 //!
 //! The mounting is restored only when the filter estimates it (`mounting.estimate`); otherwise the
-//! configured mounting is authoritative.
+//! configured mounting is authoritative. The squat gain likewise only when it is learned
+//! (`nhc.pitch_per_accel_std_deg_per_mps2` > 0), its sigma by the same rule with the load floor
+//! [`crate::calibration::SQUAT_LOAD_STD_RAD_PER_MPS2`]; a drive with it off passes the stored one through.
 //!
 //! The learned aiding terms ([`crate::calibration::LearnedAiding`]) go out with the rest: the noise
 //! learner's densities and count, the GNSS floors in use, the latency once its online estimate was
@@ -45,7 +47,7 @@
 use super::FusionEkf;
 use super::earth;
 use super::state::{BA, BG, LEV, MNT, Mn, ODO, SQUAT, Vn, YRB};
-use crate::calibration::{Calibration, CalibrationSigma, LearnedAiding};
+use crate::calibration::{Calibration, CalibrationSigma, LearnedAiding, LearnedSquat, SQUAT_LOAD_STD_RAD_PER_MPS2};
 use nalgebra::{Matrix3, Vector3};
 
 impl FusionEkf {
@@ -61,6 +63,16 @@ impl FusionEkf {
             yaw_rate_offset_radps: n.yaw_rate_offset_radps,
             sigma: if self.aligned { Some(sigma_of(&self.p)) } else { self.restored_sigma },
             aiding: Some(self.learned_aiding()),
+            squat: self.squat_to_persist(),
+        }
+    }
+
+    /// The squat gain as the state file keeps it: learned (aligned, the state on), else the restored one
+    /// passed through (a drive with the state off does not lose it), else none.
+    fn squat_to_persist(&self) -> Option<LearnedSquat> {
+        match self.learned_squat() {
+            Some((k, s)) if self.aligned => Some(LearnedSquat { rad_per_mps2: k, std_rad_per_mps2: s }),
+            _ => self.restored.and_then(|c| c.squat),
         }
     }
 
@@ -93,6 +105,9 @@ impl FusionEkf {
             self.nom.mount_yaw_rad = c.mount_yaw_rad;
         }
         self.restored_sigma = c.sigma;
+        if let Some(sq) = c.squat.filter(|_| self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0) {
+            self.nom.squat_rad_per_mps2 = sq.rad_per_mps2;
+        }
         if let Some(a) = c.aiding {
             if let Some(n) = a.imu_noise {
                 self.restore_noise(&n);
@@ -122,6 +137,9 @@ impl FusionEkf {
             set(MNT, s.mount_pitch_rad, 0.0);
             set(MNT + 1, s.mount_yaw_rad, 0.0);
         }
+        if let Some(sq) = self.restored.and_then(|c| c.squat).filter(|_| self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0) {
+            set(SQUAT, sq.std_rad_per_mps2, SQUAT_LOAD_STD_RAD_PER_MPS2);
+        }
     }
 
     /// A tested update's NIS for the misfit test of a restored calibration ([`super::misfit`]); on a
@@ -136,26 +154,27 @@ impl FusionEkf {
     }
 
     /// Drops the restored calibration ([`super::misfit`] module doc): cold-start values for the odometer
-    /// scale, yaw-rate offset and mounting, the biases kept; every calibration state's covariance back to
+    /// scale, yaw-rate offset, mounting and squat gain, the biases kept; every calibration state's covariance back to
     /// the cold-start prior with no cross terms; the restored latency dropped, the noise and floors kept
     /// (module doc). Counted.
     pub fn relearn_calibration(&mut self) {
         self.restored_sigma = None;
+        self.restored = None;
         let cold = self.initial_covariance(1.0, 1.0, 0.1);
         self.nom.odo_scale = 0.0;
         self.nom.yaw_rate_offset_radps = 0.0;
+        self.nom.squat_rad_per_mps2 = 0.0;
         if self.cfg.mounting.estimate {
             self.nom.mount_pitch_rad = self.cfg.mounting.pitch_deg.to_radians();
             self.nom.mount_yaw_rad = self.cfg.mounting.yaw_deg.to_radians();
         }
-        for k in BA..=YRB {
+        for k in (BA..=YRB).chain([SQUAT]) {
             for j in 0..super::state::N {
                 self.p[(k, j)] = 0.0;
                 self.p[(j, k)] = 0.0;
             }
             self.p[(k, k)] = cold[(k, k)];
         }
-        self.restored = None;
         self.cold_start_latency();
         self.stats.calibration_relearns += 1;
     }
@@ -266,6 +285,7 @@ mod tests {
                 yaw_rate_offset_radps: 1e-4,
             }),
             aiding: Some(sample_aiding()),
+            squat: None,
         }
     }
 
@@ -370,6 +390,38 @@ mod tests {
 
     /// A restored calibration and a 10 s standstill: the gyro bias moves to the standstill's measurement
     /// (its sigma is far below the restored one), the restored horizontal accelerometer bias is kept.
+    /// A stored squat gain starts the filter at its value with its sigma floored by the load term and
+    /// capped by the prior; it passes through a save before alignment, is ignored (and passed through)
+    /// with the state off, and a re-learn drops it.
+    #[test]
+    fn restored_squat_is_in_use_floored_and_dropped_on_a_relearn() {
+        use crate::calibration::{LearnedSquat, SQUAT_LOAD_STD_RAD_PER_MPS2};
+        use super::super::state::SQUAT;
+        let cfg = FusionConfig::default();
+        let prior = cfg.nhc.pitch_per_accel_std_deg_per_mps2.to_radians();
+        for (stored_std, want) in [(1e-5, SQUAT_LOAD_STD_RAD_PER_MPS2), (2e-3, 2e-3), (0.05, prior)] {
+            let sq = LearnedSquat { rad_per_mps2: 5.8e-3, std_rad_per_mps2: stored_std };
+            let c = Calibration { squat: Some(sq), ..sample_cal() };
+            let mut f = FusionEkf::new(cfg, CommonConfig::default());
+            assert!(f.restore_learned_calibration(&c));
+            assert_eq!(f.nominal().squat_rad_per_mps2, 5.8e-3);
+            let p = f.initial_covariance(1.0, 1.0, 0.1);
+            assert!((p[(SQUAT, SQUAT)].sqrt() - want).abs() < 1e-15, "stored {stored_std}: {} vs {want}", p[(SQUAT, SQUAT)].sqrt());
+            assert_eq!(f.learned_calibration().squat, Some(sq), "not aligned: passed through");
+            f.relearn_calibration();
+            assert_eq!(f.nominal().squat_rad_per_mps2, 0.0);
+            assert!((f.p[(SQUAT, SQUAT)].sqrt() - prior).abs() < 1e-15);
+            assert_eq!(f.learned_calibration().squat, None);
+        }
+        let mut off = cfg;
+        off.nhc.pitch_per_accel_std_deg_per_mps2 = 0.0;
+        let sq = LearnedSquat { rad_per_mps2: 5.8e-3, std_rad_per_mps2: 2e-3 };
+        let mut f = FusionEkf::new(off, CommonConfig::default());
+        assert!(f.restore_learned_calibration(&Calibration { squat: Some(sq), ..sample_cal() }));
+        assert_eq!(f.nominal().squat_rad_per_mps2, 0.0, "the state off: a rigid body");
+        assert_eq!(f.learned_calibration().squat, Some(sq), "and the stored gain kept for the next save");
+    }
+
     #[test]
     fn standstill_is_fused_with_a_restored_calibration() {
         let cfg = FusionConfig::default();
