@@ -436,7 +436,7 @@ impl FusionEkf {
                 h[(row, MNT + 1)] = s_v[(ax, 2)];
             }
         }
-        if n.pitch_per_accel_std_deg_per_mps2 > 0.0 {
+        if n.learns_squat() {
             h[(1, SQUAT)] = -v_v.x * a_x;
         }
         let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();

@@ -105,7 +105,7 @@ impl FusionEkf {
             self.nom.mount_yaw_rad = c.mount_yaw_rad;
         }
         self.restored_sigma = c.sigma;
-        if let Some(sq) = c.squat.filter(|_| self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0) {
+        if let Some(sq) = c.squat.filter(|_| self.cfg.nhc.learns_squat()) {
             self.nom.squat_rad_per_mps2 = sq.rad_per_mps2;
         }
         if let Some(a) = c.aiding {
@@ -137,7 +137,7 @@ impl FusionEkf {
             set(MNT, s.mount_pitch_rad, 0.0);
             set(MNT + 1, s.mount_yaw_rad, 0.0);
         }
-        if let Some(sq) = self.restored.and_then(|c| c.squat).filter(|_| self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0) {
+        if let Some(sq) = self.restored.and_then(|c| c.squat).filter(|_| self.cfg.nhc.learns_squat()) {
             set(SQUAT, sq.std_rad_per_mps2, SQUAT_LOAD_STD_RAD_PER_MPS2);
         }
     }
@@ -192,7 +192,7 @@ impl FusionEkf {
     /// The body's pitch per longitudinal acceleration in use (squat and dive, rad per m/s^2) and its
     /// 1-sigma, when the filter learns it (`nhc.pitch_per_accel_std_deg_per_mps2` > 0); None otherwise.
     pub fn learned_squat(&self) -> Option<(f64, f64)> {
-        if self.cfg.nhc.pitch_per_accel_std_deg_per_mps2 <= 0.0 {
+        if !self.cfg.nhc.learns_squat() {
             return None;
         }
         Some((self.nom.squat_rad_per_mps2, self.p[(SQUAT, SQUAT)].max(0.0).sqrt()))

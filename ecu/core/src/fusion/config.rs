@@ -288,6 +288,13 @@ pub struct NhcConfig {
     pub pitch_per_accel_std_deg_per_mps2: f64,
 }
 
+impl NhcConfig {
+    /// Whether the squat and dive gain is an estimated state (`pitch_per_accel_std_deg_per_mps2` > 0).
+    pub fn learns_squat(&self) -> bool {
+        self.pitch_per_accel_std_deg_per_mps2 > 0.0
+    }
+}
+
 impl Default for NhcConfig {
     fn default() -> Self {
         Self {

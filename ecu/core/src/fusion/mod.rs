@@ -337,8 +337,7 @@ impl FusionEkf {
         d[LEV + 2] = 1e-12;
         // squat and dive: a prior over the cars, learned by the vertical NHC; 0 = a rigid body (the UKF's
         // Cholesky needs P > 0)
-        let sq = c.nhc.pitch_per_accel_std_deg_per_mps2;
-        d[SQUAT] = if sq > 0.0 { deg(sq).powi(2) } else { 1e-16 };
+        d[SQUAT] = if c.nhc.learns_squat() { deg(c.nhc.pitch_per_accel_std_deg_per_mps2).powi(2) } else { 1e-16 };
         self.apply_restored_sigma(&mut d);
         Mn::from_diagonal(&d)
     }

@@ -231,7 +231,7 @@ pub fn process_noise(cfg: &FusionConfig, c_nb: &Matrix3<f64>, accel_scale: f64, 
     q[(MNT, MNT)] = MNT_RW * MNT_RW * dt_s;
     q[(MNT + 1, MNT + 1)] = MNT_RW * MNT_RW * dt_s;
     q[(YRB, YRB)] = YRB_RW * YRB_RW * dt_s;
-    if cfg.nhc.pitch_per_accel_std_deg_per_mps2 > 0.0 {
+    if cfg.nhc.learns_squat() {
         q[(SQUAT, SQUAT)] = SQUAT_RW * SQUAT_RW * dt_s;
     }
     q
