@@ -7,7 +7,8 @@
 //!   (`dt` = validity minus filter time, `gnss.latency_s` included): `H_vel = I` (N, E rows, and the D row
 //!   with `gnss.use_vertical_velocity`); R of both adds the uncompensated latency through the velocity
 //!   and acceleration, `E[(L - L_u)^2] v_h v_h^T` and `E[(L - L_u)^2] a a^T` (`gnss.latency_prior_max_s`,
-//!   [`super::latency`]);
+//!   [`super::latency`]); with `gnss.latency_state` instead the latencies are states: `H[pos, L_p] = -v`,
+//!   `H[vel, L_v] = -a`, each compared at its own time of validity, no term in R;
 //! - NHC at the rear axle: `z = (v_v - w_v x l)_y = 0` and `(v_v - w_v x l)_z - v_v,x kappa a_x = 0` with
 //!   `l` = `nhc.imu_from_axle_m`, the bias-corrected rate `w_v` and the low-passed vehicle-frame
 //!   acceleration `a_x` taken as known (same H as `v_v`, and on the vertical row `H_kappa = -v_v,x a_x`):
@@ -28,7 +29,7 @@
 
 use super::FusionEkf;
 use super::earth;
-use super::state::{ATT, BG, LEV, MNT, N, ODO, POS, SQUAT, VEL, Vn, YRB, skew};
+use super::state::{ATT, BG, GLAT, LEV, MNT, N, ODO, POS, SQUAT, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
@@ -182,6 +183,10 @@ impl FusionEkf {
         let dx: Vn = k * y;
         self.p = joseph(&self.p, &k, &pht, &s);
         self.nom.inject(&dx);
+        // a receiver delivers a fix after its time of validity, within the configuration's 0..1 s
+        for l in &mut self.nom.gnss_latency_s {
+            *l = l.clamp(0.0, super::state::GNSS_LATENCY_MAX_S);
+        }
         if self.cfg.integrity.adaptive_r {
             let ic = &self.cfg.integrity;
             let a = ic.adaptive_rate;
@@ -214,7 +219,8 @@ impl FusionEkf {
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
         let lever_n = c_nb * self.nom.lever_arm_m;
         // GNSS time of validity (stamp minus the receiver latency) vs the filter's (last IMU) time
-        let lat = self.cfg.gnss.latency_s;
+        let lat = self.gnss_latency_in_use_s();
+        let lat_state = self.learns_latency_state();
         let dt = (crate::time::ns_to_s(g.t_ns - self.last_imu_ns()) - lat).clamp(-0.05 - lat, 0.05);
         // fix - estimate in NED at the estimate (exact ECEF difference)
         let est = Geodetic { lat_rad: self.nom.lat_rad, lon_rad: self.nom.lon_rad, alt_m: self.nom.alt_m };
@@ -225,6 +231,10 @@ impl FusionEkf {
         h.fixed_view_mut::<3, 3>(0, POS).copy_from(&Matrix3::identity());
         h.fixed_view_mut::<3, 3>(0, ATT).copy_from(&(-skew(&lever_n)));
         h.fixed_view_mut::<3, 3>(0, LEV).copy_from(&c_nb);
+        if lat_state {
+            // fix = p(t - L): a latency error dL moves it by -v dL
+            h.fixed_view_mut::<3, 1>(0, GLAT).copy_from(&(-self.nom.vel_ned));
+        }
         let sh = self.gnss_pos_std(g);
         let sv = sh * self.cfg.gnss.vertical_factor;
         // the latency not compensated, mapped through the velocity (fusion::latency, module docs)
@@ -245,7 +255,9 @@ impl FusionEkf {
             // d(C_nb (w x l)) / dl = C_nb [w x]
             let h_lev = c_nb * skew(&w_b);
             // the velocity at the time of validity: v + a dt (dt < 0 for a late fix)
-            let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt;
+            let lat_v = self.gnss_velocity_latency_in_use_s();
+            let dt_v = (crate::time::ns_to_s(g.t_ns - self.last_imu_ns()) - lat_v).clamp(-0.05 - lat_v, 0.05);
+            let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt_v;
             let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(self.vel_floor.floor());
             let accepted = match vel_down {
                 // 3-D: the receiver's vertical velocity too (gnss.use_vertical_velocity)
@@ -254,6 +266,9 @@ impl FusionEkf {
                     let mut hv = SMatrix::<f64, 3, N>::zeros();
                     hv.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
                     hv.fixed_view_mut::<3, 3>(0, LEV).copy_from(&h_lev);
+                    if lat_state {
+                        hv.fixed_view_mut::<3, 1>(0, GLAT + 1).copy_from(&(-self.acc_ned));
+                    }
                     let sz = s * self.cfg.gnss.vertical_velocity_factor;
                     let a = self.acc_ned;
                     let rv = Matrix3::from_diagonal(&Vector3::new(s * s, s * s, sz * sz)) + a * a.transpose() * lat_ms;
@@ -267,6 +282,10 @@ impl FusionEkf {
                     hv[(0, VEL)] = 1.0;
                     hv[(1, VEL + 1)] = 1.0;
                     hv.fixed_view_mut::<2, 3>(0, LEV).copy_from(&h_lev.fixed_view::<2, 3>(0, 0));
+                    if lat_state {
+                        hv[(0, GLAT + 1)] = -self.acc_ned.x;
+                        hv[(1, GLAT + 1)] = -self.acc_ned.y;
+                    }
                     let a = SVector::<f64, 2>::new(self.acc_ned.x, self.acc_ned.y);
                     let rv = SMatrix::<f64, 2, 2>::from_diagonal_element(s * s) + a * a.transpose() * lat_ms;
                     let ok = self.update_full(MeasKind::GnssVel, yv, hv, rv);

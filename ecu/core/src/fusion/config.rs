@@ -167,11 +167,23 @@ pub struct GnssConfig {
     /// time of validity (what a receiver that stamps its fixes at their time of validity, such as RTKLIB's
     /// output, should say).
     pub latency_prior_max_s: f64,
+    /// Estimate the latency as an error state of the filter (`fusion::latency`, "Latency state"): its
+    /// prior is the uniform `0..latency_prior_max_s`, the GNSS position and velocity see it through the
+    /// velocity and the acceleration (`H = -v`, `-a`), from the first epoch on. Off: the latency term in
+    /// the GNSS noise and the wheel-speed cross-correlation's switched compensation instead.
+    pub latency_state: bool,
     /// No accepted GNSS update for longer than this = outage (mode dead reckoning), s.
     pub outage_s: f64,
     /// This many consecutive gated GNSS positions (or twice as many velocities) = glitch or divergence:
     /// reset to GNSS.
     pub glitch_reset_count: u32,
+}
+
+impl GnssConfig {
+    /// Whether the GNSS latency is an error state: asked for, a prior to start from, none configured.
+    pub fn learns_latency_state(&self, configured_latency_s: f64) -> bool {
+        self.latency_state && self.latency_prior_max_s > 0.0 && configured_latency_s == 0.0
+    }
 }
 
 impl Default for GnssConfig {
@@ -190,6 +202,7 @@ impl Default for GnssConfig {
             learn_latency: true,
             restore_latency: false,
             latency_prior_max_s: 0.2,
+            latency_state: false,
             outage_s: 1.5,
             glitch_reset_count: 5,
         }

@@ -41,6 +41,16 @@
 //! the online estimate is applied passes the restored latency through; on a re-learn
 //! (`relearn_calibration`) the restored latency is dropped: the one in use goes back to the configured
 //! one (or this drive's own applied estimate) and the term back to the prior.
+//!
+//! Latency state (`gnss.latency_state`, off by default; docs/fusion.md "Attempt 3" under "Integrity of the
+//! reported sigmas"): instead of the term above and the switched compensation, the position's and the
+//! velocity's latency are error states ([`super::state::GLAT`], `GLAT + 1`; a receiver's velocity may be
+//! valid at another time than its position, RTKLIB's backward difference is 0.125 s earlier at 4 Hz),
+//! prior the uniform `0..gnss.latency_prior_max_s` (nominal `max / 2`, variance `max^2 / 12`), random
+//! walk `state::GLAT_RW`, kept within 0..1 s after every update. The GNSS update compares the fix
+//! with the state moved back by the nominal latencies and sees their errors through `H = -v` (position)
+//! and `H = -a` (velocity). The learner above still runs (its estimate is reported) but is not applied,
+//! and the states are not persisted. A configured non-zero `gnss.latency_s` is no state.
 
 /// Lag step of the search, s.
 pub const LAG_STEP_S: f64 = 0.02;
@@ -215,7 +225,8 @@ impl super::FusionEkf {
 
     /// Whether a learned latency may be used: learning on and no configured (measured) latency.
     fn latency_usable(&self) -> bool {
-        self.cfg.gnss.learn_latency && self.configured_latency_s == 0.0 && self.cfg.wheels.enabled
+        !self.learns_latency_state()
+            && self.cfg.gnss.learn_latency && self.configured_latency_s == 0.0 && self.cfg.wheels.enabled
     }
 
     /// A GNSS epoch with a receiver velocity: feed the cross-correlation and apply the estimate.
@@ -271,7 +282,7 @@ impl super::FusionEkf {
     /// the module docs, "Uncompensated latency"). 0 for a configured (measured) latency.
     pub(super) fn uncompensated_latency_ms_s2(&self) -> f64 {
         let max = self.cfg.gnss.latency_prior_max_s;
-        if self.configured_latency_s != 0.0 || max == 0.0 {
+        if self.configured_latency_s != 0.0 || max == 0.0 || self.learns_latency_state() {
             return 0.0;
         }
         // uniform prior on 0..max as a Gaussian of its mean and variance
@@ -297,7 +308,25 @@ impl super::FusionEkf {
 
     /// The GNSS latency in use, s (the configured one, or the learned one once applied).
     pub fn gnss_latency_in_use_s(&self) -> f64 {
-        self.cfg.gnss.latency_s
+        if self.learns_latency_state() { self.nom.gnss_latency_s[0] } else { self.cfg.gnss.latency_s }
+    }
+
+    /// The GNSS velocity's latency in use, s.
+    pub fn gnss_velocity_latency_in_use_s(&self) -> f64 {
+        if self.learns_latency_state() { self.nom.gnss_latency_s[1] } else { self.cfg.gnss.latency_s }
+    }
+
+    /// Whether the latency is an error state (`gnss.latency_state`, module doc "Latency state").
+    pub(super) fn learns_latency_state(&self) -> bool {
+        self.cfg.gnss.learns_latency_state(self.configured_latency_s)
+    }
+
+    /// The latency state and its 1-sigma, s (None when it is not a state).
+    pub fn latency_state(&self) -> Option<[(f64, f64); 2]> {
+        use super::state::GLAT;
+        self.learns_latency_state().then(|| {
+            [0, 1].map(|k| (self.nom.gnss_latency_s[k], self.p[(GLAT + k, GLAT + k)].max(0.0).sqrt()))
+        })
     }
 
     /// The GNSS latency learned from the wheel speeds (None before the first usable epoch).
@@ -442,6 +471,33 @@ mod tests {
         let mut g = FusionEkf::new(cfg, CommonConfig::default());
         assert!(g.restore_learned_calibration(&c));
         assert_eq!((g.gnss_latency_in_use_s(), g.uncompensated_latency_ms_s2()), (0.3, 0.0), "a configured latency wins");
+    }
+
+    #[test]
+    fn the_latency_state_replaces_the_term_and_a_configured_latency_wins() {
+        use crate::fusion::{FusionConfig, FusionEkf};
+        use crate::estimators::CommonConfig;
+        let make = |state: bool, prior: f64, configured: f64| {
+            let mut cfg = FusionConfig::default();
+            cfg.gnss.latency_state = state;
+            cfg.gnss.latency_prior_max_s = prior;
+            cfg.gnss.latency_s = configured;
+            FusionEkf::new(cfg, CommonConfig::default())
+        };
+        let on = make(true, 0.2, 0.0);
+        let st = on.latency_state().unwrap();
+        assert_eq!((st[0].0, st[1].0), (0.1, 0.1), "nominal at the prior's mean");
+        assert_eq!((on.gnss_latency_in_use_s(), on.gnss_velocity_latency_in_use_s()), (0.1, 0.1));
+        assert_eq!(on.uncompensated_latency_ms_s2(), 0.0, "the covariance carries it, not R");
+        assert!(on.learned_gnss_latency().is_none_or(|l| !l.applied));
+        let off = make(false, 0.2, 0.0);
+        assert!(off.latency_state().is_none());
+        assert!(off.uncompensated_latency_ms_s2() > 0.0);
+        // a configured latency is measured, and no prior means no state
+        let configured = make(true, 0.2, 0.16);
+        assert!(configured.latency_state().is_none());
+        assert_eq!((configured.gnss_latency_in_use_s(), configured.gnss_velocity_latency_in_use_s()), (0.16, 0.16));
+        assert!(make(true, 0.0, 0.0).latency_state().is_none());
     }
 
     #[test]

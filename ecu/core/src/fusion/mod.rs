@@ -43,7 +43,7 @@ use crate::geodesy::{Geodetic, LocalNed};
 use crate::sample::{GnssSample, ImuSample, Sample};
 use aiding::{MeasKind, MeasStats};
 use nalgebra::{UnitQuaternion, Vector3};
-use state::{ATT, BA, BG, LEV, MNT, Mn, Nominal, ODO, POS, SQUAT, VEL, Vn, YRB};
+use state::{ATT, BA, BG, GLAT, LEV, MNT, Mn, Nominal, ODO, POS, SQUAT, VEL, Vn, YRB};
 
 /// Counters beyond the input rejections: per measurement type, plus alignment/integrity events.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -223,6 +223,11 @@ impl FusionEkf {
             yaw_rate_offset_radps: 0.0,
             lever_arm_m: Vector3::from(cfg.gnss.lever_arm_m),
             squat_rad_per_mps2: 0.0,
+            gnss_latency_s: [if cfg.gnss.learns_latency_state(cfg.gnss.latency_s) {
+                0.5 * cfg.gnss.latency_prior_max_s
+            } else {
+                cfg.gnss.latency_s
+            }; 2],
         };
         Self {
             cfg,
@@ -338,6 +343,9 @@ impl FusionEkf {
         // squat and dive: a prior over the cars, learned by the vertical NHC; 0 = a rigid body (the UKF's
         // Cholesky needs P > 0)
         d[SQUAT] = if c.nhc.learns_squat() { deg(c.nhc.pitch_per_accel_std_deg_per_mps2).powi(2) } else { 1e-16 };
+        // the GNSS latency: the uniform prior's variance (fusion::latency, "Latency state")
+        d[GLAT] = if self.learns_latency_state() { c.gnss.latency_prior_max_s.powi(2) / 12.0 } else { 1e-16 };
+        d[GLAT + 1] = d[GLAT];
         self.apply_restored_sigma(&mut d);
         Mn::from_diagonal(&d)
     }

@@ -12,14 +12,17 @@
 //! - the GNSS antenna lever arm (IMU frame, m): a constant (no process noise);
 //! - the body's pitch per longitudinal acceleration (suspension squat and dive, rad per m/s^2): a random
 //!   constant, seen only by the vertical non-holonomic constraint (`aiding.rs`, docs/fusion.md "Squat and
-//!   dive").
+//!   dive");
+//! - the GNSS latencies of the position and of the velocity (s): random constants (tiny random walk), in
+//!   use only with `gnss.latency_state` (`latency.rs`, "Latency state"); otherwise they keep the
+//!   configured latency and a negligible variance.
 
 use super::config::FusionConfig;
 use super::earth;
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// Error-state dimension.
-pub const N: usize = 23;
+pub const N: usize = 25;
 /// Position error, NED, m.
 pub const POS: usize = 0;
 /// Velocity error, NED, m/s.
@@ -41,8 +44,11 @@ pub const LEV: usize = 19;
 /// Pitch of the body relative to its velocity per unit longitudinal acceleration (squat and dive), rad
 /// per m/s^2: `theta_body - theta_velocity = kappa a_x`.
 pub const SQUAT: usize = 22;
+/// GNSS latencies: the fix's position (GLAT) and velocity (GLAT + 1) are valid this long before its time
+/// stamp, s.
+pub const GLAT: usize = 23;
 /// The states with dynamics are `0..DYN` (position to gyro bias); `DYN..N` (odometer scale, mounting,
-/// yaw-rate offset, lever arm, squat) are random constants: their rows and columns of `Phi = I + F dt` are the
+/// yaw-rate offset, lever arm, squat, GNSS latencies) are random constants: their rows and columns of `Phi = I + F dt` are the
 /// identity's, so [`error_dynamics`] gives only the `DYN x DYN` block and the time update multiplies only it.
 pub const DYN: usize = ODO;
 /// The random constants' count, `N - DYN`.
@@ -87,6 +93,8 @@ pub struct Nominal {
     pub lever_arm_m: Vector3<f64>,
     /// Body pitch per longitudinal acceleration (squat and dive), rad per m/s^2.
     pub squat_rad_per_mps2: f64,
+    /// GNSS latencies of the position and the velocity (time of validity before the stamp), s.
+    pub gnss_latency_s: [f64; 2],
 }
 
 impl Nominal {
@@ -114,6 +122,8 @@ impl Nominal {
         self.yaw_rate_offset_radps += dx[YRB];
         self.lever_arm_m += dx.fixed_rows::<3>(LEV);
         self.squat_rad_per_mps2 += dx[SQUAT];
+        self.gnss_latency_s[0] += dx[GLAT];
+        self.gnss_latency_s[1] += dx[GLAT + 1];
     }
 
     /// The error state that takes `base` to `self` (the inverse of [`Nominal::inject`] to first
@@ -135,6 +145,8 @@ impl Nominal {
         d[YRB] = self.yaw_rate_offset_radps - base.yaw_rate_offset_radps;
         d.fixed_rows_mut::<3>(LEV).copy_from(&(self.lever_arm_m - base.lever_arm_m));
         d[SQUAT] = self.squat_rad_per_mps2 - base.squat_rad_per_mps2;
+        d[GLAT] = self.gnss_latency_s[0] - base.gnss_latency_s[0];
+        d[GLAT + 1] = self.gnss_latency_s[1] - base.gnss_latency_s[1];
         d
     }
 
@@ -208,6 +220,10 @@ pub(super) const MNT_RW: f64 = 1.0e-5;
 pub(super) const YRB_RW: f64 = 1.0e-5;
 /// Random walk of the squat gain, rad per m/s^2 per sqrt(s) (a load change moves it slowly).
 pub(super) const SQUAT_RW: f64 = 1.0e-6;
+/// Largest GNSS latency, s (the range of `gnss.latency_s`).
+pub const GNSS_LATENCY_MAX_S: f64 = 1.0;
+/// Random walk of the GNSS latency, s per sqrt(s) (a receiver's latency moves with its load).
+pub(super) const GLAT_RW: f64 = 1.0e-4;
 
 /// Discrete process noise over `dt_s` (first order): `Q_d = G Q_c G^T dt`. The accelerometer white
 /// noise is isotropic, so its rotation by C_nb drops out (diagonal); the gyro white noise may differ on
@@ -233,6 +249,10 @@ pub fn process_noise(cfg: &FusionConfig, c_nb: &Matrix3<f64>, accel_scale: f64, 
     q[(YRB, YRB)] = YRB_RW * YRB_RW * dt_s;
     if cfg.nhc.learns_squat() {
         q[(SQUAT, SQUAT)] = SQUAT_RW * SQUAT_RW * dt_s;
+    }
+    if cfg.gnss.learns_latency_state(cfg.gnss.latency_s) {
+        q[(GLAT, GLAT)] = GLAT_RW * GLAT_RW * dt_s;
+        q[(GLAT + 1, GLAT + 1)] = GLAT_RW * GLAT_RW * dt_s;
     }
     q
 }

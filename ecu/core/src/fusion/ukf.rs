@@ -1,7 +1,7 @@
 //! The UKF variant of the fusion filter (`fusion.variant = "ukf"`), on the same error-state model.
 //!
 //! Time update by the unscented transform (Julier's symmetric set, kappa = 0, so the central point has
-//! zero weight): with `L L^T = N P` (Cholesky, N = 23 error states), each of the 2N sigma points
+//! zero weight): with `L L^T = N P` (Cholesky, N = 25 error states), each of the 2N sigma points
 //! `x_i = x_hat [+] (+-L_i)` (the nominal state moved by the error, [`Nominal::inject`]) goes through the
 //! nonlinear strapdown mechanisation ([`Nominal::propagate`]) with the same IMU sample, and is taken back
 //! to the error space about the propagated nominal `x_hat'` ([`Nominal::boxminus`]):
@@ -15,7 +15,7 @@
 //! products of small angles with the state, so an unscented update would change nothing measurable while
 //! costing 2N model evaluations per update.
 //!
-//! Cost: 2N = 46 mechanisation steps and a 23x23 Cholesky per IMU sample, fixed-size nalgebra, no
+//! Cost: 2N = 50 mechanisation steps and a 25x25 Cholesky per IMU sample, fixed-size nalgebra, no
 //! allocation. A covariance that is not positive definite (Cholesky fails) takes the EKF step instead
 //! (counted in `FusionStats::ukf_fallbacks`).
 
