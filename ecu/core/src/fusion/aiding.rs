@@ -29,6 +29,9 @@
 
 use super::FusionEkf;
 use super::earth;
+/// Largest change of a car's velocity, m/s^2 (about 1.5 g: beyond what tyres transmit on a road).
+pub const MAX_VEHICLE_ACCEL_MPS2: f64 = 15.0;
+
 use super::state::{ATT, BG, GLAT, LEV, MNT, N, ODO, POS, SQUAT, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
@@ -314,9 +317,28 @@ impl FusionEkf {
         self.guard.last_ns(crate::sample::Stream::Imu).unwrap_or(self.t_ns)
     }
 
-    /// Reset position (and velocity, when known) to the GNSS and their covariance to the measurement's,
-    /// dropping their correlations with the rest of the state.
+    /// Whether a receiver velocity may replace the state's in a reset: the sensor bus may carry damage
+    /// nothing can see (no CRC), and a reset takes the fix without a gate. Physics, not tuning: the
+    /// horizontal speed agrees with fresh wheel speeds (within 2 m/s + 10 %: slip, scale, the fix's age),
+    /// and the velocity did not change faster than a car can ([`MAX_VEHICLE_ACCEL_MPS2`]) since the
+    /// previous fix's.
+    fn reset_velocity_plausible(&self, v: &Vector3<f64>) -> bool {
+        let speed = v.xy().norm();
+        let wheels_agree = self.fresh_wheel_speed().is_none_or(|(z, _)| (speed - z.abs()).abs() <= 2.0 + 0.1 * z.abs());
+        wheels_agree && self.gnss_vel_change_plausible
+    }
+
+    /// Reset position (and velocity, when known and plausible: [`Self::reset_velocity_plausible`]) to the
+    /// GNSS and their covariance to the measurement's, dropping their correlations with the rest of the
+    /// state. An implausible receiver velocity is not taken: the state keeps its own with a wide variance.
     fn glitch_reset(&mut self, g: &GnssSample, vel: Option<Vector3<f64>>) {
+        let vel = match vel {
+            Some(v) if !self.reset_velocity_plausible(&v) => {
+                self.stats.reset_velocity_refused += 1;
+                None
+            }
+            v => v,
+        };
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
         let lever_n = c_nb * self.nom.lever_arm_m;
         self.nom.lat_rad = g.lat_rad;
@@ -403,8 +425,22 @@ impl FusionEkf {
             h[(0, MNT + 1)] = sf * s_v[(0, 2)];
         }
         let s = self.cfg.wheels.speed_std_mps;
-        if self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s)) && z < 0.0 {
-            self.stats.reverse_odometer_updates += 1;
+        if self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s)) {
+            self.wheel_gated_run = 0;
+            if z < 0.0 {
+                self.stats.reverse_odometer_updates += 1;
+            }
+            return;
+        }
+        self.wheel_gated_run += 1;
+        if self.wheel_gated_run >= self.cfg.wheels.gated_reset_count {
+            // the wheels measure the speed: a state that keeps contradicting them has diverged
+            let y2 = y[0] * y[0];
+            for k in 0..3 {
+                self.p[(VEL + k, VEL + k)] += y2;
+            }
+            self.wheel_gated_run = 0;
+            self.stats.wheel_resets += 1;
         }
     }
 
@@ -429,7 +465,10 @@ impl FusionEkf {
 
     fn nhc(&mut self) {
         let (v_v, a, a_phi, s_v) = self.vehicle_velocity();
-        if v_v.x.abs() < self.cfg.nhc.min_speed_mps {
+        // a car whose wheels all stand has no lateral or vertical velocity either: at a standstill the
+        // IMU's detector misses, this is what keeps those axes from drifting freely
+        let wheels_still = self.fresh_wheel_speed().is_some_and(|(_, still)| still);
+        if v_v.x.abs() < self.cfg.nhc.min_speed_mps && !wheels_still {
             return;
         }
         // the constraint holds at the rear axle: v_axle = v_imu - w x l (vehicle frame)
@@ -482,7 +521,20 @@ impl FusionEkf {
         let mut h = SMatrix::<f64, 3, N>::zeros();
         h.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
         let s = self.cfg.zupt.vel_std_mps;
-        self.update(MeasKind::Zupt, -v, h, Vector3::repeat(s * s));
+        if self.update(MeasKind::Zupt, -v, h, Vector3::repeat(s * s)) {
+            self.zupt_gated_run = 0;
+        } else {
+            self.zupt_gated_run += 1;
+            if self.zupt_gated_run >= self.cfg.zupt.gated_reset_count {
+                // standing still is a fact: a velocity that keeps contradicting it is wrong
+                let v2 = v.norm_squared();
+                for k in 0..3 {
+                    self.p[(VEL + k, VEL + k)] += v2;
+                }
+                self.zupt_gated_run = 0;
+                self.stats.zupt_resets += 1;
+            }
+        }
         // zero angular rate: the mean gyro over the detector window is Earth rate + bias
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();
         let pred = c_nb.transpose() * earth::omega_ie_ned(self.nom.lat_rad) + self.nom.gyro_bias;

@@ -236,11 +236,24 @@ pub struct WheelConfig {
     pub update_period_s: f64,
     /// All wheels below this = still (for ZUPT), m/s.
     pub still_speed_mps: f64,
+    /// This many consecutive gated odometer updates = the state's speed has left the wheels' (after an
+    /// IMU silence the car went on changing speed, a damaged sample): the velocity variance is inflated by
+    /// the squared innovation so the wheels are accepted again (counted in `FusionStats::wheel_resets`),
+    /// as for the NHC. Without it a dead-reckoning state locked out of its odometer drifts unbounded.
+    pub gated_reset_count: u32,
 }
 
 impl Default for WheelConfig {
     fn default() -> Self {
-        Self { enabled: true, mean: WheelMean::All, speed_std_mps: 0.05, scale_initial_std: 0.03, update_period_s: 0.1, still_speed_mps: 0.05 }
+        Self {
+            enabled: true,
+            mean: WheelMean::All,
+            speed_std_mps: 0.05,
+            scale_initial_std: 0.03,
+            update_period_s: 0.1,
+            still_speed_mps: 0.05,
+            gated_reset_count: 20,
+        }
     }
 }
 
@@ -289,7 +302,9 @@ pub struct NhcConfig {
     pub imu_from_axle_m: [f64; 3],
     /// Update period, s.
     pub update_period_s: f64,
-    /// Below this estimated speed the constraints are not applied, m/s.
+    /// Below this estimated forward speed the constraints are not applied, m/s, unless every wheel reports
+    /// standstill (a standing car has no lateral nor vertical velocity either, and at a standstill that the
+    /// IMU's still detector does not see the NHC is the only aiding of those axes).
     pub min_speed_mps: f64,
     /// This many consecutive gated NHC updates = the velocity has diverged from the constraint (e.g. a
     /// velocity error that a turn made lateral): the horizontal velocity variance is inflated by the
@@ -342,6 +357,10 @@ pub struct ZuptConfig {
     pub rate_std_radps: f64,
     /// Update period, s.
     pub update_period_s: f64,
+    /// This many consecutive gated ZUPTs = the velocity has diverged while the vehicle stands (a standstill
+    /// is a fact the detector and the wheels agree on): the velocity variance is inflated by the squared
+    /// innovation so the update is accepted again (counted in `FusionStats::zupt_resets`), as for the NHC.
+    pub gated_reset_count: u32,
 }
 
 impl Default for ZuptConfig {
@@ -354,6 +373,7 @@ impl Default for ZuptConfig {
             vel_std_mps: 0.02,
             rate_std_radps: 0.005,
             update_period_s: 0.1,
+            gated_reset_count: 10,
         }
     }
 }
@@ -572,6 +592,8 @@ impl FusionConfig {
         let z = &self.zupt;
         ensure(pos(z.detector_tau_s) && pos(z.accel_std_max_mps2) && pos(z.gyro_std_max_radps), "fusion.zupt.*", "must be > 0")?;
         ensure(pos(z.vel_std_mps) && pos(z.rate_std_radps) && pos(z.update_period_s), "fusion.zupt.*", "must be > 0")?;
+        ensure(z.gated_reset_count >= 1, "fusion.zupt.gated_reset_count", "must be >= 1")?;
+        ensure(self.wheels.gated_reset_count >= 1, "fusion.wheels.gated_reset_count", "must be >= 1")?;
         ensure(self.mag.declination_deg.abs() <= 180.0 && pos(self.mag.heading_std_deg) && pos(self.mag.update_period_s), "fusion.mag.*", "declination within +-180, std and period > 0")?;
         ensure(pos(self.yaw_rate.std_radps) && pos(self.yaw_rate.offset_initial_std_radps) && pos(self.yaw_rate.update_period_s), "fusion.yaw_rate.*", "must be > 0")?;
         let a = &self.align;

@@ -54,6 +54,9 @@ pub struct FusionStats {
     pub alignments: u64,
     /// Resets to GNSS after `glitch_reset_count` consecutive gated GNSS positions.
     pub glitch_resets: u64,
+    /// Resets that did not take the receiver's velocity because it was implausible (it disagreed with
+    /// the wheels or changed faster than a car can since the previous fix).
+    pub reset_velocity_refused: u64,
     /// Still periods whose specific force was far from [0, 0, -g] (bad mounting or a faulty IMU).
     pub still_accel_anomalies: u64,
     /// The mean specific force (vehicle FRD, m/s^2) at the start of the last such still period.
@@ -62,6 +65,10 @@ pub struct FusionStats {
     pub still_steps: u64,
     /// Velocity-variance inflations after `nhc.gated_reset_count` consecutive gated NHC updates.
     pub nhc_resets: u64,
+    /// Times `zupt.gated_reset_count` consecutive gated ZUPTs inflated the velocity variance.
+    pub zupt_resets: u64,
+    /// Times `wheels.gated_reset_count` consecutive gated odometer updates inflated it.
+    pub wheel_resets: u64,
     /// UKF time updates that fell back to the EKF step (covariance not positive definite).
     pub ukf_fallbacks: u64,
     /// Alignments whose biases were initialised from a standstill (`imu.still_bias_min_s` or longer).
@@ -124,6 +131,12 @@ pub struct FusionEkf {
     gnss_gated_run: u32,
     gnss_vel_gated_run: u32,
     nhc_gated_run: u32,
+    /// Whether this fix's velocity changed at most `aiding::MAX_VEHICLE_ACCEL_MPS2` since the previous fix's.
+    gnss_vel_change_plausible: bool,
+    /// Consecutive gated ZUPTs.
+    zupt_gated_run: u32,
+    /// Consecutive gated odometer updates.
+    wheel_gated_run: u32,
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
@@ -245,6 +258,9 @@ impl FusionEkf {
             gnss_gated_run: 0,
             gnss_vel_gated_run: 0,
             nhc_gated_run: 0,
+            zupt_gated_run: 0,
+            wheel_gated_run: 0,
+            gnss_vel_change_plausible: true,
             acc_mean: Vector3::zeros(),
             acc_var: Vector3::zeros(),
             gyr_mean: Vector3::zeros(),
@@ -522,6 +538,12 @@ impl FusionEkf {
         };
         // along-track acceleration over the last fix interval and centripetal acceleration v w_z, FRD
         let pair = self.gnss_pair(vel, g.t_ns);
+        self.gnss_vel_change_plausible = match (vel, self.last_gnss_vel) {
+            (Some(v), Some((tp, pv))) if g.t_ns > tp => {
+                (v - pv).norm() <= aiding::MAX_VEHICLE_ACCEL_MPS2 * crate::time::ns_to_s(g.t_ns - tp)
+            }
+            _ => true,
+        };
         self.last_gnss_vel = vel.map(|v| (g.t_ns, v));
         let a_fwd = pair.map_or(0.0, |p| p.a_fwd_mps2);
         let speed = vel.map_or(0.0, |v| v.xy().norm());
