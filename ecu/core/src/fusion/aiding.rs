@@ -29,14 +29,14 @@
 
 use super::FusionEkf;
 use super::earth;
-/// Largest change of a car's velocity, m/s^2 (about 1.5 g: beyond what tyres transmit on a road).
-pub const MAX_VEHICLE_ACCEL_MPS2: f64 = 15.0;
-
 use super::state::{ATT, BG, GLAT, LEV, MNT, N, ODO, POS, SQUAT, VEL, Vn, YRB, skew};
 use crate::estimator::Rejection;
 use crate::geodesy::{Geodetic, geodetic_to_ecef, ecef_to_ned_rotation};
 use crate::sample::{GnssFix, GnssSample};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// Largest change of a car's velocity, m/s^2 (about 1.5 g: beyond what tyres transmit on a road).
+pub const MAX_VEHICLE_ACCEL_MPS2: f64 = 15.0;
 
 /// Measurement kinds (counter index).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
