@@ -224,7 +224,7 @@ impl FusionEkf {
         // GNSS time of validity (stamp minus the receiver latency) vs the filter's (last IMU) time
         let lat = self.gnss_latency_in_use_s();
         let lat_state = self.learns_latency_state();
-        let dt = (crate::time::ns_to_s(g.t_ns - self.last_imu_ns()) - lat).clamp(-0.05 - lat, 0.05);
+        let dt = self.validity_dt_s(g.t_ns, lat);
         // fix - estimate in NED at the estimate (exact ECEF difference)
         let est = Geodetic { lat_rad: self.nom.lat_rad, lon_rad: self.nom.lon_rad, alt_m: self.nom.alt_m };
         let fix = Geodetic { lat_rad: g.lat_rad, lon_rad: g.lon_rad, alt_m: g.alt_m };
@@ -259,7 +259,7 @@ impl FusionEkf {
             let h_lev = c_nb * skew(&w_b);
             // the velocity at the time of validity: v + a dt (dt < 0 for a late fix)
             let lat_v = self.gnss_velocity_latency_in_use_s();
-            let dt_v = (crate::time::ns_to_s(g.t_ns - self.last_imu_ns()) - lat_v).clamp(-0.05 - lat_v, 0.05);
+            let dt_v = self.validity_dt_s(g.t_ns, lat_v);
             let pred = self.nom.vel_ned + v_lever + self.acc_ned * dt_v;
             let s = g.speed_acc_mps.unwrap_or(self.cfg.gnss.vel_std_mps).max(self.vel_floor.floor());
             let accepted = match vel_down {
@@ -311,6 +311,12 @@ impl FusionEkf {
         if self.gnss_gated_run >= n || self.gnss_vel_gated_run >= 2 * n {
             self.glitch_reset(g, vel);
         }
+    }
+
+    /// A fix's time of validity (its stamp minus `latency_s`) against the filter's (last IMU) time, s,
+    /// clamped to -0.05 - latency..0.05.
+    fn validity_dt_s(&self, stamp_ns: i64, latency_s: f64) -> f64 {
+        (crate::time::ns_to_s(stamp_ns - self.last_imu_ns()) - latency_s).clamp(-0.05 - latency_s, 0.05)
     }
 
     fn last_imu_ns(&self) -> i64 {
@@ -425,23 +431,35 @@ impl FusionEkf {
             h[(0, MNT + 1)] = sf * s_v[(0, 2)];
         }
         let s = self.cfg.wheels.speed_std_mps;
-        if self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s)) {
-            self.wheel_gated_run = 0;
-            if z < 0.0 {
-                self.stats.reverse_odometer_updates += 1;
-            }
-            return;
+        let accepted = self.update(MeasKind::Wheel, y, h, SVector::<f64, 1>::new(s * s));
+        if accepted && z < 0.0 {
+            self.stats.reverse_odometer_updates += 1;
         }
-        self.wheel_gated_run += 1;
-        if self.wheel_gated_run >= self.cfg.wheels.gated_reset_count {
-            // the wheels measure the speed: a state that keeps contradicting them has diverged
-            let y2 = y[0] * y[0];
-            for k in 0..3 {
-                self.p[(VEL + k, VEL + k)] += y2;
-            }
-            self.wheel_gated_run = 0;
+        // the wheels measure the speed: a state that keeps contradicting them has diverged
+        if self.divergence_rule(MeasKind::Wheel, accepted, self.cfg.wheels.gated_reset_count, y[0] * y[0]) {
             self.stats.wheel_resets += 1;
         }
+    }
+
+    /// The divergence rule of the measurements that always hold (NHC, odometer, ZUPT): `count`
+    /// consecutive gated updates of `kind` mean the velocity has left what it measures, so the velocity
+    /// variance is inflated by the squared innovation `y2` and the measurement is accepted again. Returns
+    /// whether it fired (the caller counts it).
+    fn divergence_rule(&mut self, kind: MeasKind, accepted: bool, count: u32, y2: f64) -> bool {
+        let run = &mut self.gated_run[kind as usize];
+        if accepted {
+            *run = 0;
+            return false;
+        }
+        *run += 1;
+        if *run < count {
+            return false;
+        }
+        *run = 0;
+        for k in 0..3 {
+            self.p[(VEL + k, VEL + k)] += y2;
+        }
+        true
     }
 
     /// The IMU-rate scheduled aiding: ZUPT/ZARU when still, else NHC; CAN yaw rate.
@@ -500,18 +518,9 @@ impl FusionEkf {
         let wz = (self.last_gyro.z - self.nom.gyro_bias.z).abs();
         let sl = n.lateral_std_mps + n.lateral_std_per_yaw_rate_mps_per_radps * wz;
         let r = SVector::<f64, 2>::new(sl * sl, n.vertical_std_mps * n.vertical_std_mps);
-        if self.update(MeasKind::Nhc, y, h, r) {
-            self.nhc_gated_run = 0;
-            return;
-        }
-        self.nhc_gated_run += 1;
-        if self.nhc_gated_run >= n.gated_reset_count {
-            // the constraint always holds (up to slip): a velocity that keeps violating it is wrong
-            let v2 = y.norm_squared();
-            for k in 0..3 {
-                self.p[(VEL + k, VEL + k)] += v2;
-            }
-            self.nhc_gated_run = 0;
+        let accepted = self.update(MeasKind::Nhc, y, h, r);
+        // the constraint always holds (up to slip): a velocity that keeps violating it is wrong
+        if self.divergence_rule(MeasKind::Nhc, accepted, n.gated_reset_count, y.norm_squared()) {
             self.stats.nhc_resets += 1;
         }
     }
@@ -521,19 +530,10 @@ impl FusionEkf {
         let mut h = SMatrix::<f64, 3, N>::zeros();
         h.fixed_view_mut::<3, 3>(0, VEL).copy_from(&Matrix3::identity());
         let s = self.cfg.zupt.vel_std_mps;
-        if self.update(MeasKind::Zupt, -v, h, Vector3::repeat(s * s)) {
-            self.zupt_gated_run = 0;
-        } else {
-            self.zupt_gated_run += 1;
-            if self.zupt_gated_run >= self.cfg.zupt.gated_reset_count {
-                // standing still is a fact: a velocity that keeps contradicting it is wrong
-                let v2 = v.norm_squared();
-                for k in 0..3 {
-                    self.p[(VEL + k, VEL + k)] += v2;
-                }
-                self.zupt_gated_run = 0;
-                self.stats.zupt_resets += 1;
-            }
+        let accepted = self.update(MeasKind::Zupt, -v, h, Vector3::repeat(s * s));
+        // standing still is a fact: a velocity that keeps contradicting it is wrong
+        if self.divergence_rule(MeasKind::Zupt, accepted, self.cfg.zupt.gated_reset_count, v.norm_squared()) {
+            self.stats.zupt_resets += 1;
         }
         // zero angular rate: the mean gyro over the detector window is Earth rate + bias
         let c_nb = self.nom.q_nb.to_rotation_matrix().into_inner();

@@ -130,13 +130,11 @@ pub struct FusionEkf {
     degraded_until_ns: i64,
     gnss_gated_run: u32,
     gnss_vel_gated_run: u32,
-    nhc_gated_run: u32,
+    /// Consecutive gated updates per kind, for the divergence rule (`aiding::divergence_rule`: NHC,
+    /// odometer, ZUPT).
+    gated_run: [u32; MeasKind::COUNT],
     /// Whether this fix's velocity changed at most `aiding::MAX_VEHICLE_ACCEL_MPS2` since the previous fix's.
     gnss_vel_change_plausible: bool,
-    /// Consecutive gated ZUPTs.
-    zupt_gated_run: u32,
-    /// Consecutive gated odometer updates.
-    wheel_gated_run: u32,
     // IMU detector: mean and variance (EMA) of the specific force and the rate, IMU frame
     acc_mean: Vector3<f64>,
     acc_var: Vector3<f64>,
@@ -257,9 +255,7 @@ impl FusionEkf {
             degraded_until_ns: i64::MIN,
             gnss_gated_run: 0,
             gnss_vel_gated_run: 0,
-            nhc_gated_run: 0,
-            zupt_gated_run: 0,
-            wheel_gated_run: 0,
+            gated_run: [0; MeasKind::COUNT],
             gnss_vel_change_plausible: true,
             acc_mean: Vector3::zeros(),
             acc_var: Vector3::zeros(),
